@@ -1,0 +1,24 @@
+from setuptools import find_packages, setup
+
+package_name = 'nh_adaptive_tracker'
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="nh-stabilization maintainers",
+    maintainer_email="maintainers@nh-stabilization.invalid",
+    description='Model-free adaptive velocity tracker (Colbaugh-Barany-Glass law 12): publishes effort commands.',
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            'tracker_node = nh_adaptive_tracker.tracker_node:main'
+        ],
+    },
+)

@@ -1,0 +1,1 @@
+"""Graph runner, MCAP recorder, replay, analysis, in-process closed-loop simulator and experiments."""

@@ -1,0 +1,17 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>nh_dds_runtime</name>
+  <version>0.1.0</version>
+  <description>ROS-free runtime: the rclpy subset the nodes use, on Eclipse Cyclone DDS with ROS 2 wire conventions, plus the backend seam.</description>
+  <maintainer email="maintainers@nh-stabilization.invalid">nh-stabilization maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>python3-yaml</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,17 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>nh_kinematics</name>
+  <version>0.1.0</version>
+  <description>Kinematic descriptions shared by stabilizer and tracker: constraint maps, chained forms, actuator maps, ROS message mapping. Pure numpy; no dynamics.</description>
+  <maintainer email="maintainers@nh-stabilization.invalid">nh-stabilization maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>python3-numpy</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
