@@ -1,0 +1,248 @@
+"""Velocity trackers for the reduced dynamics F = H(x) vdot + D(x)[v v] + G(x).
+
+The paper's tracker is law (12) (Colbaugh, Barany, Glass):
+
+    e  = v_d - v
+    F  = A vdot_d + B [v v_d] + f + k e
+    f' = -sigma f + beta e
+    A' = -sigma A + beta e vdot_d^T
+    B' = -sigma B + beta e [v v_d]^T
+
+with f, A, B zero at start and ``[a b]`` the Kronecker product. It uses no
+model of H, D or G: this module must never import the plant.
+
+Discretisation (the paper integrates "by the trapezoidal rule at 2 ms"): each
+adaptive element obeys the linear ODE ``p' = -sigma p + beta u(t)``; the
+trapezoidal (Tustin) rule for it, with u sampled at t_{k-1} and t_k, is
+
+    p_k = ((1 - sigma dt/2) p_{k-1} + beta dt/2 (u_{k-1} + u_k)) / (1 + sigma dt/2)
+
+so the force at sample k already uses the error measured at sample k. The
+leak term is integrated implicitly by the same rule (no extra stability limit).
+
+Also here, for comparison only (ablations a user will want):
+
+- ``ProportionalTracker``: F = k e (no adaptation, no feed-forward).
+- ``ComputedTorqueTracker``: F = H vdot_d + D[v v] + G + k e with a model that
+  is *handed in* (possibly wrong). It knows nothing about where the model
+  comes from; the experiment harness passes the plant's (or a perturbed) model.
+
+All trackers accept leading batch dimensions (``v[..., r]``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from nh_kinematics.errors import NhInputError
+
+TRACKER_LAWS = ("adaptive", "proportional", "computed_torque")
+
+
+@dataclass(frozen=True)
+class TrackerGains:
+    """Gains of law (12). Defaults are the paper's, used unchanged for all systems."""
+
+    k: float = 10.0
+    sigma: float = 0.1
+    beta: float = 10.0
+
+    def __post_init__(self) -> None:
+        for name in ("k", "sigma", "beta"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise NhInputError(f"tracker gain {name}={value!r} must be a finite number > 0")
+
+
+def kron_velocity(v: np.ndarray, v_d: np.ndarray) -> np.ndarray:
+    """The paper's ``[v v_d]``: (v1 vd1, v1 vd2, ..., vr vdr), batched."""
+    return (v[..., :, None] * v_d[..., None, :]).reshape(*v.shape[:-1], v.shape[-1] ** 2)
+
+
+def _check_vector(name: str, value: np.ndarray, r: int) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape[-1:] != (r,):
+        raise NhInputError(f"tracker: {name} has shape {arr.shape}, expected (..., {r})")
+    if not np.all(np.isfinite(arr)):
+        raise NhInputError(f"tracker: {name} contains non-finite values: {arr}")
+    return arr
+
+
+def _check_dt(dt: float) -> float:
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise NhInputError(f"tracker: sample period dt={dt!r} must be a finite number > 0")
+    return float(dt)
+
+
+class AdaptiveTracker:
+    """Law (12), model-free, generic in the reduced dimension r.
+
+    ``update`` is called once per sample with the measured v and the desired
+    v_d, vdot_d of that sample; it advances f, A, B by one trapezoidal step
+    (none at the first sample, where they are zero) and returns F.
+    """
+
+    law = "adaptive"
+
+    def __init__(
+        self,
+        r: int,
+        gains: TrackerGains | None = None,
+        dt: float = 0.002,
+        batch_shape: tuple[int, ...] = (),
+    ) -> None:
+        if not (isinstance(r, int) and r >= 1):
+            raise NhInputError(f"tracker: reduced dimension r={r!r} must be a positive int")
+        self.r = r
+        self.gains = gains or TrackerGains()
+        self.dt = _check_dt(dt)
+        self.batch_shape = tuple(batch_shape)
+        g = self.gains
+        # Tustin coefficients of p' = -sigma p + beta u.
+        self._decay = (1.0 - 0.5 * g.sigma * self.dt) / (1.0 + 0.5 * g.sigma * self.dt)
+        self._gain = 0.5 * g.beta * self.dt / (1.0 + 0.5 * g.sigma * self.dt)
+        self.reset()
+
+    def reset(self) -> None:
+        """Zero the adaptive elements (start, or after a time jump)."""
+        shape, r = self.batch_shape, self.r
+        self.f = np.zeros((*shape, r))
+        self.A = np.zeros((*shape, r, r))
+        self.B = np.zeros((*shape, r, r * r))
+        # Integrands u = (e, e vdot_d^T, e [v v_d]^T) of the previous sample.
+        self._prev: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def update(
+        self, v: np.ndarray, v_d: np.ndarray, vdot_d: np.ndarray, freeze: bool = False
+    ) -> np.ndarray:
+        """Advance the adaptation one sample and return the reduced force F.
+
+        ``freeze=True`` holds f, A, B (anti-windup while the actuators saturate);
+        the integrand memory still moves on so the next step integrates only
+        from this sample.
+        """
+        r = self.r
+        v = _check_vector("v", v, r)
+        v_d = _check_vector("v_d", v_d, r)
+        vdot_d = _check_vector("vdot_d", vdot_d, r)
+        e = v_d - v
+        phi = kron_velocity(v, v_d)
+        u_f = e  # beta is folded into self._gain
+        u_a = e[..., :, None] * vdot_d[..., None, :]
+        u_b = e[..., :, None] * phi[..., None, :]
+        if self._prev is not None and not freeze:
+            pf, pa, pb = self._prev
+            self.f = self._decay * self.f + self._gain * (pf + u_f)
+            self.A = self._decay * self.A + self._gain * (pa + u_a)
+            self.B = self._decay * self.B + self._gain * (pb + u_b)
+        self._prev = (u_f, u_a, u_b)
+        return (
+            np.einsum("...ij,...j->...i", self.A, vdot_d)
+            + np.einsum("...ij,...j->...i", self.B, phi)
+            + self.f
+            + self.gains.k * e
+        )
+
+    def norms(self) -> tuple[float, float, float]:
+        """(|f|, |A|_F, |B|_F) of an unbatched tracker, for diagnostics."""
+        return (
+            float(np.linalg.norm(self.f)),
+            float(np.linalg.norm(self.A)),
+            float(np.linalg.norm(self.B)),
+        )
+
+
+class ProportionalTracker:
+    """Ablation: F = k e, no adaptation and no feed-forward."""
+
+    law = "proportional"
+
+    def __init__(self, r: int, gains: TrackerGains | None = None, dt: float = 0.002) -> None:
+        self.r = r
+        self.gains = gains or TrackerGains()
+        self.dt = _check_dt(dt)
+
+    def reset(self) -> None:
+        """Nothing to reset (stateless)."""
+
+    def update(
+        self, v: np.ndarray, v_d: np.ndarray, vdot_d: np.ndarray, freeze: bool = False
+    ) -> np.ndarray:
+        v = _check_vector("v", v, self.r)
+        v_d = _check_vector("v_d", v_d, self.r)
+        return self.gains.k * (v_d - v)
+
+    def norms(self) -> tuple[float, float, float]:
+        return (0.0, 0.0, 0.0)
+
+
+class ReducedModel(Protocol):
+    """What a computed-torque tracker is handed: F = H vdot + c + G at (x, v)."""
+
+    def reduced_model(
+        self, x: np.ndarray, v: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+
+
+class ComputedTorqueTracker:
+    """Baseline with a given (possibly wrong) model, for comparison only.
+
+    F = H vdot_d + c(x, v) + G + k e, i.e. exact feed-forward plus the same
+    velocity feedback as law (12). Needs the configuration x, so its update
+    takes it explicitly (``set_state`` before ``update`` in the common API).
+    """
+
+    law = "computed_torque"
+
+    def __init__(
+        self, r: int, model: ReducedModel, gains: TrackerGains | None = None, dt: float = 0.002
+    ) -> None:
+        self.r = r
+        self.model = model
+        self.gains = gains or TrackerGains()
+        self.dt = _check_dt(dt)
+        self._x: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Stateless apart from the configuration of the current sample."""
+
+    def set_state(self, x: np.ndarray) -> None:
+        self._x = np.asarray(x, dtype=float)
+
+    def update(
+        self, v: np.ndarray, v_d: np.ndarray, vdot_d: np.ndarray, freeze: bool = False
+    ) -> np.ndarray:
+        if self._x is None:
+            raise NhInputError("computed-torque tracker: set_state(x) must be called first")
+        v = _check_vector("v", v, self.r)
+        v_d = _check_vector("v_d", v_d, self.r)
+        vdot_d = _check_vector("vdot_d", vdot_d, self.r)
+        H, c, G = self.model.reduced_model(self._x, v)
+        return np.einsum("...ij,...j->...i", H, vdot_d) + c + G + self.gains.k * (v_d - v)
+
+    def norms(self) -> tuple[float, float, float]:
+        return (0.0, 0.0, 0.0)
+
+
+def make_tracker(
+    law: str,
+    r: int,
+    gains: TrackerGains | None = None,
+    dt: float = 0.002,
+    model: ReducedModel | None = None,
+    batch_shape: tuple[int, ...] = (),
+) -> AdaptiveTracker | ProportionalTracker | ComputedTorqueTracker:
+    """Build a tracker by name (one of TRACKER_LAWS)."""
+    if law == "adaptive":
+        return AdaptiveTracker(r, gains, dt, batch_shape)
+    if law == "proportional":
+        return ProportionalTracker(r, gains, dt)
+    if law == "computed_torque":
+        if model is None:
+            raise NhInputError("computed_torque tracker needs a model (reduced_model(x, v))")
+        return ComputedTorqueTracker(r, model, gains, dt)
+    raise NhInputError(f"unknown tracker law {law!r}; expected one of {TRACKER_LAWS}")

@@ -1,0 +1,167 @@
+"""Kinematic stabilizer node: desired reduced velocity from the measured state.
+
+Subscribes ``/joint_states`` and ``/odom`` (paired by stamp), computes v_d and
+vdot_d with the chosen chained-form law (Theorem 1 smoothing inside the
+eps-ball), and publishes ``/desired_velocity`` (nh_msgs/ReducedVelocityStamped)
+with the stamp of the state it was computed from. Knows kinematics only.
+
+Safe behaviour: invalid messages are rejected and counted; a state within
+``singular_margin`` of the chart's singular set gives status SINGULAR and
+v_d = 0 (stop commanding motion); a state older than ``max_state_age``
+(ROS time, 0 = no check) gives nothing at all. A stamp jump larger than
+``time_jump`` seconds (plant restarted, bag replayed) restarts the law's
+time origin.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from nh_dds_runtime.node_tools import ParameterError, declare, declare_positive_group, run_node
+from nh_dds_runtime.seam import Node, QoSProfile, import_message
+from nh_kinematic_stabilizer.laws import LAW_NAMES, default_law_name
+from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
+from nh_kinematics import SYSTEM_NAMES, make_system
+from nh_kinematics.errors import NhInputError, SingularStateError
+from nh_kinematics.ros_messages import NS_PER_S, StateInput, set_stamp
+
+JointState = import_message("sensor_msgs/msg/JointState")
+Odometry = import_message("nav_msgs/msg/Odometry")
+ReducedVelocityStamped = import_message("nh_msgs/msg/ReducedVelocityStamped")
+
+
+class StabilizerNode(Node):
+    """Wraps :class:`KinematicStabilizer` in ROS topics."""
+
+    def __init__(self) -> None:
+        super().__init__("kinematic_stabilizer")
+        self.done = False
+        self.exit_code = 0
+        name = declare(self, "system", "two_wheel", choices=SYSTEM_NAMES)
+        kin = declare_positive_group(self, "kinematics", make_system(name).params)
+        paper_goal = make_system(name, **kin).goal.tolist()
+        goal = declare(self, "goal", paper_goal, lambda a: len(a) == len(paper_goal),
+                       f"a list of {len(paper_goal)} numbers")
+        try:
+            self.system = make_system(name, goal=goal, **kin)
+        except NhInputError as exc:
+            raise ParameterError(f"parameter 'goal': {exc}") from None
+        law = declare(self, "law", default_law_name(self.system.chained_dim), choices=LAW_NAMES)
+        eps = declare(self, "eps", 1e-3, lambda a: a > 0, "> 0")
+        margin = declare(self, "singular_margin", 1e-3, lambda a: a >= 0, ">= 0")
+        self.max_state_age = declare(self, "max_state_age", 0.0, lambda a: a >= 0,
+                                     ">= 0 (0: no check)")
+        time_jump = declare(self, "time_jump", 1.0, lambda a: a > 0, "> 0")
+        self.summary_file = declare(self, "summary_file", "")
+        try:
+            self.stabilizer = KinematicStabilizer(self.system, law=law, eps=eps,
+                                                  singular_margin=margin)
+        except NhInputError as exc:
+            raise ParameterError(str(exc)) from None
+        self.law_name = law
+        self.input = StateInput(self.system, time_jump_s=time_jump)
+        qos = QoSProfile(depth=100)
+        self.pub = self.create_publisher(ReducedVelocityStamped, "/desired_velocity", qos)
+        self.create_subscription(JointState, "/joint_states", self.on_joint_state, qos)
+        self.create_subscription(Odometry, "/odom", self.on_odometry, qos)
+        self.t0_ns: int | None = None
+        self.published = 0
+        self.singular = 0
+        self.stale = 0
+        self._in_stale = False
+        self.last_rho = float("nan")
+        self.get_logger().info(
+            f"stabilizer: {name} law={law} eps={eps} goal={self.system.goal.tolist()}"
+        )
+
+    def on_joint_state(self, msg: JointState) -> None:
+        self._handle(self.input.add_joint_state, msg)
+
+    def on_odometry(self, msg: Odometry) -> None:
+        self._handle(self.input.add_odometry, msg)
+
+    def _handle(self, add, msg) -> None:
+        try:
+            state = add(msg)
+        except NhInputError as exc:
+            self.get_logger().warn(f"rejected state message: {exc}", throttle_duration_sec=1.0)
+            return
+        if self.input.jumped:
+            self.input.jumped = False
+            self.t0_ns = None
+            self.get_logger().warn("time jump in state stamps: restarting the law's time origin")
+        if state is None:
+            return
+        if self.max_state_age > 0:
+            age = (self.get_clock().now().nanoseconds - state.stamp_ns) / NS_PER_S
+            if age > self.max_state_age:
+                self.stale += 1
+                if not self._in_stale:
+                    self.get_logger().warn(f"state is {age:.3f} s old: publishing nothing")
+                self._in_stale = True
+                return
+            if self._in_stale:
+                self.get_logger().info("fresh state again")
+            self._in_stale = False
+        self.publish_for(state)
+
+    def publish_for(self, state) -> None:
+        if self.t0_ns is None:
+            self.t0_ns = state.stamp_ns
+        t = (state.stamp_ns - self.t0_ns) / NS_PER_S
+        out = ReducedVelocityStamped()
+        set_stamp(out.header.stamp, state.stamp_ns)
+        out.header.frame_id = "base_link"
+        out.system = self.system.name
+        out.law = self.law_name
+        r = self.system.r
+        try:
+            res = self.stabilizer.compute(t, state.x, state.v)
+        except SingularStateError as exc:
+            self.singular += 1
+            self.get_logger().error(f"singular state, commanding zero velocity: {exc}",
+                                    throttle_duration_sec=1.0)
+            out.status = ReducedVelocityStamped.STATUS_SINGULAR
+            out.v_d, out.vdot_d, out.rho, out.z = [0.0] * r, [0.0] * r, -1.0, []
+            self.pub.publish(out)
+            return
+        v_d, vdot_d = np.asarray(res.v_d), np.asarray(res.vdot_d)
+        if not (np.all(np.isfinite(v_d)) and np.all(np.isfinite(vdot_d))):
+            # Never publish NaN: the core guarantees finiteness, this is a last guard.
+            out.status = ReducedVelocityStamped.STATUS_INVALID_STATE
+            out.v_d, out.vdot_d, out.rho, out.z = [0.0] * r, [0.0] * r, -1.0, []
+            self.pub.publish(out)
+            return
+        out.status = ReducedVelocityStamped.STATUS_OK
+        out.v_d = v_d.tolist()
+        out.vdot_d = vdot_d.tolist()
+        out.rho = float(res.rho)
+        out.inside_eps_ball = bool(res.inside_ball)
+        out.z = np.asarray(res.z).tolist()
+        self.last_rho = out.rho
+        self.pub.publish(out)
+        self.published += 1
+
+    def on_shutdown(self) -> None:
+        summary = {
+            "node": "kinematic_stabilizer",
+            "published": self.published,
+            "singular": self.singular,
+            "stale": self.stale,
+            "rejected": dict(self.input.rejected),
+            "time_jumps": self.input.time_jumps,
+            "last_rho": self.last_rho,
+        }
+        if self.summary_file:
+            Path(self.summary_file).write_text(json.dumps(summary, indent=2))
+
+
+def main(args: list[str] | None = None) -> None:
+    raise SystemExit(run_node(StabilizerNode, "kinematic_stabilizer", args))
+
+
+if __name__ == "__main__":
+    main()

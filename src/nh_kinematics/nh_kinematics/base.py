@@ -1,0 +1,374 @@
+"""Shared interface and validation for the kinematic descriptions.
+
+A :class:`KinematicSystem` is pure kinematic knowledge in the paper's sense:
+the constraint map ``xdot = R(x) v`` ((3a)/(6a)), the chained-form chart
+``z(x)`` with the input transform ``v = Tm(x) w`` that turns ``xdot = R v``
+into the chained system (8)/(22), and the actuator map ``F = B(x) T``.
+Nothing here knows an inertia, a mass or a disturbance.
+
+Every public method accepts leading batch dimensions (``x[..., n]``) and
+validates its inputs once: wrong trailing length and non-finite values raise
+:class:`NhInputError`; states outside the chart raise
+:class:`SingularStateError`, with messages that name the system and quantity.
+Subclasses implement the underscore hooks on already validated arrays.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+from .errors import NhInputError, SingularStateError
+
+Array = np.ndarray
+
+
+def wrap_angle(a: Array | float) -> Array:
+    """Wrap an angle to (-pi, pi]: ``pi - mod(pi - a, 2 pi)``."""
+    return math.pi - (math.pi - a) % (2.0 * math.pi)
+
+
+def chained_vector_field(z: Array, w: Array) -> Array:
+    """Chained form (8)/(22): ``z1' = w1, z2' = w2, z_{k+1}' = z_k w1`` (k >= 2)."""
+    zs, (w1, w2) = split_last(z), split_last(w)
+    shape = np.broadcast_shapes(z.shape[:-1], w.shape[:-1])
+    return vec(shape, [w1, w2] + [zk * w1 for zk in zs[1:-1]])
+
+
+class ChartPart(NamedTuple):
+    """One inequality of a chart: ``margin > 0`` inside; ``value`` is reported."""
+
+    quantity: str
+    value: Array
+    margin: Array
+    chart: str
+
+
+class ChainedTerms(NamedTuple):
+    """Everything a chained-form controller needs at one (batch of) state(s).
+
+    ``z = z(x)``; ``Tm`` with ``v = Tm w``; ``w = Tm^-1 v`` for the measured v;
+    ``Tm_rate = dTm/dx . R(x) v`` (the derivative of Tm along the motion).
+    """
+
+    z: Array
+    Tm: Array
+    w: Array
+    Tm_rate: Array
+
+
+def positive_parameter(name: str, system: str, value: float) -> float:
+    """Validate a kinematic parameter: finite and > 0."""
+    try:
+        val = float(value)
+    except (TypeError, ValueError):
+        raise NhInputError(f"{system}: parameter {name}={value!r} is not a number") from None
+    if not math.isfinite(val) or val <= 0.0:
+        raise NhInputError(f"{system}: parameter {name}={value!r} must be finite and > 0")
+    return val
+
+
+class KinematicSystem(ABC):
+    """Kinematic description of one nonholonomic system (see module docstring)."""
+
+    name: str = ""
+    config_names: tuple[str, ...] = ()
+    velocity_names: tuple[str, ...] = ()
+    actuator_names: tuple[str, ...] = ()
+    chained_dim: int = 3
+    #: True for systems whose constraint is a conserved momentum (symmetry).
+    symmetric: bool = False
+
+    def __init__(self, goal: Sequence[float] | Array | None) -> None:
+        g = self.default_goal() if goal is None else goal
+        g = self._vector(g, self.n, "goal", self.config_names)
+        if g.ndim != 1:
+            raise NhInputError(f"{self.name}: goal must be a single configuration, got {g.shape}")
+        self._validate_goal(g)
+        g = g.copy()
+        g.flags.writeable = False
+        self.goal: Array = g
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def n(self) -> int:
+        """Number of configuration coordinates."""
+        return len(self.config_names)
+
+    @property
+    def r(self) -> int:
+        """Number of reduced velocities (independent motions)."""
+        return len(self.velocity_names)
+
+    @property
+    def p(self) -> int:
+        """Number of actuators."""
+        return len(self.actuator_names)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(goal={self.goal.tolist()}, params={self.params})"
+
+    @property
+    def params(self) -> dict[str, float]:
+        """Kinematic parameters (the only numbers besides the goal)."""
+        return {}
+
+    # ------------------------------------------------------------- validation
+    def _vector(self, a: object, size: int, quantity: str, names: Sequence[str]) -> Array:
+        """Float array with trailing length ``size`` and only finite entries."""
+        try:
+            arr = np.asarray(a, dtype=float)
+        except (TypeError, ValueError):
+            raise NhInputError(f"{self.name}: {quantity} is not numeric: {a!r}") from None
+        if arr.ndim == 0 or arr.shape[-1] != size:
+            got = "a scalar" if arr.ndim == 0 else f"length {arr.shape[-1]}"
+            raise NhInputError(
+                f"{self.name}: {quantity} has {got}, expected {size} ({', '.join(names)})"
+            )
+        finite = all(map(math.isfinite, arr.tolist())) if arr.ndim == 1 else np.isfinite(arr).all()
+        if not finite:
+            bad = np.argwhere(~np.isfinite(arr))[0]
+            comp = names[int(bad[-1])]
+            where = "" if arr.ndim == 1 else f" at batch index {tuple(int(i) for i in bad[:-1])}"
+            raise NhInputError(
+                f"{self.name}: {quantity} must be finite, got {comp}={arr[tuple(bad)]}{where}"
+            )
+        return arr
+
+    def _state(self, x: object) -> Array:
+        return self._vector(x, self.n, "x", self.config_names)
+
+    def _velocity(self, v: object, quantity: str = "v") -> Array:
+        return self._vector(v, self.r, quantity, self.velocity_names)
+
+    def _validate_goal(self, goal: Array) -> None:
+        """Reject goals outside the chart (subclasses add their own rules)."""
+        parts = self._chart_parts(goal)
+        for part in parts:
+            if not part.margin > 0.0:
+                raise NhInputError(
+                    f"{self.name}: goal {part.quantity}={float(part.value):.8g} is outside "
+                    f"the chart {part.chart}"
+                )
+
+    # ------------------------------------------------------------------ chart
+    def _chart_parts(self, x: Array) -> tuple[ChartPart, ...]:
+        """The chart's inequalities at validated ``x`` (none: chart is everywhere)."""
+        return ()
+
+    def _require_chart(self, x: Array, margin: float = 0.0, only: str | None = None) -> None:
+        """Raise SingularStateError unless every chart margin exceeds ``margin``."""
+        for part in self._chart_parts(x):
+            if only is not None and part.quantity != only:
+                continue
+            ok = np.asarray(part.margin > margin)
+            if ok.all():
+                continue
+            bad = tuple(int(i) for i in np.argwhere(~np.asarray(ok))[0]) if x.ndim > 1 else ()
+            value = float(np.asarray(part.value)[bad])
+            where = ""
+            if x.ndim > 1:
+                where = f" at batch index {bad} ({int(np.count_nonzero(~ok))} states)"
+            raise SingularStateError(
+                f"{self.name}: {part.quantity}={value:.8g} is outside the chart "
+                f"{part.chart} (margin {margin:g}){where}"
+            )
+
+    def chart_margin(self, x: object) -> Array:
+        """Distance to the singular set (> 0 inside the chart; inf if there is none)."""
+        xa = self._state(x)
+        parts = self._chart_parts(xa)
+        if not parts:
+            return np.full(xa.shape[:-1], np.inf)
+        m = parts[0].margin
+        for part in parts[1:]:
+            m = np.minimum(m, part.margin)
+        return np.asarray(m, dtype=float)
+
+    def check_state(self, x: object, margin: float = 1e-3) -> None:
+        """Raise unless ``x`` is well formed and at least ``margin`` inside the chart."""
+        if not isinstance(margin, int | float | np.floating | np.integer) or not (
+            math.isfinite(margin) and margin >= 0.0
+        ):
+            raise NhInputError(f"{self.name}: margin={margin!r} must be finite and >= 0")
+        self._require_chart(self._state(x), float(margin))
+
+    def chained_z2_interval(self, margin: float = 0.0) -> tuple[float, float]:
+        """Range of z2 over the chart shrunk by ``margin`` (``(-inf, inf)`` if unbounded).
+
+        The stabilizer must keep z2 inside it: z2 outside the range has no state.
+        """
+        return (-math.inf, math.inf)
+
+    # ------------------------------------------------------------- kinematics
+    def constraint_map(self, x: object) -> Array:
+        """R(x)[..., n, r] with ``xdot = R(x) v``."""
+        return self._R(self._state(x))
+
+    def constraint_matrix(self, x: object) -> Array | None:
+        """A(x)[..., m, n] with ``A xdot = 0`` (explicit constraints); None if symmetric."""
+        self._state(x)
+        return None
+
+    def momentum_constraint(self, x: object) -> Array | None:
+        """Conserved-momentum rows (zero-momentum constraint); None for mobile robots."""
+        self._state(x)
+        return None
+
+    def chained_coordinates(self, x: object) -> Array:
+        """Chained-form coordinates z(x)[..., chained_dim], zero at the goal."""
+        xa = self._state(x)
+        self._require_chart(xa)
+        return self._z(xa)
+
+    def chained_input_matrix(self, x: object) -> Array:
+        """Tm(x)[..., r, r] with ``v = Tm w``."""
+        xa = self._state(x)
+        self._require_chart(xa)
+        return self._Tm(xa)
+
+    def chained_input_matrix_rate(self, x: object, xdot: object) -> Array:
+        """Directional derivative ``dTm/dx . xdot`` (analytic), [..., r, r]."""
+        xa = self._state(x)
+        xd = self._vector(xdot, self.n, "xdot", self.config_names)
+        self._require_chart(xa)
+        return self._Tm_rate(xa, xd)
+
+    def velocity_from_chained(self, x: object, w: object) -> Array:
+        """``v = Tm(x) w``."""
+        xa = self._state(x)
+        wa = self._vector(w, self.r, "w", ("w1", "w2"))
+        self._require_chart(xa)
+        return (self._Tm(xa) @ wa[..., None])[..., 0]
+
+    def chained_from_velocity(self, x: object, v: object) -> Array:
+        """``w = Tm(x)^-1 v`` (closed-form inverse)."""
+        xa = self._state(x)
+        va = self._velocity(v)
+        self._require_chart(xa)
+        return (self._Tm_inv(xa) @ va[..., None])[..., 0]
+
+    def chained_terms(self, x: object, v: object, margin: float = 0.0) -> ChainedTerms:
+        """z, Tm, w = Tm^-1 v and dTm/dt along ``xdot = R(x) v``, in one validated call.
+
+        Raises SingularStateError unless x is more than ``margin`` inside the chart.
+        """
+        xa = self._state(x)
+        va = self._velocity(v)
+        self._require_chart(xa, margin)
+        return self._terms(xa, va)
+
+    def _terms(self, x: Array, v: Array) -> ChainedTerms:
+        xdot = (self._R(x) @ v[..., None])[..., 0]
+        w = (self._Tm_inv(x) @ v[..., None])[..., 0]
+        return ChainedTerms(self._z(x), self._Tm(x), w, self._Tm_rate(x, xdot))
+
+    # -------------------------------------------------------------- actuators
+    def generalized_force_map(self, x: object) -> Array:
+        """M(x)[..., n, p]: generalized forces on the coordinates x from efforts T."""
+        return self._M(self._state(x))
+
+    def actuator_map(self, x: object) -> Array:
+        """B(x)[..., r, p] with reduced force ``F = B T`` (``B = R^T M``)."""
+        return self._B(self._state(x))
+
+    def efforts_from_force(self, x: object, F: object) -> Array:
+        """Efforts T with ``B(x) T = F`` (exact inverse: here p = r and B is invertible)."""
+        xa = self._state(x)
+        Fa = self._vector(F, self.r, "F", self.velocity_names)
+        return (self._B_inv(xa) @ Fa[..., None])[..., 0]
+
+    # ------------------------------------------------------------------ hooks
+    @classmethod
+    @abstractmethod
+    def default_goal(cls) -> Array:
+        """The paper's goal configuration."""
+
+    @abstractmethod
+    def _R(self, x: Array) -> Array: ...
+
+    @abstractmethod
+    def _z(self, x: Array) -> Array: ...
+
+    @abstractmethod
+    def _Tm(self, x: Array) -> Array: ...
+
+    @abstractmethod
+    def _Tm_inv(self, x: Array) -> Array: ...
+
+    @abstractmethod
+    def _Tm_rate(self, x: Array, xdot: Array) -> Array: ...
+
+    @abstractmethod
+    def _M(self, x: Array) -> Array: ...
+
+    @abstractmethod
+    def _B(self, x: Array) -> Array: ...
+
+    @abstractmethod
+    def _B_inv(self, x: Array) -> Array: ...
+
+
+def matrix(shape: tuple[int, ...], rows: int, cols: int) -> Array:
+    """Zero matrix batch ``[*shape, rows, cols]`` to be filled entry-wise."""
+    return np.zeros(shape + (rows, cols))
+
+
+def split_last(a: Array) -> tuple[Array, ...]:
+    """Components ``a[..., k]``; numpy scalars for a single vector (cheap arithmetic)."""
+    if a.ndim == 1:
+        return tuple(a)
+    return tuple(a[..., k] for k in range(a.shape[-1]))
+
+
+def vec(shape: tuple[int, ...], entries: Sequence[Array | float]) -> Array:
+    """Stack entries (scalars or arrays broadcasting to ``shape``) into ``[*shape, k]``."""
+    if not shape:
+        return np.array(entries, dtype=float)
+    out = np.empty(shape + (len(entries),))
+    for k, e in enumerate(entries):
+        out[..., k] = e
+    return out
+
+
+def mat(shape: tuple[int, ...], rows: Sequence[Sequence[Array | float]]) -> Array:
+    """Assemble a ``[*shape, rows, cols]`` matrix batch from entry-wise expressions."""
+    if not shape:
+        return np.array(rows, dtype=float)
+    out = np.empty(shape + (len(rows), len(rows[0])))
+    for i, row in enumerate(rows):
+        for j, e in enumerate(row):
+            out[..., i, j] = e
+    return out
+
+
+def planar_goal_frame(x: Array, goal: Array) -> tuple[Array, Array, Array]:
+    """Position and heading in the goal frame: rotate ``(x - xg, y - yg)`` by ``-thg``.
+
+    Returns ``(xl, yl, thl)`` with ``thl = wrap(th - thg)`` in (-pi, pi].  The
+    kinematics of both mobile robots are invariant under this rigid motion.
+    """
+    cg, sg = math.cos(goal[2]), math.sin(goal[2])
+    xs = split_last(x)
+    dx = xs[0] - goal[0]
+    dy = xs[1] - goal[1]
+    return cg * dx + sg * dy, -sg * dx + cg * dy, wrap_angle(xs[2] - goal[2])
+
+
+__all__ = [
+    "ChainedTerms",
+    "ChartPart",
+    "KinematicSystem",
+    "chained_vector_field",
+    "positive_parameter",
+    "split_last",
+    "vec",
+    "mat",
+    "matrix",
+    "planar_goal_frame",
+    "wrap_angle",
+]

@@ -1,0 +1,180 @@
+"""Three-wheel (car-like) robot (21): state (x, y, theta, phi), velocity (u, phidot).
+
+(x, y) is the rear-axle position, theta the body angle, phi the steering
+angle, l the wheel base.  The two rolling constraints of (21)
+``A = [[-s, c, 0, 0], [-sin(th+ph), cos(th+ph), l cos ph, 0]]`` give
+``R = [[c, 0], [s, 0], [tan ph / l, 0], [0, 1]]`` (u = rear-axle speed).
+The effort matrix of (21) ``M = [[c, 0], [s, 0], [l sp cp, 0], [0, 1]]``
+reduces to ``B = R^T M = diag(1 + sin^2 ph, 1)``.
+
+Chained form (22) in the goal frame (xl, yl, thl):
+``z1 = xl, z2 = tan ph / (l cos^3 thl), z3 = tan thl, z4 = yl``;
+``w1 = u cos thl``, ``phidot = l c^3 cp^2 w2 - 3 s sp^2 w1 / (l c^2)`` (c, s of thl).
+Chart: ``|thl| < pi/2`` and ``|phi| < pi/2``; the goal's phi must be 0.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from .base import (
+    Array,
+    ChainedTerms,
+    ChartPart,
+    KinematicSystem,
+    mat,
+    planar_goal_frame,
+    positive_parameter,
+    split_last,
+    vec,
+    wrap_angle,
+)
+from .errors import NhInputError
+
+_HALF_PI = 0.5 * math.pi
+
+
+class CarRobot(KinematicSystem):
+    """Kinematics of the car-like robot; ``l`` is the wheel base."""
+
+    name = "car"
+    config_names = ("x", "y", "theta", "phi")
+    velocity_names = ("u", "phidot")
+    actuator_names = ("T1", "T2")
+    chained_dim = 4
+
+    def __init__(self, goal: Sequence[float] | Array | None = None, l: float = 0.5) -> None:
+        self.l = positive_parameter("l", self.name, l)
+        super().__init__(goal)
+
+    @classmethod
+    def default_goal(cls) -> Array:
+        return np.zeros(4)
+
+    @property
+    def params(self) -> dict[str, float]:
+        return {"l": self.l}
+
+    def _validate_goal(self, goal: Array) -> None:
+        if goal[3] != 0.0:
+            raise NhInputError(
+                f"{self.name}: goal steering angle phi={goal[3]:.8g} must be 0: the chained "
+                "form (22) is built about phi = 0 (z2 = tan(phi)/(l cos^3 theta) vanishes "
+                "only there), so no other steering angle is an equilibrium of the stabilizer"
+            )
+
+    def _chart_parts(self, x: Array) -> tuple[ChartPart, ...]:
+        _, _, th, ph = split_last(x)
+        thl = wrap_angle(th - self.goal[2])
+        th_name = "theta" if self.goal[2] == 0.0 else "theta - theta_goal"
+        return (
+            ChartPart(th_name, thl, _HALF_PI - abs(thl), "|" + th_name + "| < pi/2"),
+            ChartPart("phi", ph, _HALF_PI - abs(ph), "|phi| < pi/2"),
+        )
+
+    def constraint_matrix(self, x: object) -> Array:
+        """The two rolling constraints of (21) (rear and front wheel)."""
+        xa = self._state(x)
+        _, _, th, ph = split_last(xa)
+        return mat(
+            xa.shape[:-1],
+            [
+                [-np.sin(th), np.cos(th), 0.0, 0.0],
+                [-np.sin(th + ph), np.cos(th + ph), self.l * np.cos(ph), 0.0],
+            ],
+        )
+
+    def constraint_map(self, x: object) -> Array:
+        xa = self._state(x)
+        if not np.all(np.abs(xa[..., 3]) < _HALF_PI):  # tan(phi) needs |phi| < pi/2
+            self._require_chart(xa, only="phi")
+        return self._R(xa)
+
+    def _R(self, x: Array) -> Array:
+        _, _, th, ph = split_last(x)
+        return mat(
+            x.shape[:-1],
+            [[np.cos(th), 0.0], [np.sin(th), 0.0], [np.tan(ph) / self.l, 0.0], [0.0, 1.0]],
+        )
+
+    def _z(self, x: Array) -> Array:
+        xl, yl, thl = planar_goal_frame(x, self.goal)
+        ph = split_last(x)[3]
+        c = np.cos(thl)
+        return vec(x.shape[:-1], [xl, np.tan(ph) / (self.l * c**3), np.tan(thl), yl])
+
+    def _angles(self, x: Array) -> tuple[Array, Array, Array, Array]:
+        _, _, th, ph = split_last(x)
+        thl = th - self.goal[2]  # wrapping is irrelevant inside sin/cos
+        return np.cos(thl), np.sin(thl), np.cos(ph), np.sin(ph)
+
+    def _Tm_entries(self, c: Array, s: Array, cp: Array, sp: Array) -> list[list[Array | float]]:
+        return [
+            [1.0 / c, 0.0],
+            [-3.0 * s * sp * sp / (self.l * c * c), self.l * c**3 * cp * cp],
+        ]
+
+    def _Tm(self, x: Array) -> Array:
+        return mat(x.shape[:-1], self._Tm_entries(*self._angles(x)))
+
+    def _Tm_inv(self, x: Array) -> Array:
+        """Lower-triangular inverse ``[[c, 0], [3 s tp^2/(l^2 c^4), 1/(l c^3 cp^2)]]``."""
+        c, s, cp, sp = self._angles(x)
+        tp = sp / cp
+        return mat(
+            x.shape[:-1],
+            [[c, 0.0], [3.0 * s * tp * tp / (self.l**2 * c**4), 1.0 / (self.l * c**3 * cp * cp)]],
+        )
+
+    def _rate_entries(
+        self, c: Array, s: Array, cp: Array, sp: Array, thd: Array, phd: Array
+    ) -> list[list[Array | float]]:
+        """Hand-derived partials of Tm in (theta, phi) contracted with (thdot, phidot)."""
+        l = self.l
+        c2 = c * c
+        return [
+            [s / c2 * thd, 0.0],
+            [
+                (-3.0 / l)
+                * (sp * sp * (c2 + 2.0 * s * s) / (c2 * c) * thd + 2.0 * sp * cp * s / c2 * phd),
+                -l * c2 * cp * (3.0 * s * cp * thd + 2.0 * c * sp * phd),
+            ],
+        ]
+
+    def _Tm_rate(self, x: Array, xdot: Array) -> Array:
+        _, _, thd, phd = split_last(xdot)
+        return mat(x.shape[:-1], self._rate_entries(*self._angles(x), thd, phd))
+
+    def _terms(self, x: Array, v: Array) -> ChainedTerms:
+        c, s, cp, sp = self._angles(x)
+        u, phd = split_last(v)
+        tp = sp / cp
+        shape = x.shape[:-1]
+        l = self.l
+        w = vec(shape, [c * u, (phd + 3.0 * s * sp * sp * u / (l * c)) / (l * c**3 * cp * cp)])
+        Tm = mat(shape, self._Tm_entries(c, s, cp, sp))
+        rate = mat(shape, self._rate_entries(c, s, cp, sp, u * tp / l, phd))
+        return ChainedTerms(self._z(x), Tm, w, rate)
+
+    def _M(self, x: Array) -> Array:
+        _, _, th, ph = split_last(x)
+        return mat(
+            x.shape[:-1],
+            [
+                [np.cos(th), 0.0],
+                [np.sin(th), 0.0],
+                [self.l * np.sin(ph) * np.cos(ph), 0.0],
+                [0.0, 1.0],
+            ],
+        )
+
+    def _B(self, x: Array) -> Array:
+        sp = np.sin(split_last(x)[3])
+        return mat(x.shape[:-1], [[1.0 + sp * sp, 0.0], [0.0, 1.0]])
+
+    def _B_inv(self, x: Array) -> Array:
+        sp = np.sin(split_last(x)[3])
+        return mat(x.shape[:-1], [[1.0 / (1.0 + sp * sp), 0.0], [0.0, 1.0]])

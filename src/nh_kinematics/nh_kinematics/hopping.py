@@ -1,0 +1,119 @@
+"""Hopping robot in flight: state (th1, th2, r), reduced velocity (th2dot, rdot).
+
+Body angle th1 (inertia J, pinned at its centre of mass), absolute leg angle
+th2 and leg length r (point mass m at the leg's end).  Zero angular momentum
+``J th1dot + m r^2 th2dot = 0`` gives ``th1dot = -mu r^2 th2dot`` with
+``mu = m / J`` -- the one kinematic ratio the constraint map needs.
+
+Efforts T = (tau, f): hip torque tau between body and leg, leg force f.  The
+virtual work ``tau (dth2 - dth1) + f dr`` gives generalized forces
+``M T = (-tau, tau, f)`` and ``B = R^T M = [[1 + mu r^2, 0], [0, 1]]``.
+
+Chained form (8) about the goal (th1*, th2*, r0):
+``z1 = th2 - th2*, z2 = mu (r0^2 - r^2), z3 = th1 - th1* + mu r0^2 (th2 - th2*)``;
+``w1 = th2dot, w2 = -2 mu r rdot`` (z3' = th1dot + mu r0^2 th2dot = z2 w1).
+Chart: r > 0; z2 < mu r0^2 on it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from .base import (
+    Array,
+    ChainedTerms,
+    ChartPart,
+    KinematicSystem,
+    mat,
+    positive_parameter,
+    split_last,
+    vec,
+)
+
+
+class HoppingRobot(KinematicSystem):
+    """Kinematics of the hopping robot; ``mass_ratio = m / J``."""
+
+    name = "hopping"
+    config_names = ("th1", "th2", "r")
+    velocity_names = ("th2dot", "rdot")
+    actuator_names = ("tau", "f")
+    chained_dim = 3
+    symmetric = True
+
+    def __init__(
+        self, goal: Sequence[float] | Array | None = None, mass_ratio: float = 0.5
+    ) -> None:
+        self.mu = positive_parameter("mass_ratio", self.name, mass_ratio)
+        super().__init__(goal)
+
+    @classmethod
+    def default_goal(cls) -> Array:
+        return np.array([0.0, 0.0, 2.0])
+
+    @property
+    def params(self) -> dict[str, float]:
+        return {"mass_ratio": self.mu}
+
+    def _chart_parts(self, x: Array) -> tuple[ChartPart, ...]:
+        r = split_last(x)[2]
+        return (ChartPart("r", r, r, "r > 0"),)
+
+    def chained_z2_interval(self, margin: float = 0.0) -> tuple[float, float]:
+        """``z2 = mu (r0^2 - r^2) <= mu (r0^2 - margin^2)`` for ``r >= margin``."""
+        r0 = float(self.goal[2])
+        return (-math.inf, self.mu * (r0**2 - margin**2))
+
+    def momentum_constraint(self, x: object) -> Array:
+        """Angular momentum / J: ``[1, mu r^2, 0] . xdot = 0``."""
+        xa = self._state(x)
+        r = split_last(xa)[2]
+        return mat(xa.shape[:-1], [[1.0, self.mu * r * r, 0.0]])
+
+    def _R(self, x: Array) -> Array:
+        r = split_last(x)[2]
+        return mat(x.shape[:-1], [[-self.mu * r * r, 0.0], [1.0, 0.0], [0.0, 1.0]])
+
+    def _z(self, x: Array) -> Array:
+        g = self.goal
+        th1, th2, r = split_last(x)
+        r0sq = g[2] ** 2
+        d2 = th2 - g[1]
+        return vec(x.shape[:-1], [d2, self.mu * (r0sq - r * r), th1 - g[0] + self.mu * r0sq * d2])
+
+    def _Tm(self, x: Array) -> Array:
+        r = split_last(x)[2]
+        return mat(x.shape[:-1], [[1.0, 0.0], [0.0, -0.5 / (self.mu * r)]])
+
+    def _Tm_inv(self, x: Array) -> Array:
+        r = split_last(x)[2]
+        return mat(x.shape[:-1], [[1.0, 0.0], [0.0, -2.0 * self.mu * r]])
+
+    def _Tm_rate(self, x: Array, xdot: Array) -> Array:
+        """``d/dt (-1/(2 mu r)) = rdot / (2 mu r^2)``."""
+        r = split_last(x)[2]
+        rd = split_last(xdot)[2]
+        return mat(x.shape[:-1], [[0.0, 0.0], [0.0, 0.5 * rd / (self.mu * r * r)]])
+
+    def _terms(self, x: Array, v: Array) -> ChainedTerms:
+        r = split_last(x)[2]
+        th2d, rd = split_last(v)
+        shape = x.shape[:-1]
+        Tm = mat(shape, [[1.0, 0.0], [0.0, -0.5 / (self.mu * r)]])
+        w = vec(shape, [th2d, -2.0 * self.mu * r * rd])
+        rate = mat(shape, [[0.0, 0.0], [0.0, 0.5 * rd / (self.mu * r * r)]])
+        return ChainedTerms(self._z(x), Tm, w, rate)
+
+    def _M(self, x: Array) -> Array:
+        return mat(x.shape[:-1], [[-1.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+
+    def _B(self, x: Array) -> Array:
+        r = split_last(x)[2]
+        return mat(x.shape[:-1], [[1.0 + self.mu * r * r, 0.0], [0.0, 1.0]])
+
+    def _B_inv(self, x: Array) -> Array:
+        r = split_last(x)[2]
+        return mat(x.shape[:-1], [[1.0 / (1.0 + self.mu * r * r), 0.0], [0.0, 1.0]])

@@ -1,0 +1,207 @@
+"""Validated state input for the controller nodes (duck-typed messages, no ROS import).
+
+Both controllers need the configuration x and reduced velocity v of one
+instant, which a robot publishes as a ``JointState`` and an ``Odometry`` with
+the same stamp. :class:`StateInput` checks every message (finite values,
+lengths, joint names, frames, stamps that move forward), pairs the two by
+stamp and decodes them with :class:`~nh_kinematics.ros_interface.StateDecoder`.
+A rejected message never reaches the math: it is counted per reason, and the
+node logs the reason (rate-limited).
+
+The fill helpers do the reverse for the plant (and for test publishers that
+stand in for hardware).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter, OrderedDict
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .base import KinematicSystem
+from .errors import NhInputError
+from .ros_interface import (
+    RosState,
+    StateDecoder,
+    layout,
+    quaternion_to_yaw,
+    yaw_to_quaternion,
+)
+
+NS_PER_S = 1_000_000_000
+
+
+def stamp_ns(stamp: Any) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds."""
+    return int(stamp.sec) * NS_PER_S + int(stamp.nanosec)
+
+
+def set_stamp(stamp: Any, ns: int) -> None:
+    """Write integer nanoseconds into a builtin_interfaces/Time."""
+    stamp.sec, stamp.nanosec = divmod(int(ns), NS_PER_S)
+
+
+@dataclass
+class MeasuredState:
+    """One decoded instant: stamp (ns), configuration x and reduced velocity v."""
+
+    stamp_ns: int
+    x: np.ndarray
+    v: np.ndarray
+
+
+class StampPairer:
+    """Pairs messages of several streams that carry the same stamp.
+
+    Keeps at most ``depth`` incomplete stamps; older ones are dropped (and
+    counted) when newer pairs complete, so a lost message costs one sample.
+    """
+
+    def __init__(self, streams: tuple[str, ...], depth: int = 16) -> None:
+        self.streams = streams
+        self.depth = depth
+        self._pending: OrderedDict[int, dict[str, Any]] = OrderedDict()
+        self.dropped = 0
+
+    def add(self, stream: str, stamp: int, msg: Any) -> dict[str, Any] | None:
+        """Add a message; return the complete set for its stamp when it completes."""
+        entry = self._pending.setdefault(stamp, {})
+        entry[stream] = msg
+        if len(entry) < len(self.streams):
+            while len(self._pending) > self.depth:
+                self._pending.popitem(last=False)
+                self.dropped += 1
+            return None
+        del self._pending[stamp]
+        # Anything older than a completed stamp can no longer be used.
+        for old in [s for s in self._pending if s < stamp]:
+            del self._pending[old]
+            self.dropped += 1
+        return entry
+
+    def clear(self) -> None:
+        self._pending.clear()
+
+
+class StateInput:
+    """Validates JointState/Odometry messages and yields MeasuredState pairs."""
+
+    def __init__(
+        self, system: KinematicSystem, depth: int = 16, time_jump_s: float = 1.0
+    ) -> None:
+        self.system = system
+        # A stamp this far from the last one (either way) is a time jump (plant
+        # restarted, bag replayed): history is dropped and the node is told to
+        # reset its controllers, instead of rejecting every message forever.
+        self.time_jump_ns = int(time_jump_s * NS_PER_S)
+        self.time_jumps = 0
+        self.jumped = False
+        self.layout = layout(system)
+        self.decoder = StateDecoder(system)
+        self.pairer = StampPairer(("joint_states", "odom"), depth)
+        self.rejected: Counter[str] = Counter()
+        self.last_stamp_ns: int | None = None
+
+    def reset(self) -> None:
+        """Forget history (after a time jump)."""
+        self.pairer.clear()
+        self.decoder.reset()
+        self.last_stamp_ns = None
+
+    def _reject(self, reason: str, detail: str) -> NhInputError:
+        self.rejected[reason] += 1
+        return NhInputError(detail)
+
+    def add_joint_state(self, msg: Any) -> MeasuredState | None:
+        """Validate a JointState; return the decoded state if its odometry is there."""
+        names = list(msg.name)
+        n = len(names)
+        for field in ("position", "velocity"):
+            if len(getattr(msg, field)) != n:
+                raise self._reject(
+                    "joint_state_length",
+                    f"joint_states: {n} names but {len(getattr(msg, field))} {field} entries",
+                )
+        if len(set(names)) != n:
+            raise self._reject("joint_state_names", f"joint_states: duplicate names {names}")
+        missing = [j for j in self.layout.joint_names if j not in names]
+        if missing:
+            raise self._reject(
+                "joint_state_names",
+                f"joint_states: missing joints {missing} for {self.system.name} (got {names})",
+            )
+        if not (np.all(np.isfinite(msg.position)) and np.all(np.isfinite(msg.velocity))):
+            raise self._reject("non_finite", "joint_states: non-finite position or velocity")
+        return self._add("joint_states", msg)
+
+    def add_odometry(self, msg: Any) -> MeasuredState | None:
+        """Validate an Odometry; return the decoded state if its joint state is there."""
+        if msg.header.frame_id != self.layout.odom_frame or (
+            msg.child_frame_id != self.layout.base_frame
+        ):
+            raise self._reject(
+                "frame",
+                f"odom: frames {msg.header.frame_id!r} -> {msg.child_frame_id!r}, expected "
+                f"{self.layout.odom_frame!r} -> {self.layout.base_frame!r}",
+            )
+        p, q = msg.pose.pose.position, msg.pose.pose.orientation
+        t = msg.twist.twist
+        values = (p.x, p.y, q.x, q.y, q.z, q.w, t.linear.x, t.linear.y, t.angular.z)
+        if not all(math.isfinite(float(a)) for a in values):
+            raise self._reject("non_finite", "odom: non-finite pose or twist")
+        return self._add("odom", msg)
+
+    def _add(self, stream: str, msg: Any) -> MeasuredState | None:
+        stamp = stamp_ns(msg.header.stamp)
+        last = self.last_stamp_ns
+        if last is not None and abs(stamp - last) > self.time_jump_ns:
+            self.reset()
+            self.time_jumps += 1
+            self.jumped = True
+        elif last is not None and stamp <= last:
+            raise self._reject(
+                "stamp_not_increasing",
+                f"{stream}: stamp {stamp} ns is not after the last used state {self.last_stamp_ns}",
+            )
+        pair = self.pairer.add(stream, stamp, msg)
+        if pair is None:
+            return None
+        js, od = pair["joint_states"], pair["odom"]
+        q = od.pose.pose.orientation
+        yaw = quaternion_to_yaw(q.x, q.y, q.z, q.w)
+        p = od.pose.pose.position
+        tw = od.twist.twist
+        x, v = self.decoder.decode(
+            list(js.name), np.asarray(js.position, dtype=float),
+            np.asarray(js.velocity, dtype=float), (p.x, p.y), yaw,
+            (tw.linear.x, tw.linear.y), tw.angular.z,
+        )
+        self.last_stamp_ns = stamp
+        return MeasuredState(stamp, x, v)
+
+
+def fill_joint_state(msg: Any, system: KinematicSystem, state: RosState, effort: Any) -> None:
+    """Copy a RosState (and applied efforts) into a sensor_msgs/JointState."""
+    msg.name = list(layout(system).joint_names)
+    msg.position = [float(a) for a in state.joint_position]
+    msg.velocity = [float(a) for a in state.joint_velocity]
+    msg.effort = [float(a) for a in effort]
+
+
+def fill_odometry(msg: Any, system: KinematicSystem, state: RosState) -> None:
+    """Copy a RosState into a nav_msgs/Odometry (odom -> base_link, body-frame twist)."""
+    lay = layout(system)
+    msg.header.frame_id = lay.odom_frame
+    msg.child_frame_id = lay.base_frame
+    pose = msg.pose.pose
+    pose.position.x, pose.position.y = state.position
+    pose.position.z = 0.0
+    qx, qy, qz, qw = yaw_to_quaternion(state.yaw)
+    pose.orientation.x, pose.orientation.y = qx, qy
+    pose.orientation.z, pose.orientation.w = qz, qw
+    tw = msg.twist.twist
+    tw.linear.x, tw.linear.y = state.linear
+    tw.angular.z = state.angular_z

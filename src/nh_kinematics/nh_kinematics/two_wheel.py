@@ -1,0 +1,111 @@
+"""Two-wheel mobile robot (20): state (x, y, theta), reduced velocity (u, omega).
+
+Constraint ``xdot cos th + ydot sin th = 0``: the robot moves along
+(-sin th, cos th), so ``xdot = -u sin th, ydot = u cos th, thdot = omega``.
+Wheel torques give ``F = (p1 (T1 + T2), p2 (T1 - T2))`` = R^T M T with the
+generalized forces of (20).  p1, p2 enter the actuator map only.
+
+Chained form (8) in the goal frame (xl, yl, thl), valid everywhere:
+``z1 = thl, z2 = -xl sin thl + yl cos thl, z3 = xl cos thl + yl sin thl``,
+``w1 = omega, w2 = u - z3 omega``, i.e. ``Tm = [[z3, 1], [1, 0]]``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .base import (
+    Array,
+    ChainedTerms,
+    KinematicSystem,
+    mat,
+    planar_goal_frame,
+    positive_parameter,
+    split_last,
+    vec,
+)
+
+
+class TwoWheelRobot(KinematicSystem):
+    """Kinematics of the two-wheel robot; ``p1, p2`` are the wheel torque gains."""
+
+    name = "two_wheel"
+    config_names = ("x", "y", "theta")
+    velocity_names = ("u", "omega")
+    actuator_names = ("T1", "T2")
+    chained_dim = 3
+
+    def __init__(
+        self, goal: Sequence[float] | Array | None = None, p1: float = 1.0, p2: float = 1.0
+    ) -> None:
+        self.p1 = positive_parameter("p1", self.name, p1)
+        self.p2 = positive_parameter("p2", self.name, p2)
+        super().__init__(goal)
+
+    @classmethod
+    def default_goal(cls) -> Array:
+        return np.zeros(3)
+
+    @property
+    def params(self) -> dict[str, float]:
+        return {"p1": self.p1, "p2": self.p2}
+
+    def constraint_matrix(self, x: object) -> Array:
+        """``A = [cos th, sin th, 0]``: no velocity along the wheel axle (20)."""
+        xa = self._state(x)
+        th = split_last(xa)[2]
+        return mat(xa.shape[:-1], [[np.cos(th), np.sin(th), 0.0]])
+
+    def _R(self, x: Array) -> Array:
+        th = split_last(x)[2]
+        return mat(x.shape[:-1], [[-np.sin(th), 0.0], [np.cos(th), 0.0], [0.0, 1.0]])
+
+    def _z(self, x: Array) -> Array:
+        xl, yl, thl = planar_goal_frame(x, self.goal)
+        c, s = np.cos(thl), np.sin(thl)
+        return vec(x.shape[:-1], [thl, -xl * s + yl * c, xl * c + yl * s])
+
+    def _z23(self, x: Array) -> tuple[Array, Array, Array, Array]:
+        """``z2, z3`` in rotation-invariant form (dx, dy from the goal, absolute th), c, s."""
+        px, py, th = split_last(x)
+        dx, dy = px - self.goal[0], py - self.goal[1]
+        c, s = np.cos(th), np.sin(th)
+        return -dx * s + dy * c, dx * c + dy * s, c, s
+
+    def _Tm(self, x: Array) -> Array:
+        z3 = self._z23(x)[1]
+        return mat(x.shape[:-1], [[z3, 1.0], [1.0, 0.0]])
+
+    def _Tm_inv(self, x: Array) -> Array:
+        z3 = self._z23(x)[1]
+        return mat(x.shape[:-1], [[0.0, 1.0], [1.0, -z3]])
+
+    def _Tm_rate(self, x: Array, xdot: Array) -> Array:
+        """Only Tm[0,0] = z3 varies: ``dz3 = cos th dx + sin th dy + z2 dth``."""
+        z2, _, c, s = self._z23(x)
+        xd, yd, thd = split_last(xdot)
+        return mat(x.shape[:-1], [[c * xd + s * yd + z2 * thd, 0.0], [0.0, 0.0]])
+
+    def _terms(self, x: Array, v: Array) -> ChainedTerms:
+        z2, z3, _, _ = self._z23(x)
+        u, om = split_last(v)
+        shape = x.shape[:-1]
+        Tm = mat(shape, [[z3, 1.0], [1.0, 0.0]])
+        w = vec(shape, [om, u - z3 * om])
+        # along xdot = R v: dz3/dt = z2 omega (chained form)
+        rate = mat(shape, [[z2 * om, 0.0], [0.0, 0.0]])
+        return ChainedTerms(self._z(x), Tm, w, rate)
+
+    def _M(self, x: Array) -> Array:
+        th = split_last(x)[2]
+        a, b = -self.p1 * np.sin(th), self.p1 * np.cos(th)
+        return mat(x.shape[:-1], [[a, a], [b, b], [self.p2, -self.p2]])
+
+    def _B(self, x: Array) -> Array:
+        return mat(x.shape[:-1], [[self.p1, self.p1], [self.p2, -self.p2]])
+
+    def _B_inv(self, x: Array) -> Array:
+        a, b = 0.5 / self.p1, 0.5 / self.p2
+        return mat(x.shape[:-1], [[a, b], [a, -b]])

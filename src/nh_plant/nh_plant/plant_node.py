@@ -1,0 +1,327 @@
+"""Plant simulator node: the "real world" of one seed system, published like a robot driver.
+
+Publishes ``/joint_states`` (sensor_msgs/JointState) and ``/odom``
+(nav_msgs/Odometry, odom -> base_link) with the same stamp every step, and
+``/clock`` when it owns simulated time; subscribes effort commands on
+``/effort_controller/commands`` (std_msgs/Float64MultiArray, one entry per
+actuated joint in the documented order, see nh_kinematics.ros_interface) and
+holds each command over the step (zero-order hold).
+
+Time modes (parameter ``mode``):
+
+- ``lockstep``: step k+1 is integrated only after the command computed from
+  step k arrived; stamps are simulated time k*dt, published on /clock. Runs
+  are deterministic and as fast as the graph allows. A command that does not
+  arrive within ``lockstep_timeout`` (wall seconds) is reported and the run
+  stops with an error instead of waiting forever.
+- ``realtime``: steps on the wall clock at 1/dt like hardware, with the
+  latest command; stamps are ROS time. A step with no new command since the
+  previous state counts as a late command; a command older than
+  ``command_timeout`` is replaced by zero effort.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+from nh_dds_runtime.node_tools import (
+    EXIT_RUNTIME_FAILURE,
+    ParameterError,
+    declare,
+    declare_positive_group,
+    run_node,
+)
+from nh_dds_runtime.seam import Node, QoSProfile, import_message
+from nh_kinematics.ros_interface import encode_state, layout
+from nh_kinematics.ros_messages import fill_joint_state, fill_odometry, set_stamp
+
+from nh_kinematics import SYSTEM_NAMES, make_system
+from nh_plant.disturbance import PeriodicGaussianDisturbance
+from nh_plant.dynamics import make_plant
+
+JointState = import_message("sensor_msgs/msg/JointState")
+Odometry = import_message("nav_msgs/msg/Odometry")
+Float64MultiArray = import_message("std_msgs/msg/Float64MultiArray")
+Clock = import_message("rosgraph_msgs/msg/Clock")
+
+# Default starts (paper style: well away from the goal) when none is given.
+DEFAULT_INITIAL_STATE = {
+    "two_wheel": [1.0, 1.0, 0.5],
+    "car": [1.0, 0.5, 0.3, 0.0],
+    "hopping": [0.5, -0.5, 1.5],
+    "space": [0.3, 0.4, math.radians(60.0)],
+}
+
+# The kinematic parameter of nh_kinematics that each true dynamic parameter set implies.
+def _kinematic_params(system: str, dyn: dict[str, float]) -> dict[str, float]:
+    if system == "two_wheel":
+        return {"p1": dyn.get("p1", 1.0), "p2": dyn.get("p2", 1.0)}
+    if system == "car":
+        return {"l": dyn["l"]}
+    if system == "hopping":
+        return {"mass_ratio": dyn["m"] / dyn["J"]}
+    return {"J": dyn["J"], "m": dyn["m"], "l": dyn["l"]}
+
+
+class PlantNode(Node):
+    """Simulates one system and publishes it the way a ros2_control robot would."""
+
+    def __init__(self) -> None:
+        super().__init__("plant")
+        self.done = False
+        self.exit_code = 0
+        system = declare(self, "system", "two_wheel", choices=SYSTEM_NAMES)
+        self.mode = declare(self, "mode", "lockstep", choices=("lockstep", "realtime"))
+        self.dt = declare(self, "dt", 0.002, lambda a: a > 0, "> 0")
+        self.dt_ns = int(round(self.dt * 1e9))
+        self.substeps = declare(self, "substeps", 4, lambda a: a >= 1, ">= 1")
+        self.t_final = declare(self, "t_final", 60.0, lambda a: a >= 0, ">= 0 (0: forever)")
+        self.command_timeout = declare(self, "command_timeout", 0.05, lambda a: a > 0, "> 0")
+        self.lockstep_timeout = declare(self, "lockstep_timeout", 10.0, lambda a: a > 0, "> 0")
+        self.effort_limit = declare(self, "effort_limit", 1000.0, lambda a: a > 0, "> 0")
+        self.expected_subscribers = declare(self, "expected_subscribers", 2, lambda a: a >= 0,
+                                            ">= 0")
+        self.startup_delay = declare(self, "startup_delay", 0.5, lambda a: a >= 0, ">= 0")
+        self.summary_file = declare(self, "summary_file", "")
+        bias = declare(self, "disturbance_bias", 0.0, lambda a: a >= 0, ">= 0")
+        std = declare(self, "disturbance_std", 0.0, lambda a: a >= 0, ">= 0")
+        seed = declare(self, "seed", 0, lambda a: a >= 0, ">= 0")
+
+        defaults = make_plant(system).params
+        dyn = declare_positive_group(self, "dynamics", defaults)
+        self.plant = make_plant(system, params=dyn, effort_limit=self.effort_limit)
+        # The plant publishes with its TRUE kinematics (what sensors would see).
+        self.system = make_system(system, **_kinematic_params(system, dyn))
+        x0 = declare(self, "initial_state", DEFAULT_INITIAL_STATE[system],
+                     lambda a: len(a) == self.system.n,
+                     f"a list of {self.system.n} numbers {self.system.config_names}")
+        self.x = np.array(x0, dtype=float)
+        try:
+            self.system.check_state(self.x)
+        except ValueError as exc:
+            raise ParameterError(f"parameter 'initial_state': {exc}") from None
+        self.v = np.zeros(self.system.r)
+        self.wheel_angles = np.zeros(2)
+        self.disturbance = None
+        if bias or std:
+            self.disturbance = PeriodicGaussianDisturbance(bias, std, period=self.dt, seed=seed)
+
+        self.layout = layout(self.system)
+        qos = QoSProfile(depth=100)  # reliable, volatile, keep-last (ROS default kind)
+        self.js_pub = self.create_publisher(JointState, "/joint_states", qos)
+        self.odom_pub = self.create_publisher(Odometry, "/odom", qos)
+        self.clock_pub = self.create_publisher(Clock, "/clock", 10) if self.lockstep else None
+        self.create_subscription(
+            Float64MultiArray, "/effort_controller/commands", self.on_command, qos
+        )
+
+        self.k = 0  # index of the last published state
+        self.applied = np.zeros(self.system.p)
+        self.command: np.ndarray | None = None  # latest valid command
+        self.command_wall = -math.inf
+        self.commands_received = 0
+        self.rejected_commands = 0
+        self.late_commands = 0
+        self.timeouts = 0
+        self._in_timeout = False
+        self.started = False
+        self._ready_since: float | None = None
+        self._state_wall = 0.0  # wall time the latest state was published
+        self._answered = True
+        self.latencies: list[float] = []
+        self.tick_walls: list[float] = []
+        self.wall_start = 0.0
+        self.cpu_start = time.process_time()
+        self._stall_reported = False
+        # Wall-clock timers: the plant owns time, it never follows /clock.
+        self.create_timer(0.02, self.supervise)
+        self.step_timer = None
+        self.get_logger().info(
+            f"plant: {system} in {self.mode} mode, x0={self.x.tolist()}, dt={self.dt}, "
+            f"t_final={self.t_final}, effort order {list(self.layout.effort_joints)}"
+        )
+
+    @property
+    def lockstep(self) -> bool:
+        return self.mode == "lockstep"
+
+    # ------------------------------------------------------------------ start
+    def supervise(self) -> None:
+        """Start once the graph is connected; in lockstep, watch for a stalled command."""
+        now = time.monotonic()
+        if not self.started:
+            connected = (self.js_pub.get_subscription_count() >= self.expected_subscribers
+                         and self.odom_pub.get_subscription_count() >= self.expected_subscribers
+                         and (self.expected_subscribers == 0
+                              or self.count_publishers("/effort_controller/commands") >= 1))
+            if not connected:
+                self._ready_since = None
+                return
+            if self._ready_since is None:
+                self._ready_since = now
+            if now - self._ready_since < self.startup_delay:
+                return
+            self.started = True
+            self.wall_start = now
+            self.cpu_start = time.process_time()
+            self.get_logger().info("plant: graph connected, starting")
+            self.publish_state()
+            if not self.lockstep:
+                self.step_timer = self.create_timer(self.dt, self.realtime_tick)
+            return
+        if self.lockstep and not self._answered and now - self._state_wall > self.lockstep_timeout:
+            self.get_logger().error(
+                f"lockstep: no effort command for step {self.k} (t={self.k * self.dt:.3f} s) "
+                f"within {self.lockstep_timeout} s: a message was lost or a node stopped"
+            )
+            self.exit_code = EXIT_RUNTIME_FAILURE
+            self.done = True
+
+    # --------------------------------------------------------------- commands
+    def _valid_command(self, msg: Float64MultiArray) -> np.ndarray | None:
+        data = np.asarray(msg.data, dtype=float)
+        if data.shape != (self.system.p,) or not np.all(np.isfinite(data)):
+            self.rejected_commands += 1
+            self.get_logger().warn(
+                f"rejected effort command {list(msg.data)[:8]}: expected {self.system.p} finite "
+                f"entries {list(self.layout.effort_joints)}; applying zero effort",
+                throttle_duration_sec=1.0,
+            )
+            return None
+        return data
+
+    def on_command(self, msg: Float64MultiArray) -> None:
+        now = time.monotonic()
+        data = self._valid_command(msg)
+        self.commands_received += 1
+        if self.started and self._answered is False:
+            self.latencies.append(now - self._state_wall)
+        if self.lockstep:
+            if not self.started or self._answered:
+                return  # not an answer to a published state (e.g. a stale duplicate)
+            self._answered = True
+            self.advance(np.zeros(self.system.p) if data is None else data)
+            if not self.done:
+                self.publish_state()
+            return
+        self._answered = True
+        if data is not None:
+            self.command = data
+            self.command_wall = now
+
+    # ---------------------------------------------------------------- stepping
+    def realtime_tick(self) -> None:
+        now = time.monotonic()
+        self.tick_walls.append(now)
+        if not self._answered:
+            self.late_commands += 1
+        fresh = self.command is not None and now - self.command_wall <= self.command_timeout
+        if not fresh and not self._in_timeout and self.command is not None:
+            self.timeouts += 1
+            self.get_logger().warn(
+                f"no effort command for {self.command_timeout} s: applying zero effort"
+            )
+        if fresh and self._in_timeout:
+            self.get_logger().info("effort commands resumed")
+        self._in_timeout = not fresh
+        self.advance(self.command if fresh else np.zeros(self.system.p))
+        if not self.done:
+            self.publish_state()
+
+    def advance(self, effort: np.ndarray) -> None:
+        """Integrate one period with the effort held; stop at t_final."""
+        T, _ = self.plant.clip_effort(effort)
+        d = self.disturbance.value(self.k) if self.disturbance is not None else None
+        x, v = self.plant.step(self.x, self.v, T, dt=self.dt, substeps=self.substeps,
+                               disturbance=d)
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(v))):
+            self.get_logger().error(f"plant state became non-finite at step {self.k}; stopping")
+            self.exit_code = EXIT_RUNTIME_FAILURE
+            self.done = True
+            return
+        # Wheel (and drive) joint angles: trapezoid of their velocities B^T v.
+        qdot0 = self.system.actuator_map(self.x).T @ self.v
+        qdot1 = self.system.actuator_map(x).T @ v
+        self.wheel_angles += 0.5 * self.dt * (qdot0 + qdot1)
+        self.x, self.v, self.applied = x, v, T
+        self.k += 1
+        if self.t_final > 0 and self.k * self.dt >= self.t_final - 1e-12:
+            self.publish_state()
+            self.done = True
+
+    def publish_state(self) -> None:
+        if self.lockstep:
+            stamp = self.k * self.dt_ns
+            clock = Clock()
+            set_stamp(clock.clock, stamp)
+            self.clock_pub.publish(clock)
+        else:
+            stamp = self.get_clock().now().nanoseconds
+        state = encode_state(self.system, self.x, self.v, self.wheel_angles)
+        js = JointState()
+        set_stamp(js.header.stamp, stamp)
+        fill_joint_state(js, self.system, state, self.applied)
+        odom = Odometry()
+        set_stamp(odom.header.stamp, stamp)
+        fill_odometry(odom, self.system, state)
+        self._answered = False
+        self._state_wall = time.monotonic()
+        self.js_pub.publish(js)
+        self.odom_pub.publish(odom)
+
+    # ---------------------------------------------------------------- summary
+    def summary(self) -> dict:
+        wall = time.monotonic() - self.wall_start if self.started else 0.0
+        lat = np.array(self.latencies) * 1e3
+        out = {
+            "node": "plant",
+            "system": self.system.name,
+            "mode": self.mode,
+            "steps": self.k,
+            "t_sim": self.k * self.dt,
+            "x_final": self.x.tolist(),
+            "v_final": self.v.tolist(),
+            "goal": self.system.goal.tolist(),
+            "commands_received": self.commands_received,
+            "rejected_commands": self.rejected_commands,
+            "late_commands": self.late_commands,
+            "command_timeouts": self.timeouts,
+            "wall_time_s": wall,
+            "steps_per_s": self.k / wall if wall > 0 else 0.0,
+            "real_time_factor": self.k * self.dt / wall if wall > 0 else 0.0,
+            "cpu_s": time.process_time() - self.cpu_start,
+            "exit_code": self.exit_code,
+        }
+        if lat.size:
+            out["latency_ms"] = {"p50": float(np.percentile(lat, 50)),
+                                 "p99": float(np.percentile(lat, 99)),
+                                 "max": float(lat.max())}
+        if len(self.tick_walls) > 2:
+            periods = np.diff(self.tick_walls)
+            jitter = np.abs(periods - self.dt) * 1e3
+            out["period_ms"] = {"mean": float(periods.mean() * 1e3),
+                                "jitter_p99": float(np.percentile(jitter, 99))}
+            out["missed_deadlines"] = int(np.count_nonzero(periods > 2.0 * self.dt))
+            out["missed_deadline_fraction"] = out["missed_deadlines"] / len(periods)
+        return out
+
+    def on_shutdown(self) -> None:
+        summary = self.summary()
+        if self.summary_file:
+            Path(self.summary_file).write_text(json.dumps(summary, indent=2))
+        self.get_logger().info(
+            f"plant: stopped after {summary['steps']} steps (t={summary['t_sim']:.3f} s), "
+            f"x={np.round(self.x, 6).tolist()}"
+        )
+
+
+def main(args: list[str] | None = None) -> None:
+    raise SystemExit(run_node(PlantNode, "plant", args))
+
+
+if __name__ == "__main__":
+    main()
