@@ -13,6 +13,8 @@
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>nh_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>nh_kinematics</exec_depend>
   <exec_depend>nh_plant</exec_depend>
   <exec_depend>nh_kinematic_stabilizer</exec_depend>

@@ -25,7 +25,7 @@ import numpy as np
 from nh_adaptive_tracker.tracker import TrackerGains, make_tracker
 from nh_dds_runtime.node_tools import ParameterError, declare, declare_positive_group, run_node
 from nh_dds_runtime.seam import Node, QoSProfile, import_message
-from nh_kinematics import SYSTEM_NAMES, make_system
+from nh_kinematics import KINEMATIC_PARAMETERS, SYSTEM_NAMES, make_system
 from nh_kinematics.errors import NhInputError
 from nh_kinematics.ros_messages import NS_PER_S, StampPairer, StateInput, set_stamp, stamp_ns
 
@@ -46,7 +46,7 @@ class TrackerNode(Node):
         self.done = False
         self.exit_code = 0
         name = declare(self, "system", "two_wheel", choices=SYSTEM_NAMES)
-        kin = declare_positive_group(self, "kinematics", make_system(name).params)
+        kin = declare_positive_group(self, "kinematics", KINEMATIC_PARAMETERS[name])
         self.system = make_system(name, **kin)
         self.law = declare(self, "law", "adaptive", choices=NODE_LAWS)
         k = declare(self, "k", 10.0, lambda a: a > 0, "> 0")
@@ -82,6 +82,7 @@ class TrackerNode(Node):
         self.saturated = False
         self.stale = False
         self.commands = 0
+        self.diagnostics_published = 0
         self.rejected = 0
         self.stale_events = 0
         self.saturation_events = 0
@@ -175,6 +176,7 @@ class TrackerNode(Node):
         diag.stale_events = self.stale_events
         diag.saturation_events = self.saturation_events
         self.diag_pub.publish(diag)
+        self.diagnostics_published += 1
 
     def publish(self, T: np.ndarray) -> None:
         msg = Float64MultiArray()
@@ -204,6 +206,7 @@ class TrackerNode(Node):
             "node": "adaptive_tracker",
             "law": self.law,
             "commands": self.commands,
+            "diagnostics_published": self.diagnostics_published,
             "rejected": self.rejected + sum(self.state_input.rejected.values()),
             "stale_events": self.stale_events,
             "saturation_events": self.saturation_events,

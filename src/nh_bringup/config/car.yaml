@@ -1,5 +1,6 @@
 # Parameters of the three nodes for the car system (ros__parameters layout).
-# The paper's gains, unchanged across systems: k = 10, sigma = 0.1, beta = 10, eps = 0.001.
+# Reference gains, the same for all four systems: k = 100, sigma = 0.1, beta = 10,
+# eps = 0.001 (the paper: k = 10; pass -p k:=10.0 to run with it).
 # Kinematic parameters (kinematics.*) are what the controllers know; the plant's
 # dynamics.* are the true model, private to the plant.
 /**:
@@ -26,7 +27,7 @@ kinematic_stabilizer:
 adaptive_tracker:
   ros__parameters:
     law: adaptive
-    k: 10.0
+    k: 100.0   # reference gain (paper: 10, too slow for car and hopping; see README)
     sigma: 0.1
     beta: 10.0
     dt: 0.002

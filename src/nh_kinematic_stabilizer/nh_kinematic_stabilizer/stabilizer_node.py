@@ -24,7 +24,7 @@ from nh_dds_runtime.node_tools import ParameterError, declare, declare_positive_
 from nh_dds_runtime.seam import Node, QoSProfile, import_message
 from nh_kinematic_stabilizer.laws import LAW_NAMES, default_law_name
 from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
-from nh_kinematics import SYSTEM_NAMES, make_system
+from nh_kinematics import KINEMATIC_PARAMETERS, SYSTEM_NAMES, make_system
 from nh_kinematics.errors import NhInputError, SingularStateError
 from nh_kinematics.ros_messages import NS_PER_S, StateInput, set_stamp
 
@@ -41,7 +41,7 @@ class StabilizerNode(Node):
         self.done = False
         self.exit_code = 0
         name = declare(self, "system", "two_wheel", choices=SYSTEM_NAMES)
-        kin = declare_positive_group(self, "kinematics", make_system(name).params)
+        kin = declare_positive_group(self, "kinematics", KINEMATIC_PARAMETERS[name])
         paper_goal = make_system(name, **kin).goal.tolist()
         goal = declare(self, "goal", paper_goal, lambda a: len(a) == len(paper_goal),
                        f"a list of {len(paper_goal)} numbers")
@@ -52,13 +52,14 @@ class StabilizerNode(Node):
         law = declare(self, "law", default_law_name(self.system.chained_dim), choices=LAW_NAMES)
         eps = declare(self, "eps", 1e-3, lambda a: a > 0, "> 0")
         margin = declare(self, "singular_margin", 1e-3, lambda a: a >= 0, ">= 0")
+        time_scale = declare(self, "time_scale", 1.0, lambda a: a > 0, "> 0")
         self.max_state_age = declare(self, "max_state_age", 0.0, lambda a: a >= 0,
                                      ">= 0 (0: no check)")
         time_jump = declare(self, "time_jump", 1.0, lambda a: a > 0, "> 0")
         self.summary_file = declare(self, "summary_file", "")
         try:
             self.stabilizer = KinematicStabilizer(self.system, law=law, eps=eps,
-                                                  singular_margin=margin)
+                                                  singular_margin=margin, time_scale=time_scale)
         except NhInputError as exc:
             raise ParameterError(str(exc)) from None
         self.law_name = law
@@ -70,6 +71,7 @@ class StabilizerNode(Node):
         self.t0_ns: int | None = None
         self.published = 0
         self.singular = 0
+        self.invalid = 0
         self.stale = 0
         self._in_stale = False
         self.last_rho = float("nan")
@@ -131,6 +133,7 @@ class StabilizerNode(Node):
         v_d, vdot_d = np.asarray(res.v_d), np.asarray(res.vdot_d)
         if not (np.all(np.isfinite(v_d)) and np.all(np.isfinite(vdot_d))):
             # Never publish NaN: the core guarantees finiteness, this is a last guard.
+            self.invalid += 1
             out.status = ReducedVelocityStamped.STATUS_INVALID_STATE
             out.v_d, out.vdot_d, out.rho, out.z = [0.0] * r, [0.0] * r, -1.0, []
             self.pub.publish(out)
@@ -149,6 +152,7 @@ class StabilizerNode(Node):
         summary = {
             "node": "kinematic_stabilizer",
             "published": self.published,
+            "published_total": self.published + self.singular + self.invalid,
             "singular": self.singular,
             "stale": self.stale,
             "rejected": dict(self.input.rejected),

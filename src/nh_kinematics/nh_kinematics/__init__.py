@@ -26,6 +26,15 @@ _CLASSES: dict[str, type[KinematicSystem]] = {
 }
 SYSTEM_NAMES: tuple[str, ...] = tuple(_CLASSES)
 
+# The keyword parameters ``make_system`` takes per system, with the paper's values:
+# what a node declares as ``kinematics.<name>``.
+KINEMATIC_PARAMETERS: dict[str, dict[str, float]] = {
+    "two_wheel": {"p1": 1.0, "p2": 1.0},
+    "car": {"l": 0.5},
+    "hopping": {"mass_ratio": 0.5},
+    "space": {"J": 20.0, "m": 5.0, "l": 1.0},
+}
+
 
 def make_system(
     name: str, goal: Sequence[float] | np.ndarray | None = None, **params: object
@@ -44,6 +53,7 @@ def make_system(
 
 
 __all__ = [
+    "KINEMATIC_PARAMETERS",
     "SYSTEM_NAMES",
     "CarRobot",
     "ChainedTerms",

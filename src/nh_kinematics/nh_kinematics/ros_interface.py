@@ -125,9 +125,11 @@ def encode_state(
 
 
 def _with_integrated(q: np.ndarray, integrated: np.ndarray | None, name: str) -> np.ndarray:
+    """Joint positions that are not configuration coordinates (wheel angles), from
+    ``integrated`` (the plant's running integral of every joint velocity)."""
     if integrated is not None:
-        for i, value in zip(_INTEGRATED_JOINTS[name], integrated, strict=True):
-            q[i] = value
+        for i in _INTEGRATED_JOINTS[name]:
+            q[i] = integrated[i]
     return q
 
 

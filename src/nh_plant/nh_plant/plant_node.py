@@ -120,6 +120,7 @@ class PlantNode(Node):
         )
 
         self.k = 0  # index of the last published state
+        self.states_published = 0
         self.applied = np.zeros(self.system.p)
         self.command: np.ndarray | None = None  # latest valid command
         self.command_wall = -math.inf
@@ -269,6 +270,7 @@ class PlantNode(Node):
         set_stamp(odom.header.stamp, stamp)
         fill_odometry(odom, self.system, state)
         self._answered = False
+        self.states_published += 1
         self._state_wall = time.monotonic()
         self.js_pub.publish(js)
         self.odom_pub.publish(odom)
@@ -282,6 +284,7 @@ class PlantNode(Node):
             "system": self.system.name,
             "mode": self.mode,
             "steps": self.k,
+            "states_published": self.states_published,
             "t_sim": self.k * self.dt,
             "x_final": self.x.tolist(),
             "v_final": self.v.tolist(),

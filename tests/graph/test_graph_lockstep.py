@@ -1,0 +1,45 @@
+"""The three-process node graph in lockstep equals the in-process simulator.
+
+Each run starts plant, stabilizer and tracker as separate processes talking
+over DDS (the ROS-free runtime here), from the shipped params file of each
+system, and compares the plant's final state with `closed_loop.simulate` for
+the same parameters. Equality to 1e-9 shows that the graph adds nothing but
+transport: the convergence claims tested in-process hold for the graph.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from nh_bringup.closed_loop import simulate
+from nh_bringup.graph import CONFIG_DIR, GraphRun, run_graph
+from nh_bringup.params import closed_loop_config
+
+T_FINAL = 3.0
+
+
+def _domain(offset: int) -> int:
+    return 100 + (os.getpid() + offset) % 100
+
+
+@pytest.mark.parametrize("system", ["two_wheel", "car", "hopping", "space"])
+def test_lockstep_graph_equals_in_process(system: str, tmp_path) -> None:
+    params = CONFIG_DIR / f"{system}.yaml"
+    overrides = [f"system:={system}", f"t_final:={T_FINAL}"]
+    run = GraphRun(system=system, run_dir=tmp_path, params_file=params, overrides=overrides,
+                   record=False, quiet=True, timeout=240.0,
+                   domain_id=_domain(hash(system) % 50))
+    code, summary = run_graph(run)
+    assert code == 0, json.dumps(summary, indent=1)
+    plant = summary["nodes"]["plant"]
+    assert plant["steps"] == round(T_FINAL / 0.002)
+    assert plant["rejected_commands"] == 0
+    reference = simulate(closed_loop_config(params, overrides))
+    np.testing.assert_allclose(plant["x_final"], reference.x_final, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(plant["v_final"], reference.v_final, rtol=0, atol=1e-9)
+    # It moved: the comparison is not between two idle robots.
+    assert np.linalg.norm(np.array(plant["x_final"]) - reference.x[0]) > 1e-3

@@ -1,0 +1,175 @@
+"""The ROS packages under src/ are valid for colcon + `ros2 run` on a Jazzy machine.
+
+Checks package.xml against the format-3 rules that matter (parsed, required
+tags, build type), that every dependency the code really imports is declared,
+the ament_python install layout (setup.cfg script dirs, resource marker,
+data_files), and that every console script's target exists and is callable.
+"""
+
+from __future__ import annotations
+
+import ast
+import configparser
+import importlib
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SRC = ROOT / "src"
+PACKAGES = sorted(p.parent.name for p in SRC.glob("*/package.xml"))
+PYTHON_PACKAGES = [p for p in PACKAGES if (SRC / p / "setup.py").exists()]
+
+# Import name -> rosdep key for third-party Python modules the code may use.
+PYTHON_ROSDEP = {"numpy": "python3-numpy", "yaml": "python3-yaml"}
+# Third-party modules only the ROS-free runtime / tools use (pip-installed, documented in README).
+PIP_ONLY = {"cyclonedds", "rosbags", "mcap", "mcap_ros2", "matplotlib", "psutil", "zstandard"}
+ROS_MESSAGE_PACKAGES = {
+    "std_msgs", "sensor_msgs", "nav_msgs", "geometry_msgs", "rosgraph_msgs",
+    "builtin_interfaces", "nh_msgs",
+}
+
+
+def _xml(pkg: str) -> ET.Element:
+    return ET.parse(SRC / pkg / "package.xml").getroot()
+
+
+def _deps(root: ET.Element) -> set[str]:
+    tags = ("depend", "exec_depend", "build_depend", "build_export_depend", "test_depend",
+            "buildtool_depend")
+    return {e.text.strip() for t in tags for e in root.findall(t) if e.text}
+
+
+def _imports(pkg: str) -> tuple[set[str], set[str]]:
+    """Top-level modules imported by the package's code, and ROS message packages it loads."""
+    modules: set[str] = set()
+    message_pkgs: set[str] = set()
+    for path in (SRC / pkg / pkg).rglob("*.py"):
+        tree = ast.parse(path.read_text(), filename=str(path))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                modules.update(a.name.split(".")[0] for a in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                modules.add(node.module.split(".")[0])
+            elif isinstance(node, ast.Constant) and isinstance(node.value, str):
+                m = re.fullmatch(r"([a-z_]+)/msg/[A-Za-z0-9]+", node.value)
+                if m:
+                    message_pkgs.add(m.group(1))
+    return modules, message_pkgs
+
+
+def test_every_package_dir_has_a_manifest() -> None:
+    dirs = sorted(p.name for p in SRC.iterdir() if p.is_dir() and not p.name.startswith("."))
+    assert dirs == PACKAGES
+    assert {"nh_plant", "nh_kinematic_stabilizer", "nh_adaptive_tracker", "nh_msgs"} <= set(dirs)
+
+
+@pytest.mark.parametrize("pkg", PACKAGES)
+def test_package_xml_format3_required_tags(pkg: str) -> None:
+    root = _xml(pkg)
+    assert root.tag == "package" and root.get("format") == "3"
+    assert root.findtext("name") == pkg, "package name must equal its directory name"
+    assert re.fullmatch(r"\d+\.\d+\.\d+", root.findtext("version") or "")
+    assert (root.findtext("description") or "").strip()
+    maintainers = root.findall("maintainer")
+    assert maintainers and all(m.get("email") for m in maintainers)
+    assert (root.findtext("license") or "").strip()
+    build_type = root.findtext("export/build_type")
+    expected = "ament_python" if (SRC / pkg / "setup.py").exists() else "ament_cmake"
+    assert build_type == expected
+    # Format-3 element order: name, version, description come first.
+    first = [child.tag for child in root][:3]
+    assert first == ["name", "version", "description"]
+
+
+@pytest.mark.parametrize("pkg", PYTHON_PACKAGES)
+def test_imported_dependencies_are_declared(pkg: str) -> None:
+    declared = _deps(_xml(pkg))
+    modules, message_pkgs = _imports(pkg)
+    missing = []
+    for mod in sorted(modules):
+        if mod == pkg or mod in PIP_ONLY:
+            continue
+        if mod in PYTHON_ROSDEP:
+            if PYTHON_ROSDEP[mod] not in declared:
+                missing.append(PYTHON_ROSDEP[mod])
+        elif (SRC / mod / "package.xml").exists() or mod in ROS_MESSAGE_PACKAGES | {"rclpy"}:
+            if mod not in declared:
+                missing.append(mod)
+    missing += sorted(m for m in message_pkgs if m not in declared)
+    assert not missing, f"{pkg} imports but does not declare: {missing}"
+
+
+@pytest.mark.parametrize("pkg", PYTHON_PACKAGES)
+def test_ament_python_install_layout(pkg: str) -> None:
+    assert (SRC / pkg / "resource" / pkg).is_file(), "ament index marker resource/<pkg>"
+    assert (SRC / pkg / pkg / "__init__.py").is_file()
+    cfg = configparser.ConfigParser()
+    cfg.read(SRC / pkg / "setup.cfg")
+    assert cfg["develop"]["script_dir"] == f"$base/lib/{pkg}"
+    assert cfg["install"]["install_scripts"] == f"$base/lib/{pkg}"
+    setup_src = (SRC / pkg / "setup.py").read_text()
+    assert "share/ament_index/resource_index/packages" in setup_src
+    assert '"share/" + package_name, ["package.xml"]' in setup_src
+
+
+def _console_scripts(pkg: str) -> list[str]:
+    tree = ast.parse((SRC / pkg / "setup.py").read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.keyword) and node.arg == "entry_points":
+            entry_points = ast.literal_eval(node.value)
+            return list(entry_points.get("console_scripts", []))
+    return []
+
+
+@pytest.mark.parametrize(
+    "spec", [(pkg, s) for pkg in PYTHON_PACKAGES for s in _console_scripts(pkg)],
+    ids=lambda s: f"{s[0]}:{s[1].split('=')[0].strip()}",
+)
+def test_console_script_targets_exist_and_are_callable(spec: tuple[str, str]) -> None:
+    pkg, script = spec
+    name, target = (part.strip() for part in script.split("="))
+    module_name, func_name = target.split(":")
+    assert module_name.split(".")[0] == pkg
+    module = importlib.import_module(module_name)
+    assert callable(getattr(module, func_name)), f"{name} -> {target} is not callable"
+
+
+def test_node_packages_expose_their_nodes() -> None:
+    scripts = {pkg: [s.split("=")[0].strip() for s in _console_scripts(pkg)]
+               for pkg in PYTHON_PACKAGES}
+    assert "plant_node" in scripts["nh_plant"]
+    assert "stabilizer_node" in scripts["nh_kinematic_stabilizer"]
+    assert "tracker_node" in scripts["nh_adaptive_tracker"]
+
+
+def test_nh_msgs_generates_every_interface() -> None:
+    root = _xml("nh_msgs")
+    deps = _deps(root)
+    assert {"ament_cmake", "rosidl_default_generators"} <= deps
+    assert root.findtext("member_of_group") == "rosidl_interface_packages"
+    assert "rosidl_default_runtime" in deps
+    cmake = (SRC / "nh_msgs" / "CMakeLists.txt").read_text()
+    assert "rosidl_generate_interfaces(${PROJECT_NAME}" in cmake
+    msgs = sorted(p.name for p in (SRC / "nh_msgs" / "msg").glob("*.msg"))
+    assert msgs, "nh_msgs has no .msg files"
+    for m in msgs:
+        assert f'"msg/{m}"' in cmake, f"{m} is not passed to rosidl_generate_interfaces"
+    used = set()
+    for m in msgs:
+        for line in (SRC / "nh_msgs" / "msg" / m).read_text().splitlines():
+            field = line.split("#")[0].split()
+            if field and "/" in field[0]:
+                used.add(field[0].split("/")[0])
+    for dep in used:
+        assert dep in deps and f"DEPENDENCIES {dep}" in cmake.replace("\n", " ") or dep in cmake
+
+
+def test_controller_packages_never_import_the_plant() -> None:
+    """The paper's separation: tracker and stabilizer never see the dynamic model."""
+    for pkg in ("nh_adaptive_tracker", "nh_kinematic_stabilizer", "nh_kinematics"):
+        modules, _ = _imports(pkg)
+        assert "nh_plant" not in modules, f"{pkg} imports nh_plant"
+        assert "nh_plant" not in _deps(_xml(pkg))
