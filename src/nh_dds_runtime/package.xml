@@ -8,6 +8,17 @@
   <license>Apache-2.0</license>
 
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <!-- the seam's rclpy backend -->
+  <exec_depend>rclpy</exec_depend>
+  <!-- interfaces the runtime itself uses (clock, /clock, defaults, parameter values,
+       ros_discovery_info) -->
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rmw_dds_common</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -14,11 +14,12 @@ setup(
     zip_safe=True,
     maintainer="nh-stabilization maintainers",
     maintainer_email="maintainers@nh-stabilization.invalid",
-    description='ROS-free runtime: the rclpy subset the nodes use, on Eclipse Cyclone DDS with ROS 2 wire conventions, plus the backend seam.',
+    description=(
+        "ROS-free runtime: the rclpy subset the nodes use, on Eclipse Cyclone DDS "
+        "with ROS 2 wire conventions, plus the backend seam."
+    ),
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [
-            
-        ],
+        "console_scripts": [],
     },
 )

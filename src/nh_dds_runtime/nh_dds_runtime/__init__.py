@@ -1,1 +1,4 @@
-"""ROS-free runtime: the rclpy subset the nodes use, on Eclipse Cyclone DDS with ROS 2 wire conventions, plus the backend seam."""
+"""ROS-free runtime: the rclpy subset the nodes use, on Eclipse Cyclone DDS.
+
+ROS 2 Jazzy wire conventions, plus the backend seam (``nh_dds_runtime.seam``).
+"""

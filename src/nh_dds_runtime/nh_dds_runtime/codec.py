@@ -1,0 +1,381 @@
+"""Generated XCDR1 (little-endian, final) encoders/decoders per message class.
+
+cyclonedds' Python serializer interprets a tree of "machines" field by field (about
+25 us for a JointState). Here each class gets straight-line Python code instead:
+alignment is tracked while generating, so runs of fixed-size fields (a Header stamp,
+a 36-double covariance) become one precompiled ``struct`` call, and primitive
+sequences go through ``array``. The wire format is the one cyclonedds and rosbags
+produce (the tests compare all three); anything unusual -- big-endian input, XCDR2,
+an explicit buffer -- falls back to cyclonedds' own machinery.
+"""
+
+from __future__ import annotations
+
+import struct
+import sys
+from array import array
+from collections.abc import Callable
+from typing import Any
+
+from rosbags.interfaces import Nodetype
+
+__all__ = ["build_codec"]
+
+_CODE = {
+    "bool": "?", "byte": "B", "char": "B", "uint8": "B", "int8": "b", "int16": "h",
+    "uint16": "H", "int32": "i", "uint32": "I", "int64": "q", "uint64": "Q",
+    "float32": "f", "float64": "d",
+}
+_ARRAY_CODE = {"b": "b", "B": "B", "h": "h", "H": "H", "i": "i", "I": "I", "q": "q",
+               "Q": "Q", "f": "f", "d": "d"}
+_LITTLE = sys.byteorder == "little"
+_ZEROS = tuple(b"\0" * n for n in range(8))
+for _code, _size in (("i", 4), ("I", 4), ("q", 8), ("Q", 8), ("h", 2), ("H", 2)):
+    if array(_code).itemsize != _size:  # exotic platform: use struct everywhere
+        _LITTLE = False
+
+
+class _Gen:
+    """Emits Python source while tracking what is known about the stream offset.
+
+    ``mod``/``rem``: the payload offset (after the 4-byte header) is ``rem`` modulo
+    ``mod``; ``mod == 1`` means unknown. Fixed-size fields accumulate in a pending
+    ``struct`` format until something variable-sized forces a flush.
+    """
+
+    def __init__(self, consts: dict[str, Any]) -> None:
+        self.lines: list[str] = []
+        self.depth = 1
+        self.mod, self.rem = 8, 0
+        self.fmt = ""
+        self.items: list[str] = []
+        self.consts = consts
+        self.n = 0
+
+    def tmp(self, prefix: str) -> str:
+        self.n += 1
+        return f"{prefix}{self.n}"
+
+    def const(self, value: Any, prefix: str = "_c") -> str:
+        for key, existing in self.consts.items():
+            if existing is value:
+                return key
+        name = self.tmp(prefix)
+        self.consts[name] = value
+        return name
+
+    def line(self, text: str) -> None:
+        self.lines.append("    " * self.depth + text)
+
+    def unknown(self) -> None:
+        self.mod, self.rem = 1, 0
+
+    def static_pad(self, a: int) -> int | None:
+        """Padding to reach alignment ``a`` if it is known now, else None."""
+        a = min(a, 8)
+        if a == 1:
+            return 0
+        if self.mod >= a:
+            return (-self.rem) % a
+        return None
+
+    def advance(self, nbytes: int) -> None:
+        if self.mod > 1:
+            self.rem = (self.rem + nbytes) % self.mod
+
+
+class _Encoder(_Gen):
+    def flush(self) -> None:
+        if self.fmt:
+            packer = self.const(struct.Struct("<" + self.fmt).pack, "_p")
+            self.line(f"out += {packer}({', '.join(self.items)})")
+            self.fmt, self.items = "", []
+
+    def align(self, a: int) -> None:
+        pad = self.static_pad(a)
+        if pad is None:
+            self.flush()
+            self.line(f"out += _Z[(4 - len(out)) & {min(a, 8) - 1}]")
+            self.mod, self.rem = min(a, 8), 0
+        elif pad:
+            self.fmt += f"{pad}x"
+            self.advance(pad)
+
+    def scalar(self, code: str, expr: str) -> None:
+        size = struct.calcsize(code)
+        self.align(size)
+        self.fmt += code
+        self.items.append(expr)
+        self.advance(size)
+
+    def string(self, expr: str, bound: int, where: str) -> None:
+        t = self.tmp("_s")
+        if bound:
+            msg = repr(f"{where} exceeds its bound {bound}")
+            self.line(f"if len({expr}) > {bound}: raise ValueError({msg})")
+        self.line(f"{t} = {expr}.encode()")
+        self.scalar("I", f"len({t}) + 1")
+        self.flush()
+        self.line(f"out += {t}")
+        self.line("out += b'\\0'")
+        self.unknown()
+
+    def count(self, t: str) -> None:
+        self.scalar("I", f"len({t})")
+
+    def primitive_seq(self, code: str, t: str) -> None:
+        size = struct.calcsize(code)
+        self.count(t)
+        self.flush()
+        pad = self.static_pad(size)
+        self.line(f"if {t}:")
+        self.depth += 1
+        if pad is None:
+            self.line(f"out += _Z[(4 - len(out)) & {min(size, 8) - 1}]")
+        elif pad:
+            self.line(f"out += _Z[{pad}]")
+        if code in ("?", "B"):
+            self.line(f"out += bytes({t})")
+        elif _LITTLE:
+            self.line(f"out += _array({code!r}, {t}).tobytes()")
+        else:
+            self.line(f"out += _struct.pack('<%d{code}' % len({t}), *{t})")
+        self.depth -= 1
+        if size >= 4:
+            self.mod, self.rem = 4, 0
+        elif size == 2:
+            self.mod, self.rem = 2, 0
+        else:
+            self.unknown()
+
+
+class _Decoder(_Gen):
+    def __init__(self, consts: dict[str, Any]) -> None:
+        super().__init__(consts)
+        self.targets: list[tuple[str, int, int]] = []  # (variable, first index, count)
+        self.nvals = 0
+        self.builds: list[str] = []  # object constructions waiting for the pending unpack
+
+    def flush(self) -> None:
+        if self.fmt:
+            st = struct.Struct("<" + self.fmt)
+            unpacker = self.const(st.unpack_from, "_u")
+            g = self.tmp("_g")
+            self.line(f"{g} = {unpacker}(data, pos)")
+            self.line(f"pos += {st.size}")
+            for var, first, count in self.targets:
+                if count < 0:
+                    self.line(f"{var} = {g}[{first}]")
+                else:
+                    self.line(f"{var} = list({g}[{first}:{first + count}])")
+            self.fmt, self.targets, self.nvals = "", [], 0
+        for build in self.builds:
+            self.line(build)
+        self.builds = []
+
+    def align(self, a: int) -> None:
+        pad = self.static_pad(a)
+        if pad is None:
+            self.flush()
+            self.line(f"pos += (4 - pos) & {min(a, 8) - 1}")
+            self.mod, self.rem = min(a, 8), 0
+        elif pad:
+            self.fmt += f"{pad}x"
+            self.advance(pad)
+
+    def scalar(self, code: str, var: str) -> None:
+        size = struct.calcsize(code)
+        self.align(size)
+        self.fmt += code
+        self.targets.append((var, self.nvals, -1))
+        self.nvals += 1
+        self.advance(size)
+
+    def fixed(self, code: str, count: int, var: str) -> None:
+        size = struct.calcsize(code)
+        self.align(size)
+        self.fmt += f"{count}{code}"
+        self.targets.append((var, self.nvals, count))
+        self.nvals += count
+        self.advance(size * count)
+
+    def string(self, var: str) -> None:
+        n = self.tmp("_n")
+        self.scalar("I", n)
+        self.flush()
+        self.line(f"{var} = data[pos:pos + {n} - 1].decode() if {n} else ''")
+        self.line(f"pos += {n}")
+        self.unknown()
+
+    def primitive_seq(self, code: str, var: str) -> None:
+        size = struct.calcsize(code)
+        n = self.tmp("_n")
+        self.scalar("I", n)
+        self.flush()
+        pad = self.static_pad(size)
+        self.line(f"if {n}:")
+        self.depth += 1
+        if pad is None:
+            self.line(f"pos += (4 - pos) & {min(size, 8) - 1}")
+        elif pad:
+            self.line(f"pos += {pad}")
+        end = f"pos + {n}" if size == 1 else f"pos + {size} * {n}"
+        if code == "?":
+            self.line(f"{var} = [b != 0 for b in data[pos:{end}]]")
+        elif code == "B":
+            self.line(f"{var} = list(data[pos:{end}])")
+        elif _LITTLE:
+            self.line(f"{var} = _array({code!r}, data[pos:{end}]).tolist()")
+        else:
+            self.line(f"{var} = list(_struct.unpack_from('<%d{code}' % {n}, data, pos))")
+        self.line(f"pos = {end}")
+        self.depth -= 1
+        self.line("else:")
+        self.line(f"    {var} = []")
+        if size >= 4:
+            self.mod, self.rem = 4, 0
+        elif size == 2:
+            self.mod, self.rem = 2, 0
+        else:
+            self.unknown()
+
+
+def _fields(typename: str, fielddefs: Callable[[str], tuple]) -> list[tuple[str, tuple]]:
+    return list(fielddefs(typename)[1])
+
+
+def _encode_struct(gen: _Encoder, typename: str, expr: str, fielddefs: Callable,
+                   classes: Callable[[str], type]) -> None:
+    for name, desc in _fields(typename, fielddefs):
+        _encode_value(gen, desc, f"{expr}.{name}", f"{typename}.{name}", fielddefs, classes)
+
+
+def _encode_value(gen: _Encoder, desc: tuple, expr: str, where: str, fielddefs: Callable,
+                  classes: Callable) -> None:
+    kind, spec = desc
+    if kind == Nodetype.BASE:
+        if spec[0] == "string":
+            gen.string(expr, spec[1], where)
+        else:
+            gen.scalar(_CODE[spec[0]], expr)
+        return
+    if kind == Nodetype.NAME:
+        _encode_struct(gen, spec, expr, fielddefs, classes)
+        return
+    elem, size = spec
+    t = gen.tmp("_t")
+    gen.line(f"{t} = {expr}")
+    if kind == Nodetype.ARRAY:
+        gen.line(f"if len({t}) != {size}: raise ValueError({where!r} + ' must have {size} "
+                 "elements')")
+    elif size:
+        gen.line(f"if len({t}) > {size}: raise ValueError({where!r} + ' exceeds its bound')")
+    if elem[0] == Nodetype.BASE and elem[1][0] != "string":
+        code = _CODE[elem[1][0]]
+        if kind == Nodetype.ARRAY:
+            itemsize = struct.calcsize(code)
+            gen.align(itemsize)
+            if code == "B":
+                gen.fmt += f"{size}s"
+                gen.items.append(f"bytes({t})")
+            else:
+                gen.fmt += f"{size}{code}"
+                gen.items.append(f"*{t}")
+            gen.advance(itemsize * size)
+        else:
+            gen.primitive_seq(code, t)
+        return
+    if kind == Nodetype.SEQUENCE:
+        gen.count(t)
+    gen.flush()
+    item = gen.tmp("_i")
+    gen.line(f"for {item} in {t}:")
+    gen.depth += 1
+    gen.unknown()
+    _encode_value(gen, elem, item, where + "[]", fielddefs, classes)
+    gen.flush()
+    gen.line("pass")
+    gen.depth -= 1
+    gen.unknown()
+
+
+def _decode_struct(gen: _Decoder, typename: str, var: str, fielddefs: Callable,
+                   classes: Callable[[str], type]) -> None:
+    cls = gen.const(classes(typename), "_C")
+    names = []
+    for name, desc in _fields(typename, fielddefs):
+        v = gen.tmp("_v")
+        _decode_value(gen, desc, v, fielddefs, classes)
+        names.append((name, v))
+    # Built after the pending unpack, so a run of fixed fields spanning nested
+    # messages (Header.stamp, a Pose) stays one struct call.
+    gen.builds.append(f"{var} = _new({cls})")
+    gen.builds.extend(f"_set({var}, {name!r}, {v})" for name, v in names)
+
+
+def _decode_value(gen: _Decoder, desc: tuple, var: str, fielddefs: Callable,
+                  classes: Callable) -> None:
+    kind, spec = desc
+    if kind == Nodetype.BASE:
+        if spec[0] == "string":
+            gen.string(var)
+        else:
+            gen.scalar(_CODE[spec[0]], var)
+        return
+    if kind == Nodetype.NAME:
+        _decode_struct(gen, spec, var, fielddefs, classes)
+        return
+    elem, size = spec
+    if elem[0] == Nodetype.BASE and elem[1][0] != "string":
+        code = _CODE[elem[1][0]]
+        if kind == Nodetype.ARRAY:
+            gen.fixed(code, size, var)
+        else:
+            gen.primitive_seq(code, var)
+        return
+    n = gen.tmp("_n")
+    if kind == Nodetype.SEQUENCE:
+        gen.scalar("I", n)
+        count = n
+    else:
+        count = str(size)
+    gen.flush()
+    gen.line(f"{var} = []")
+    gen.line(f"for _ in range({count}):")
+    gen.depth += 1
+    gen.unknown()
+    item = gen.tmp("_e")
+    _decode_value(gen, elem, item, fielddefs, classes)
+    gen.flush()
+    gen.line(f"{var}.append({item})")
+    gen.depth -= 1
+    gen.unknown()
+
+
+def build_codec(
+    typename: str, fielddefs: Callable[[str], tuple], classes: Callable[[str], type]
+) -> tuple[Callable[[Any], bytes], Callable[[Any], Any], str]:
+    """(encode(msg) -> bytes with header, decode(data) -> msg, generated source)."""
+    consts: dict[str, Any] = {
+        "_Z": _ZEROS, "_array": array, "_struct": struct,
+        "_new": object.__new__, "_set": object.__setattr__,
+    }
+    enc = _Encoder(consts)
+    enc.line("out = bytearray(b'\\x00\\x01\\x00\\x00')")
+    _encode_struct(enc, typename, "msg", fielddefs, classes)
+    enc.flush()
+    enc.line("return bytes(out)")
+    dec = _Decoder(consts)
+    dec.line("if type(data) is not bytes:")
+    dec.line("    data = bytes(data)")
+    dec.line("pos = 4")
+    _decode_struct(dec, typename, "root", fielddefs, classes)
+    dec.flush()
+    dec.line("return root")
+    source = (
+        "def encode(msg):\n" + "\n".join(enc.lines) + "\n\n"
+        "def decode(data):\n" + "\n".join(dec.lines) + "\n"
+    )
+    namespace = dict(consts)
+    exec(compile(source, f"<nh_dds_runtime codec {typename}>", "exec"), namespace)  # noqa: S102
+    return namespace["encode"], namespace["decode"], source

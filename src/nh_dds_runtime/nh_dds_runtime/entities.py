@@ -1,0 +1,301 @@
+"""Publishers, subscriptions, timers and guard conditions of a node.
+
+Each wraps exactly one DDS object (or none, for timers) and knows how to do its part
+of the executor's work: a subscription drains its reader in one ``take``, a timer says
+when it is due on its clock (monotonic for wall time, the /clock value under sim time).
+"""
+
+from __future__ import annotations
+
+import inspect
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+from cyclonedds._clayer import ddspy_take, ddspy_write
+from cyclonedds.core import DDSException, InstanceState, ReadCondition, SampleState, ViewState
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+
+from .clock import Clock, ClockType, ROSClock
+from .context import delete_entity
+from .qos import QoSProfile
+
+__all__ = ["GuardCondition", "MessageInfo", "Publisher", "Subscription", "Timer"]
+
+ANY_STATE = SampleState.Any | ViewState.Any | InstanceState.Any
+TAKE_BATCH = 256
+_PAD = (b"", b"\0\0\0", b"\0\0", b"\0")
+
+
+class Publisher:
+    """rclpy Publisher: ``publish(msg)`` or ``publish(serialized_bytes)``."""
+
+    def __init__(self, node: Any, msg_type: type, topic_name: str, qos: QoSProfile,
+                 writer: DataWriter) -> None:
+        self._node = node
+        self.msg_type = msg_type
+        self.topic_name = topic_name
+        self.qos_profile = qos
+        self._writer = writer
+        self._ref = writer._ref
+        self._gid = writer.guid.bytes
+
+    @property
+    def topic(self) -> str:
+        return self.topic_name
+
+    def publish(self, msg: Any) -> None:
+        if type(msg) is self.msg_type:
+            data = msg.serialize()
+        elif isinstance(msg, (bytes, bytearray, memoryview)):
+            data = bytes(msg)
+            if len(data) < 4 or data[0] != 0 or data[1] not in (0, 1):
+                raise ValueError(
+                    f"publish on {self.topic_name}: serialized data must start with a CDR "
+                    "header (00 01 00 00 for little-endian XCDR1)"
+                )
+        elif isinstance(msg, self.msg_type):
+            data = msg.serialize()
+        else:
+            raise TypeError(f"Expected {self.msg_type._TYPE_NAME}, got {type(msg)}")
+        data += _PAD[len(data) & 3]
+        ret = ddspy_write(self._ref, data)
+        if ret < 0:
+            raise DDSException(ret, f"Occurred while publishing on {self.topic_name}")
+
+    def get_subscription_count(self) -> int:
+        return self._writer.get_publication_matched_status().current_count
+
+    def wait_for_all_acked(self, timeout_sec: float | None = None) -> bool:
+        ns = -1 if timeout_sec is None else int(timeout_sec * 1e9)
+        return bool(self._writer.wait_for_acks(ns if ns >= 0 else 2**63 - 1))
+
+    def destroy(self) -> None:
+        self._node.destroy_publisher(self)
+
+    def _delete(self) -> None:
+        delete_entity(self._writer)
+        self._writer = None
+
+
+class MessageInfo(dict):
+    """What rclpy passes as a second callback argument (source/received timestamps)."""
+
+
+def _wants_info(callback: Callable) -> bool:
+    """rclpy's rule: a callback that binds one argument gets the message only."""
+    try:
+        signature = inspect.signature(callback)
+    except (TypeError, ValueError):
+        return False
+    try:
+        signature.bind(object())
+        return False
+    except TypeError:
+        pass
+    try:
+        signature.bind(object(), object())
+        return True
+    except TypeError:
+        raise TypeError(
+            "subscription callback must take (msg) or (msg, message_info)"
+        ) from None
+
+
+class Subscription:
+    """rclpy Subscription; ``raw=True`` delivers the serialized CDR bytes (with header)."""
+
+    def __init__(self, node: Any, msg_type: type, topic_name: str, callback: Callable,
+                 qos: QoSProfile, reader: DataReader, raw: bool) -> None:
+        self._node = node
+        self.msg_type = msg_type
+        self.topic_name = topic_name
+        self.callback = callback
+        self.qos_profile = qos
+        self.raw = raw
+        self._reader = reader
+        self._ref = reader._ref
+        self._gid = reader.guid.bytes
+        self.read_condition = ReadCondition(reader, ANY_STATE)
+        self._deserialize = msg_type.deserialize
+        self._with_info = _wants_info(callback)
+        self._destroyed = False
+
+    @property
+    def topic(self) -> str:
+        return self.topic_name
+
+    def take_all(self) -> list[tuple[bytes, Any]]:
+        """All valid samples currently in the reader (serialized bytes, sample info)."""
+        out: list[tuple[bytes, Any]] = []
+        while True:
+            batch = ddspy_take(self._ref, ANY_STATE, TAKE_BATCH)
+            if isinstance(batch, int):
+                if batch < 0 and not self._destroyed:
+                    raise DDSException(batch, f"Occurred while taking from {self.topic_name}")
+                return out
+            out.extend(item for item in batch if item[1].valid_data)
+            if len(batch) < TAKE_BATCH:
+                return out
+
+    def dispatch(self, data: bytes, info: Any) -> None:
+        """Run the callback for one sample (deserializing it unless raw)."""
+        if self._destroyed:
+            return
+        msg = data if self.raw else self._deserialize(data)
+        if self._with_info:
+            self.callback(msg, MessageInfo(source_timestamp=info.source_timestamp,
+                                           received_timestamp=time.time_ns()))
+        else:
+            self.callback(msg)
+
+    def get_publisher_count(self) -> int:
+        return self._reader.get_subscription_matched_status().current_count
+
+    def destroy(self) -> None:
+        self._node.destroy_subscription(self)
+
+    def _delete(self) -> None:
+        self._destroyed = True
+        delete_entity(self.read_condition)
+        delete_entity(self._reader)
+        self._reader = None
+
+
+class Timer:
+    """rclpy Timer with rcl_timer semantics (catch-up skips missed periods).
+
+    Wall-clock timers are scheduled on the monotonic clock (immune to system time
+    jumps); a timer on a ROS clock with simulated time active is due when ``/clock``
+    passes its next call time, and is reset to ``now + period`` when sim time is
+    switched on/off or jumps backwards, as rcl does.
+    """
+
+    def __init__(self, node: Any, callback: Callable[[], Any], period_ns: int, clock: Clock,
+                 autostart: bool = True) -> None:
+        if period_ns < 0:
+            raise ValueError("timer period must not be negative")
+        self._node = node
+        self.callback = callback
+        self.timer_period_ns = int(period_ns)
+        self.clock = clock
+        self._lock = threading.Lock()
+        self._canceled = not autostart
+        self._last_call: int | None = None
+        self._next = self._now() + self.timer_period_ns
+        self._destroyed = False
+        if isinstance(clock, ROSClock):
+            clock.add_jump_listener(self._on_jump)
+
+    def _sim(self) -> bool:
+        return isinstance(self.clock, ROSClock) and self.clock.ros_time_is_active
+
+    def _now(self) -> int:
+        if self._sim():
+            return self.clock.now_ns()
+        if self.clock.clock_type == ClockType.SYSTEM_TIME and not isinstance(self.clock, ROSClock):
+            return time.time_ns()
+        return time.monotonic_ns()
+
+    def _on_jump(self, before: int, after: int) -> None:
+        with self._lock:
+            if after < before or not self._sim():
+                self._next = self._now() + self.timer_period_ns
+        for executor in list(self._node._executors):
+            executor.wake()
+
+    @property
+    def is_sim(self) -> bool:
+        return self._sim()
+
+    def ns_until_due(self) -> int | None:
+        """Nanoseconds until due on the monotonic clock; None if canceled or on sim time."""
+        if self._canceled or self._sim():
+            return None
+        return self._next - self._now()
+
+    def take_if_due(self) -> bool:
+        """If due, advance the schedule like rcl_timer_call and return True."""
+        if self._canceled or self._destroyed:
+            return False
+        with self._lock:
+            now = self._now()
+            if now < self._next:
+                return False
+            period = self.timer_period_ns
+            nxt = self._next + period
+            if nxt < now:
+                nxt = now if period == 0 else nxt + (1 + (now - nxt - 1) // period) * period
+            self._next = nxt
+            self._last_call = now
+        return True
+
+    def execute(self) -> None:
+        if not self._destroyed:
+            self.callback()
+
+    def cancel(self) -> None:
+        self._canceled = True
+
+    def is_canceled(self) -> bool:
+        return self._canceled
+
+    def reset(self) -> None:
+        with self._lock:
+            self._canceled = False
+            self._next = self._now() + self.timer_period_ns
+        for executor in list(self._node._executors):
+            executor.wake()
+
+    def is_ready(self) -> bool:
+        return not self._canceled and self._now() >= self._next
+
+    def time_since_last_call(self) -> int:
+        return self._now() - (self._last_call if self._last_call is not None else self._now())
+
+    def time_until_next_call(self) -> int | None:
+        return None if self._canceled else self._next - self._now()
+
+    @property
+    def timer_period_sec(self) -> float:
+        return self.timer_period_ns / 1e9
+
+    def destroy(self) -> None:
+        self._node.destroy_timer(self)
+
+    def _delete(self) -> None:
+        self._destroyed = True
+        self._canceled = True
+        if isinstance(self.clock, ROSClock):
+            self.clock.remove_jump_listener(self._on_jump)
+
+
+class GuardCondition:
+    """rclpy GuardCondition: ``trigger()`` from any thread runs the callback in the executor."""
+
+    def __init__(self, node: Any, callback: Callable[[], Any] | None) -> None:
+        self._node = node
+        self.callback = callback
+        self._triggered = False
+        self._destroyed = False
+
+    def trigger(self) -> None:
+        self._triggered = True
+        for executor in list(self._node._executors):
+            executor.wake(force=True)
+
+    def take(self) -> bool:
+        triggered, self._triggered = self._triggered, False
+        return triggered and not self._destroyed
+
+    def execute(self) -> None:
+        if self.callback is not None and not self._destroyed:
+            self.callback()
+
+    def destroy(self) -> None:
+        self._node.destroy_guard_condition(self)
+
+    def _delete(self) -> None:
+        self._destroyed = True

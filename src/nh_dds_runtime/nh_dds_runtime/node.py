@@ -1,0 +1,399 @@
+"""``Node``: the rclpy.node.Node subset the project's nodes use, on Cyclone DDS.
+
+Names are validated, expanded and remapped like rcl, endpoints carry Jazzy's
+``typehash=RIHS01_...;`` USER_DATA, and each create/destroy re-announces the node on
+``ros_discovery_info`` so ``ros2 node list`` / ``ros2 node info`` on a ROS machine
+show it.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+
+from .arguments import RosArgs, parse_ros_args
+from .clock import Clock, ROSClock
+from .context import Context, NotInitializedException, get_default_context
+from .entities import GuardCondition, Publisher, Subscription, Timer
+from .graph_info import NodeEntities
+from .interfaces import Message, import_message, type_hash
+from .logger import RcutilsLogger, get_logger
+from .names import (
+    dds_topic_name,
+    expand_topic_name,
+    remap_name,
+    remap_node,
+    validate_namespace,
+    validate_node_name,
+)
+from .parameters import Parameter, ParameterDescriptor, ParameterStore, SetParametersResult
+from .qos import QoSProfile, as_profile, dds_qos
+from .time_source import TimeSource
+
+__all__ = ["Node"]
+
+
+class Node:
+    """A ROS node: publishers, subscriptions, timers, parameters, clock and logger."""
+
+    def __init__(
+        self,
+        node_name: str,
+        *,
+        context: Context | None = None,
+        cli_args: Sequence[str] | None = None,
+        namespace: str | None = None,
+        use_global_arguments: bool = True,
+        enable_rosout: bool = True,
+        start_parameter_services: bool = True,
+        parameter_overrides: Sequence[Parameter] | None = None,
+        allow_undeclared_parameters: bool = False,
+        automatically_declare_parameters_from_overrides: bool = False,
+        enable_logger_service: bool = False,
+    ) -> None:
+        self._context = get_default_context() if context is None else context
+        if not self._context.ok():
+            raise NotInitializedException("cannot create node")
+        validate_node_name(node_name)
+        namespace = validate_namespace(namespace)
+        self._local_args = (
+            parse_ros_args(["--ros-args", *cli_args]) if cli_args else RosArgs()
+        )
+        self._use_global = use_global_arguments
+        self._name, self._namespace = remap_node(node_name, namespace, self._rule_sets())
+        self._lock = threading.RLock()
+        self._publishers: list[Publisher] = []
+        self._subscriptions: list[Subscription] = []
+        self._timers: list[Timer] = []
+        self._guards: list[GuardCondition] = []
+        self._executors: set = set()
+        self._destroyed = False
+
+        overrides = {}
+        if use_global_arguments:
+            overrides.update(self._context.ros_args.params.for_node(self.get_fully_qualified_name()))
+        overrides.update(self._local_args.params.for_node(self.get_fully_qualified_name()))
+        self._params = ParameterStore(
+            self.get_fully_qualified_name(), overrides, allow_undeclared=allow_undeclared_parameters
+        )
+        if parameter_overrides:
+            self._params.add_overrides(parameter_overrides)
+        ns_dots = self._namespace.strip("/").replace("/", ".")
+        self._logger = get_logger(f"{ns_dots}.{self._name}" if ns_dots else self._name)
+        if self._local_args.log_level is not None or self._local_args.logger_levels:
+            from . import logger as _logger_mod
+
+            _logger_mod.configure(self._local_args.log_level, self._local_args.logger_levels)
+        self._clock = ROSClock()
+        self._context.session  # noqa: B018 - create the participant before any endpoint
+        self._context._add_node(self)
+        if automatically_declare_parameters_from_overrides:
+            self.declare_parameters(
+                "",
+                [(n, o.value, ParameterDescriptor()) for n, o in self._params.overrides.items()],
+                ignore_override=True,
+            )
+        self._time_source = TimeSource(self)
+        self._time_source.attach_clock(self._clock)
+
+    # ------------------------------------------------------------------ identity
+    def _rule_sets(self) -> list:
+        sets = [self._local_args.remaps]
+        if self._use_global:
+            sets.append(self._context.ros_args.remaps)
+        return sets
+
+    def get_name(self) -> str:
+        return self._name
+
+    def get_namespace(self) -> str:
+        return self._namespace
+
+    def get_fully_qualified_name(self) -> str:
+        return f"/{self._name}" if self._namespace == "/" else f"{self._namespace}/{self._name}"
+
+    @property
+    def context(self) -> Context:
+        return self._context
+
+    @property
+    def executor(self) -> Any:
+        return next(iter(self._executors), None)
+
+    def get_logger(self) -> RcutilsLogger:
+        return self._logger
+
+    def get_clock(self) -> ROSClock:
+        return self._clock
+
+    @property
+    def publishers(self) -> list[Publisher]:
+        return list(self._publishers)
+
+    @property
+    def subscriptions(self) -> list[Subscription]:
+        return list(self._subscriptions)
+
+    @property
+    def timers(self) -> list[Timer]:
+        return list(self._timers)
+
+    @property
+    def guards(self) -> list[GuardCondition]:
+        return list(self._guards)
+
+    def resolve_topic_name(self, topic: str, *, only_expand: bool = False) -> str:
+        """Expanded (and unless ``only_expand``, remapped) fully qualified topic name."""
+        fqn = expand_topic_name(topic, self._name, self._namespace)
+        if only_expand:
+            return fqn
+        return remap_name(fqn, self._name, self._namespace, self._rule_sets())
+
+    # ------------------------------------------------------------------ endpoints
+    def _check_alive(self) -> None:
+        if self._destroyed:
+            raise RuntimeError(f"node {self.get_fully_qualified_name()} has been destroyed")
+        if not self._context.ok():
+            raise NotInitializedException("context has been shut down")
+
+    def _msg_class(self, msg_type: Any) -> type:
+        if isinstance(msg_type, type) and issubclass(msg_type, Message):
+            return msg_type
+        if isinstance(msg_type, str):
+            return import_message(msg_type)
+        raise TypeError(
+            f"{msg_type!r} is not a message class of this runtime; get it from "
+            "nh_dds_runtime.seam.import_message('pkg/msg/Type')"
+        )
+
+    def create_publisher(
+        self,
+        msg_type: Any,
+        topic: str,
+        qos_profile: QoSProfile | int,
+        *,
+        callback_group: Any = None,
+        event_callbacks: Any = None,
+        qos_overriding_options: Any = None,
+        publisher_class: Any = None,
+    ) -> Publisher:
+        self._check_alive()
+        cls = self._msg_class(msg_type)
+        profile = as_profile(qos_profile)
+        fqn = self.resolve_topic_name(topic)
+        session = self._context.session
+        dds_topic = session.topic(
+            dds_topic_name(fqn, profile.avoid_ros_namespace_conventions), cls
+        )
+        user_data = f"typehash={type_hash(cls)};".encode()
+        writer = DataWriter(
+            session.publisher, dds_topic, qos=dds_qos(profile, user_data=user_data, writer=True)
+        )
+        pub = Publisher(self, cls, fqn, profile, writer)
+        with self._lock:
+            self._publishers.append(pub)
+        self._context.graph_changed()
+        return pub
+
+    def create_subscription(
+        self,
+        msg_type: Any,
+        topic: str,
+        callback: Callable[..., Any],
+        qos_profile: QoSProfile | int,
+        *,
+        callback_group: Any = None,
+        event_callbacks: Any = None,
+        qos_overriding_options: Any = None,
+        raw: bool = False,
+    ) -> Subscription:
+        self._check_alive()
+        cls = self._msg_class(msg_type)
+        profile = as_profile(qos_profile)
+        fqn = self.resolve_topic_name(topic)
+        session = self._context.session
+        dds_topic = session.topic(
+            dds_topic_name(fqn, profile.avoid_ros_namespace_conventions), cls
+        )
+        user_data = f"typehash={type_hash(cls)};".encode()
+        reader = DataReader(
+            session.subscriber, dds_topic, qos=dds_qos(profile, user_data=user_data, writer=False)
+        )
+        sub = Subscription(self, cls, fqn, callback, profile, reader, raw)
+        with self._lock:
+            self._subscriptions.append(sub)
+        self._entities_changed()
+        self._context.graph_changed()
+        return sub
+
+    def create_timer(
+        self,
+        timer_period_sec: float,
+        callback: Callable[[], Any],
+        callback_group: Any = None,
+        clock: Clock | None = None,
+        autostart: bool = True,
+    ) -> Timer:
+        self._check_alive()
+        timer = Timer(self, callback, int(float(timer_period_sec) * 1e9),
+                      clock or self._clock, autostart)
+        with self._lock:
+            self._timers.append(timer)
+        self._entities_changed()
+        return timer
+
+    def create_rate(self, frequency: float, clock: Clock | None = None) -> Any:
+        raise NotImplementedError("Rate is not provided by nh_dds_runtime; use a timer")
+
+    def create_guard_condition(
+        self, callback: Callable[[], Any] | None, callback_group: Any = None
+    ) -> GuardCondition:
+        self._check_alive()
+        guard = GuardCondition(self, callback)
+        with self._lock:
+            self._guards.append(guard)
+        self._entities_changed()
+        return guard
+
+    def _entities_changed(self) -> None:
+        for executor in list(self._executors):
+            executor._entities_changed()
+
+    def _remove(self, items: list, item: Any) -> bool:
+        with self._lock:
+            if item not in items:
+                return False
+            items.remove(item)
+        self._entities_changed()
+        return True
+
+    def destroy_publisher(self, publisher: Publisher) -> bool:
+        if not self._remove(self._publishers, publisher):
+            return False
+        publisher._delete()
+        self._context.graph_changed()
+        return True
+
+    def destroy_subscription(self, subscription: Subscription) -> bool:
+        if not self._remove(self._subscriptions, subscription):
+            return False
+        for executor in list(self._executors):
+            executor._detach(subscription)
+        subscription._delete()
+        self._context.graph_changed()
+        return True
+
+    def destroy_timer(self, timer: Timer) -> bool:
+        if not self._remove(self._timers, timer):
+            return False
+        timer._delete()
+        return True
+
+    def destroy_guard_condition(self, guard: GuardCondition) -> bool:
+        if not self._remove(self._guards, guard):
+            return False
+        guard._delete()
+        return True
+
+    def destroy_node(self) -> None:
+        if self._destroyed:
+            return
+        for executor in list(self._executors):
+            executor.remove_node(self)
+        for sub in list(self._subscriptions):
+            self.destroy_subscription(sub)
+        for pub in list(self._publishers):
+            self.destroy_publisher(pub)
+        for timer in list(self._timers):
+            self.destroy_timer(timer)
+        for guard in list(self._guards):
+            self.destroy_guard_condition(guard)
+        self._destroyed = True
+        self._context._remove_node(self)
+
+    def _graph_entities(self) -> NodeEntities:
+        with self._lock:
+            return NodeEntities(
+                namespace=self._namespace,
+                name=self._name,
+                reader_gids=[s._gid for s in self._subscriptions],
+                writer_gids=[p._gid for p in self._publishers],
+            )
+
+    # ------------------------------------------------------------------ graph
+    def count_publishers(self, topic_name: str) -> int:
+        fqn = self.resolve_topic_name(topic_name)
+        return self._context.session.graph.count(dds_topic_name(fqn), "pub")
+
+    def count_subscribers(self, topic_name: str) -> int:
+        fqn = self.resolve_topic_name(topic_name)
+        return self._context.session.graph.count(dds_topic_name(fqn), "sub")
+
+    def get_topic_names_and_types(self) -> list[tuple[str, list[str]]]:
+        """ROS topics seen on the domain with their ROS type names (``rt/`` topics only)."""
+        out = []
+        for dds_name, types in sorted(self._context.session.graph.topic_names_and_types().items()):
+            if dds_name.startswith("rt/"):
+                names = sorted(t.replace("::msg::dds_::", "/msg/").rstrip("_") for t in types)
+                out.append((dds_name[2:], names))
+        return out
+
+    # ------------------------------------------------------------------ parameters
+    def declare_parameter(self, name: str, value: Any = None,
+                          descriptor: ParameterDescriptor | None = None,
+                          ignore_override: bool = False) -> Parameter:
+        return self._params.declare_parameter(name, value, descriptor, ignore_override)
+
+    def declare_parameters(self, namespace: str, parameters: Sequence[tuple],
+                           ignore_override: bool = False) -> list[Parameter]:
+        return self._params.declare_parameters(namespace, parameters, ignore_override)
+
+    def undeclare_parameter(self, name: str) -> None:
+        self._params.undeclare_parameter(name)
+
+    def has_parameter(self, name: str) -> bool:
+        return self._params.has_parameter(name)
+
+    def get_parameter(self, name: str) -> Parameter:
+        return self._params.get_parameter(name)
+
+    def get_parameters(self, names: Sequence[str]) -> list[Parameter]:
+        return self._params.get_parameters(names)
+
+    def get_parameter_or(self, name: str, alternative_value: Parameter | None = None) -> Parameter:
+        return self._params.get_parameter_or(name, alternative_value)
+
+    def get_parameters_by_prefix(self, prefix: str) -> dict[str, Parameter]:
+        return self._params.get_parameters_by_prefix(prefix)
+
+    def describe_parameter(self, name: str) -> ParameterDescriptor:
+        return self._params.describe_parameter(name)
+
+    def set_parameters(self, parameter_list: Sequence[Parameter]) -> list[SetParametersResult]:
+        return self._params.set_parameters(parameter_list)
+
+    def set_parameters_atomically(self, parameter_list: Sequence[Parameter]) -> SetParametersResult:
+        return self._params.set_parameters_atomically(parameter_list)
+
+    def add_on_set_parameters_callback(self, callback: Callable) -> None:
+        self._params.add_on_set_parameters_callback(callback)
+
+    def remove_on_set_parameters_callback(self, callback: Callable) -> None:
+        self._params.remove_on_set_parameters_callback(callback)
+
+    def add_pre_set_parameters_callback(self, callback: Callable) -> None:
+        self._params.add_pre_set_parameters_callback(callback)
+
+    def add_post_set_parameters_callback(self, callback: Callable) -> None:
+        self._params.add_post_set_parameters_callback(callback)
+
+    @property
+    def parameter_overrides(self) -> dict[str, Any]:
+        return {n: o.value for n, o in self._params.overrides.items()}
+
+    def __repr__(self) -> str:
+        return f"<Node {self.get_fully_qualified_name()} (nh_dds_runtime)>"

@@ -1,0 +1,84 @@
+"""SIGINT/SIGTERM -> clean shutdown of every context, as rclpy's signal handler does.
+
+A Python signal handler only runs when the main thread returns to the interpreter,
+but the main thread usually sits inside ``dds_waitset_wait`` with the GIL released.
+So, like rclpy's deferred handler thread, a small watcher thread reads the
+interpreter's wakeup fd, shuts the contexts down (which triggers the executors' guard
+conditions) and the waiting thread returns at once. The Python-level handler then
+chains to the previous handler: SIGINT still raises KeyboardInterrupt, SIGTERM (whose
+previous handler is the default) just ends ``spin`` with ExternalShutdownException.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import weakref
+from typing import Any
+
+__all__ = ["install", "register"]
+
+_lock = threading.Lock()
+_installed = False
+_contexts: weakref.WeakSet = weakref.WeakSet()
+_previous: dict[int, Any] = {}
+_HANDLED = (signal.SIGINT, signal.SIGTERM)
+
+
+def register(context: Any) -> None:
+    """Shut ``context`` down on SIGINT/SIGTERM (installs the handlers on first use)."""
+    _contexts.add(context)
+    install()
+
+
+def _shutdown_all() -> None:
+    for ctx in list(_contexts):
+        ctx._signal_shutdown()
+
+
+def _handler(signum: int, frame: Any) -> None:
+    _shutdown_all()
+    previous = _previous.get(signum)
+    if callable(previous):
+        previous(signum, frame)
+
+
+def _watch(fd: int) -> None:
+    while True:
+        try:
+            data = os.read(fd, 64)
+        except OSError:
+            return
+        if not data:
+            return
+        if any(b in _HANDLED for b in data):
+            _shutdown_all()
+
+
+def install() -> bool:
+    """Install the handlers (main thread only); returns True if the wake-up path is active."""
+    global _installed
+    with _lock:
+        if _installed:
+            return True
+        if threading.current_thread() is not threading.main_thread():
+            return False
+        read_fd, write_fd = os.pipe()
+        os.set_blocking(write_fd, False)
+        old_fd = signal.set_wakeup_fd(write_fd, warn_on_full_buffer=False)
+        if old_fd != -1:  # someone else (asyncio?) owns the wakeup fd: leave it alone
+            signal.set_wakeup_fd(old_fd)
+            os.close(read_fd)
+            os.close(write_fd)
+            watcher = False
+        else:
+            threading.Thread(
+                target=_watch, args=(read_fd,), name="nh_dds_signals", daemon=True
+            ).start()
+            watcher = True
+        for sig in _HANDLED:
+            _previous[sig] = signal.getsignal(sig)
+            signal.signal(sig, _handler)
+        _installed = True
+        return watcher
