@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from nh_adaptive_tracker.tracker import (
     AdaptiveTracker,
     ComputedTorqueTracker,
@@ -84,7 +83,7 @@ class _ToyPlant:
             F = tracker.update(v, vd, vdd)
             errors.append(np.linalg.norm(vd - v))
 
-            def deriv(q_, v_):
+            def deriv(q_, v_, F=F):
                 H, cor, G = self.reduced_model(q_, v_)
                 return v_, np.linalg.solve(H, F - cor - G)
 

@@ -13,7 +13,7 @@ from msg_values import EXTRA_TYPES, USED_TYPES, build
 from nh_dds_runtime.interfaces import (
     InterfaceError,
     import_message,
-    message_definition_text,
+    definition_text,
     type_hash,
     typestore,
 )
@@ -172,6 +172,13 @@ def test_type_hash_matches_rosbags() -> None:
     assert type_hash("sensor_msgs/msg/JointState") == (
         "RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e"
     )
+
+
+def message_definition_text(name: str) -> str:
+    """The recorder's schema: rosbag2 layout (bag package) over the runtime's .msg texts."""
+    from nh_bringup.bag.message_definition import message_definition_text as assemble
+
+    return assemble(name, typestore(), definition_text)
 
 
 def test_message_definition_text_layout() -> None:

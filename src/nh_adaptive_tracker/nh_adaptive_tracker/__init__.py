@@ -1,1 +1,2 @@
-"""Model-free adaptive velocity tracker (Colbaugh-Barany-Glass law 12): publishes effort commands."""
+"""Model-free adaptive velocity tracker (Colbaugh-Barany-Glass law 12): publishes effort commands.
+"""

@@ -21,13 +21,19 @@ import json
 from pathlib import Path
 
 import numpy as np
-
-from nh_adaptive_tracker.tracker import TrackerGains, make_tracker
-from nh_dds_runtime.node_tools import ParameterError, declare, declare_positive_group, run_node
+from nh_dds_runtime.node_tools import (
+    ParameterError,
+    declare,
+    declare_positive_group,
+    process_stats,
+    run_node,
+)
 from nh_dds_runtime.seam import Node, QoSProfile, import_message
-from nh_kinematics import KINEMATIC_PARAMETERS, SYSTEM_NAMES, make_system
 from nh_kinematics.errors import NhInputError
 from nh_kinematics.ros_messages import NS_PER_S, StampPairer, StateInput, set_stamp, stamp_ns
+
+from nh_adaptive_tracker.tracker import TrackerGains, make_tracker
+from nh_kinematics import KINEMATIC_PARAMETERS, SYSTEM_NAMES, make_system
 
 JointState = import_message("sensor_msgs/msg/JointState")
 Odometry = import_message("nav_msgs/msg/Odometry")
@@ -212,6 +218,7 @@ class TrackerNode(Node):
             "saturation_events": self.saturation_events,
             "peak_effort": self.peak_effort,
             "adaptive_norms": {"f": f, "A": a, "B": b},
+            **process_stats(),
         }
         if self.summary_file:
             Path(self.summary_file).write_text(json.dumps(summary, indent=2))

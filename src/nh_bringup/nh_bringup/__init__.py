@@ -1,1 +1,2 @@
-"""Graph runner, MCAP recorder, replay, analysis, in-process closed-loop simulator and experiments."""
+"""Graph runner, MCAP recorder, replay, analysis, in-process closed-loop simulator and experiments.
+"""

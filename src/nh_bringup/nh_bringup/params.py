@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-
 from nh_adaptive_tracker.tracker import TrackerGains
+
 from nh_bringup.closed_loop import ClosedLoopConfig
 
 

@@ -17,13 +17,13 @@ import time
 from pathlib import Path
 
 import yaml
+from nh_dds_runtime.interfaces import definition_text, typestore
+from nh_dds_runtime.node_tools import ParameterError, declare, process_stats, run_node
+from nh_dds_runtime.seam import HistoryPolicy, Node, QoSProfile, import_message
 
-from nh_bringup.bag.writer import BagWriter
 from nh_bringup.bag.message_definition import message_definition_text
 from nh_bringup.bag.qos import qos_profiles_yaml
-from nh_dds_runtime.interfaces import interface_dirs, typestore
-from nh_dds_runtime.node_tools import ParameterError, declare, run_node
-from nh_dds_runtime.seam import HistoryPolicy, Node, QoSProfile, import_message
+from nh_bringup.bag.writer import BagWriter
 
 # Topic -> type of every topic the graph publishes.
 GRAPH_TOPICS = {
@@ -34,15 +34,6 @@ GRAPH_TOPICS = {
     "/effort_controller/commands": "std_msgs/msg/Float64MultiArray",
     "/adaptive_tracker/diagnostics": "nh_msgs/msg/TrackerDiagnostics",
 }
-
-
-def project_message_sources() -> dict[str, str]:
-    """Original .msg texts of the project's interfaces (schemas byte-exact as rosbag2's)."""
-    sources = {}
-    for root in interface_dirs():
-        for path in sorted(root.glob("*/msg/*.msg")):
-            sources[f"{path.parent.parent.name}/msg/{path.stem}"] = path.read_text()
-    return sources
 
 
 def software_version() -> str:
@@ -79,15 +70,14 @@ class RecorderNode(Node):
         for type_name in GRAPH_TOPICS.values():
             import_message(type_name)  # registers project types in the typestore
         store = typestore()
-        sources = project_message_sources()
         # Keep-all + reliable: a reader that cannot keep up slows the writer down
         # rather than dropping samples (the depth bounds nothing under KEEP_ALL).
         qos = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_ALL)
         offered = qos_profiles_yaml("reliable", "volatile", "keep_last", 100)
         self.counts: dict[str, int] = {}
         for topic, type_name in GRAPH_TOPICS.items():
-            self.writer.add_topic(topic, type_name, message_definition_text(type_name, store, sources),
-                                  offered, store.hash_rihs01(type_name))
+            schema = message_definition_text(type_name, store, definition_text)
+            self.writer.add_topic(topic, type_name, schema, offered, store.hash_rihs01(type_name))
             self.counts[topic] = 0
             msg_type = import_message(type_name)
             self.create_subscription(msg_type, topic, self._callback(topic), qos, raw=True)
@@ -108,7 +98,7 @@ class RecorderNode(Node):
         self.writer.close()
         total = sum(self.counts.values())
         summary = {"node": "recorder", "bag": self.bag_path, "recorded": total,
-                   "per_topic": dict(self.counts)}
+                   "per_topic": dict(self.counts), **process_stats()}
         if self.summary_file:
             Path(self.summary_file).write_text(json.dumps(summary, indent=2))
         self.get_logger().info(f"recorder: {total} messages -> {self.bag_path}")

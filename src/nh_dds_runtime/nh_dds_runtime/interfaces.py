@@ -39,7 +39,7 @@ __all__ = [
     "Message",
     "import_message",
     "interface_dirs",
-    "message_definition_text",
+    "definition_text",
     "normalize_type_name",
     "type_hash",
     "typestore",
@@ -585,8 +585,14 @@ def type_hash(name: str | type) -> str:
     return typestore().hash_rihs01(cls._TYPE_NAME)
 
 
-def _definition_text(name: str) -> str:
-    """The .msg text of one type: the project file verbatim, else regenerated."""
+def definition_text(name: str | type) -> str:
+    """The .msg text of one type: the project's file verbatim, else regenerated from the
+    typestore (with the default values rosbags drops restored).
+
+    Recording assembles rosbag2's concatenated schema from these texts
+    (nh_bringup.bag.message_definition); the runtime itself needs no schema.
+    """
+    name = import_message(name)._TYPE_NAME
     if name in _project_defs:
         return _project_defs[name].text
     consts, fields = typestore().fielddefs[name]
@@ -599,30 +605,3 @@ def _definition_text(name: str) -> str:
         lines.append(line)
     return "\n".join(lines) + "\n"
 
-
-def _dependencies(name: str) -> list[str]:
-    refs = set()
-    for _, desc in typestore().fielddefs[name][1]:
-        refs.update(_referenced_types(desc))
-    return sorted(refs, key=lambda r: r.replace("/msg/", "/"))
-
-
-def message_definition_text(name: str | type) -> str:
-    """rosbag2-style ``ros2msg`` schema: root text, then each dependency depth-first.
-
-    Dependencies are sorted and de-duplicated and each is introduced by a line of 80
-    ``=`` and ``MSG: pkg/Type``, as rosbag2_cpp's LocalMessageDefinitionSource does.
-    """
-    root = import_message(name)._TYPE_NAME
-    seen: set[str] = set()
-
-    def append(typename: str) -> str:
-        result = _definition_text(typename)
-        for dep in _dependencies(typename):
-            if dep not in seen:
-                seen.add(dep)
-                result += "\n" + "=" * 80 + "\n" + f"MSG: {dep.replace('/msg/', '/')}\n"
-                result += append(dep)
-        return result
-
-    return append(root)

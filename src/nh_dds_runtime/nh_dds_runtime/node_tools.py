@@ -11,8 +11,10 @@
 from __future__ import annotations
 
 import math
+import resource
 import signal
 import sys
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -109,3 +111,15 @@ def declare_positive_group(node: Any, prefix: str, defaults: dict[str, float]) -
         key: declare(node, f"{prefix}.{key}", float(value), lambda a: a > 0, "> 0")
         for key, value in defaults.items()
     }
+
+
+_PROCESS_START = time.monotonic()
+
+
+def process_stats() -> dict[str, float]:
+    """CPU seconds, wall seconds and peak RSS of this process, for node summaries."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    wall = time.monotonic() - _PROCESS_START
+    cpu = usage.ru_utime + usage.ru_stime
+    return {"cpu_s": cpu, "process_wall_s": wall, "cpu_fraction": cpu / wall if wall else 0.0,
+            "max_rss_mb": usage.ru_maxrss / 1024.0}

@@ -1,1 +1,3 @@
-"""M'Closkey-Murray rho-exponential kinematic stabilizer node: publishes the desired reduced velocity and its derivative."""
+"""M'Closkey-Murray rho-exponential kinematic stabilizer node: publishes the desired reduced
+velocity and its derivative.
+"""

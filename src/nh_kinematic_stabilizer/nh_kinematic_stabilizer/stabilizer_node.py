@@ -19,14 +19,20 @@ import json
 from pathlib import Path
 
 import numpy as np
-
-from nh_dds_runtime.node_tools import ParameterError, declare, declare_positive_group, run_node
+from nh_dds_runtime.node_tools import (
+    ParameterError,
+    declare,
+    declare_positive_group,
+    process_stats,
+    run_node,
+)
 from nh_dds_runtime.seam import Node, QoSProfile, import_message
+from nh_kinematics.errors import NhInputError, SingularStateError
+from nh_kinematics.ros_messages import NS_PER_S, StateInput, set_stamp
+
 from nh_kinematic_stabilizer.laws import LAW_NAMES, default_law_name
 from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
 from nh_kinematics import KINEMATIC_PARAMETERS, SYSTEM_NAMES, make_system
-from nh_kinematics.errors import NhInputError, SingularStateError
-from nh_kinematics.ros_messages import NS_PER_S, StateInput, set_stamp
 
 JointState = import_message("sensor_msgs/msg/JointState")
 Odometry = import_message("nav_msgs/msg/Odometry")
@@ -158,6 +164,7 @@ class StabilizerNode(Node):
             "rejected": dict(self.input.rejected),
             "time_jumps": self.input.time_jumps,
             "last_rho": self.last_rho,
+            **process_stats(),
         }
         if self.summary_file:
             Path(self.summary_file).write_text(json.dumps(summary, indent=2))

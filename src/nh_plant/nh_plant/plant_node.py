@@ -33,6 +33,7 @@ from nh_dds_runtime.node_tools import (
     ParameterError,
     declare,
     declare_positive_group,
+    process_stats,
     run_node,
 )
 from nh_dds_runtime.seam import Node, QoSProfile, import_message
@@ -127,6 +128,7 @@ class PlantNode(Node):
         self.commands_received = 0
         self.rejected_commands = 0
         self.late_commands = 0
+        self.missed_deadlines = 0
         self.timeouts = 0
         self._in_timeout = False
         self.started = False
@@ -216,8 +218,20 @@ class PlantNode(Node):
 
     # ---------------------------------------------------------------- stepping
     def realtime_tick(self) -> None:
+        """Advance to wall-clock time: one step per elapsed period (catching up if late).
+
+        Like hardware, simulated time keeps pace with the wall clock: if the
+        process was descheduled, the missed periods are integrated (with the
+        held command) and counted as missed deadlines.
+        """
         now = time.monotonic()
+        # Half a period of slack: a timer firing a little early still steps.
+        due = int((now - self.wall_start) / self.dt + 0.5)
+        if due <= self.k:
+            return
         self.tick_walls.append(now)
+        if due > self.k + 1:
+            self.missed_deadlines += due - self.k - 1
         if not self._answered:
             self.late_commands += 1
         fresh = self.command is not None and now - self.command_wall <= self.command_timeout
@@ -229,7 +243,9 @@ class PlantNode(Node):
         if fresh and self._in_timeout:
             self.get_logger().info("effort commands resumed")
         self._in_timeout = not fresh
-        self.advance(self.command if fresh else np.zeros(self.system.p))
+        effort = self.command if fresh else np.zeros(self.system.p)
+        while self.k < due and not self.done:
+            self.advance(effort)
         if not self.done:
             self.publish_state()
 
@@ -298,6 +314,7 @@ class PlantNode(Node):
             "real_time_factor": self.k * self.dt / wall if wall > 0 else 0.0,
             "cpu_s": time.process_time() - self.cpu_start,
             "exit_code": self.exit_code,
+            **process_stats(),
         }
         if lat.size:
             out["latency_ms"] = {"p50": float(np.percentile(lat, 50)),
@@ -308,8 +325,9 @@ class PlantNode(Node):
             jitter = np.abs(periods - self.dt) * 1e3
             out["period_ms"] = {"mean": float(periods.mean() * 1e3),
                                 "jitter_p99": float(np.percentile(jitter, 99))}
-            out["missed_deadlines"] = int(np.count_nonzero(periods > 2.0 * self.dt))
-            out["missed_deadline_fraction"] = out["missed_deadlines"] / len(periods)
+        if not self.lockstep:
+            out["missed_deadlines"] = self.missed_deadlines
+            out["missed_deadline_fraction"] = self.missed_deadlines / max(self.k, 1)
         return out
 
     def on_shutdown(self) -> None:

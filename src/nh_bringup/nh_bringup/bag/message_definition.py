@@ -17,7 +17,7 @@ by the typestore).
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 from rosbags.interfaces import Nodetype
 from rosbags.typesys import get_types_from_idl, get_types_from_msg
@@ -104,19 +104,24 @@ def generated_msg_text(typename: str, typestore: object) -> str:
 def message_definition_text(
     typename: str,
     typestore: object,
-    sources: Mapping[str, str] | None = None,
+    sources: Mapping[str, str] | Callable[[str], str | None] | None = None,
 ) -> str:
     """The rosbag2-style ``ros2msg`` schema for ``typename`` (``pkg/msg/Type``).
 
-    ``sources`` maps ``pkg/msg/Type`` to original ``.msg`` text; types not in it are
-    generated from ``typestore``.
+    ``sources`` maps ``pkg/msg/Type`` to original ``.msg`` text (a mapping, or a
+    function returning the text or None); other types are generated from ``typestore``.
     """
-    srcs = {normalize(k): v for k, v in (sources or {}).items()}
+    if callable(sources):
+        lookup = sources
+    else:
+        srcs = {normalize(k): v for k, v in (sources or {}).items()}
+        lookup = srcs.get
     seen: set[str] = set()
 
     def text_of(name: str) -> str:
         full = normalize(name)
-        return srcs[full] if full in srcs else generated_msg_text(full, typestore)
+        text = lookup(full)
+        return text if text is not None else generated_msg_text(full, typestore)
 
     def append(name: str, depth: int) -> str:
         if depth <= 0:
