@@ -6,8 +6,6 @@ import math
 
 import numpy as np
 import pytest
-
-from nh_kinematics import SYSTEM_NAMES, make_system
 from nh_kinematics.errors import NhInputError
 from nh_kinematics.ros_interface import (
     LAYOUTS,
@@ -16,6 +14,8 @@ from nh_kinematics.ros_interface import (
     quaternion_to_yaw,
     yaw_to_quaternion,
 )
+
+from nh_kinematics import SYSTEM_NAMES, make_system
 
 STATES = {
     "two_wheel": ([1.0, -2.0, 0.3], [0.4, -0.2]),

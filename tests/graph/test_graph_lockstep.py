@@ -14,7 +14,6 @@ import os
 
 import numpy as np
 import pytest
-
 from nh_bringup.closed_loop import simulate
 from nh_bringup.graph import CONFIG_DIR, GraphRun, run_graph
 from nh_bringup.params import closed_loop_config

@@ -37,7 +37,6 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-
 from nh_kinematics.errors import NhInputError
 
 TRACKER_LAWS = ("adaptive", "proportional", "computed_torque")
