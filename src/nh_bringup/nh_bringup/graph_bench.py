@@ -1,0 +1,170 @@
+"""Node-graph benchmarks: lockstep throughput, real-time latency/jitter, CPU per node.
+
+Figures, not pass/fail tests (the machine is shared and noisy). Three runs:
+
+- ``relay``: the transport's limit. Three processes pass one JointState
+  around a ring (A -> B -> C -> A) as fast as possible, through the same
+  runtime API and QoS as the nodes: the lockstep graph also needs three
+  hops per step (plant -> stabilizer -> tracker -> plant).
+- ``lockstep``: the real graph (plant, stabilizer, tracker; no recorder),
+  steps per second and CPU per node.
+- ``realtime``: the graph on the wall clock at 500 Hz: state -> command
+  latency p50/p99, plant period jitter p99, missed deadlines, late
+  commands and CPU per node.
+
+Usage: ``./nh python -m nh_bringup.graph_bench [--seconds 20] [--json FILE]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from nh_bringup.graph import CONFIG_DIR, GraphRun, run_graph
+
+RING = ("relay_a", "relay_b", "relay_c")
+
+
+def _relay_role(role: str, loops: int) -> None:
+    """One process of the ring (run as ``python -m nh_bringup.graph_bench --relay ROLE``)."""
+    from nh_dds_runtime.seam import Node, QoSProfile, import_message, rclpy
+
+    joint_state = import_message("sensor_msgs/msg/JointState")
+    rclpy.init(args=[])
+    node = Node(role)
+    i = RING.index(role)
+    qos = QoSProfile(depth=100)
+    pub = node.create_publisher(joint_state, f"/ring{(i + 1) % 3}", qos)
+    state = {"n": 0, "t0": 0.0, "done": False}
+    msg = joint_state()
+    msg.name = ["a", "b"]
+    msg.position, msg.velocity, msg.effort = [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]
+
+    def on_msg(m) -> None:
+        if role == "relay_a":
+            state["n"] += 1
+            if state["n"] >= loops:
+                state["done"] = True
+                return
+        pub.publish(m)
+
+    node.create_subscription(joint_state, f"/ring{i}", on_msg, qos)
+    deadline = time.monotonic() + 20.0
+    while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    if role == "relay_a":
+        time.sleep(1.0)  # let the whole ring match
+        state["t0"] = time.perf_counter()
+        pub.publish(msg)
+        while not state["done"]:
+            rclpy.spin_once(node, timeout_sec=1.0)
+        elapsed = time.perf_counter() - state["t0"]
+        print(json.dumps({"loops": loops, "seconds": elapsed, "loops_per_s": loops / elapsed}))
+    else:
+        while rclpy.ok():
+            rclpy.spin_once(node, timeout_sec=0.5)
+            if time.monotonic() > deadline + 120:
+                break
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def relay_benchmark(loops: int = 5000, domain_id: int = 210) -> dict:
+    """Round trips per second of the three-hop ring (the lockstep transport limit)."""
+    env = {**os.environ, "ROS_DOMAIN_ID": str(domain_id)}
+    cmd = [sys.executable, "-m", "nh_bringup.graph_bench", "--relay"]
+    others = [subprocess.Popen([*cmd, r, str(loops)], env=env) for r in RING[1:]]
+    try:
+        out = subprocess.run([*cmd, RING[0], str(loops)], env=env, capture_output=True,
+                             text=True, timeout=300)
+    finally:
+        for p in others:
+            p.terminate()
+            p.wait(timeout=10)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def graph_benchmark(mode: str, seconds: float, domain_id: int) -> dict:
+    """One graph run (two-wheel robot, no recorder) and the figures of its summary."""
+    with tempfile.TemporaryDirectory() as tmp:
+        run = GraphRun(system="two_wheel", run_dir=Path(tmp), params_file=CONFIG_DIR /
+                       "two_wheel.yaml", overrides=["system:=two_wheel", f"mode:={mode}",
+                                                    f"t_final:={seconds}"],
+                       record=False, quiet=True, timeout=600.0, domain_id=domain_id)
+        code, summary = run_graph(run)
+    plant = summary["nodes"]["plant"]
+    cpu = {name: round(node.get("cpu_fraction", 0.0), 4)
+           for name, node in summary["nodes"].items()}
+    out = {"exit_code": code, "steps": plant.get("steps"), "wall_s": plant.get("wall_time_s"),
+           "steps_per_s": plant.get("steps_per_s"),
+           "real_time_factor": plant.get("real_time_factor"),
+           "cpu_fraction_per_node": cpu, "cpu_fraction_total": round(sum(cpu.values()), 4)}
+    if mode == "realtime":
+        out.update({
+            "latency_ms": plant.get("latency_ms"),
+            "period_ms": plant.get("period_ms"),
+            "missed_deadlines": plant.get("missed_deadlines"),
+            "missed_deadline_fraction": plant.get("missed_deadline_fraction"),
+            "late_commands": plant.get("late_commands"),
+            "late_command_fraction": plant.get("late_commands", 0) / max(plant.get("steps", 1), 1),
+        })
+    return out
+
+
+def run_all(seconds: float = 20.0) -> dict:
+    base = 200 + os.getpid() % 20
+    relay = relay_benchmark(domain_id=base)
+    lockstep = graph_benchmark("lockstep", seconds, base + 1)
+    realtime = graph_benchmark("realtime", seconds, base + 2)
+    ratio = lockstep["steps_per_s"] / relay["loops_per_s"] if relay["loops_per_s"] else 0.0
+    return {"relay_three_hop": relay, "lockstep": lockstep, "realtime": realtime,
+            "lockstep_vs_relay": ratio}
+
+
+def format_report(r: dict) -> str:
+    lock, rt, relay = r["lockstep"], r["realtime"], r["relay_three_hop"]
+    lat, per = rt.get("latency_ms") or {}, rt.get("period_ms") or {}
+    rows = [
+        ("raw DDS three-hop relay", f"{relay['loops_per_s']:.0f} loops/s"),
+        ("lockstep graph", f"{lock['steps_per_s']:.0f} steps/s = {lock['real_time_factor']:.2f}x "
+                           f"real time ({100 * r['lockstep_vs_relay']:.0f}% of the relay)"),
+        ("lockstep CPU per node", json.dumps(lock["cpu_fraction_per_node"])),
+        ("real-time latency state->command", f"p50 {lat.get('p50', float('nan')):.3f} ms, "
+                                             f"p99 {lat.get('p99', float('nan')):.3f} ms"),
+        ("real-time plant period", f"mean {per.get('mean', float('nan')):.3f} ms, jitter p99 "
+                                   f"{per.get('jitter_p99', float('nan')):.3f} ms"),
+        ("missed deadlines", f"{rt.get('missed_deadlines')} "
+                             f"({100 * (rt.get('missed_deadline_fraction') or 0):.2f}%)"),
+        ("late commands", f"{rt.get('late_commands')} "
+                          f"({100 * rt.get('late_command_fraction', 0):.2f}%)"),
+        ("real-time CPU per node", json.dumps(rt["cpu_fraction_per_node"])),
+        ("real-time CPU, whole graph", f"{rt['cpu_fraction_total']:.2f} cores"),
+    ]
+    width = max(len(a) for a, _ in rows)
+    return "\n".join(f"{a:<{width}}  {b}" for a, b in rows)
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per run")
+    ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--relay", nargs=2, metavar=("ROLE", "LOOPS"), help=argparse.SUPPRESS)
+    ns = ap.parse_args(argv)
+    if ns.relay:
+        _relay_role(ns.relay[0], int(ns.relay[1]))
+        return
+    result = run_all(ns.seconds)
+    print(format_report(result))
+    if ns.json:
+        ns.json.parent.mkdir(parents=True, exist_ok=True)
+        ns.json.write_text(json.dumps(result, indent=2))
+
+
+if __name__ == "__main__":
+    main()
