@@ -21,7 +21,11 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            'graph = nh_bringup.graph:main'
+            "graph = nh_bringup.graph:main",
+            "recorder_node = nh_bringup.recorder_node:main",
+            "replay_node = nh_bringup.replay_node:main",
+            "analyze = nh_bringup.analysis.__main__:main",
+            "rerun = nh_bringup.analysis.rerun:main",
         ],
     },
 )

@@ -148,9 +148,10 @@ class ProgressMonitor:
         self.last = ((ns - self.t0) * 1e-9, float(msg.rho), list(msg.z))
 
     def spin(self, seconds: float) -> None:
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            self.rclpy.spin_once(self.node, timeout_sec=max(0.0, end - time.monotonic()))
+        """Sleep, then take the latest sample: the reader keeps only one (keep-last 1),
+        so the monitor wakes twice a second instead of once per message."""
+        time.sleep(seconds)
+        self.rclpy.spin_once(self.node, timeout_sec=0.0)
 
     def close(self) -> None:
         self.node.destroy_node()
@@ -200,7 +201,7 @@ def run_graph(run: GraphRun) -> tuple[int, dict]:
         plant = next(c for c in children if c.name == "plant")
         while True:
             if monitor is not None:
-                monitor.spin(0.1)
+                monitor.spin(0.25)
             else:
                 time.sleep(0.05)
             dead = [c for c in children if c.proc.poll() is not None]

@@ -1,0 +1,12 @@
+"""Analysis of recorded runs: metrics, figures, offline re-run.
+
+CLIs: ``python -m nh_bringup.analysis BAG [BAG ...]`` (metrics tables, JSON, PNG
+figures; ``ros2 run nh_bringup analyze``) and ``python -m nh_bringup.analysis.rerun BAG``
+(recorded states through the controller cores; ``ros2 run nh_bringup rerun``).
+
+Modules: ``run_params`` (a run's parameters per node, from the bag), ``node_config``
+(what the controller nodes build from them), ``timeline`` (publication order of recorded
+messages), ``run_data`` (a bag as time series), ``metrics``, ``report`` (text tables),
+``units``, ``figures``, ``robot_drawing``, ``replica`` (the nodes' per-sample logic),
+``rerun``.  Submodules are not imported here, so ``python -m`` runs them cleanly.
+"""

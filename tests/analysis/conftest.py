@@ -1,0 +1,41 @@
+"""Fixtures for the analysis tests: a private DDS domain, and one real lockstep graph bag."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from analysis_helpers import claim_domain, node_env
+
+GRAPH_T_FINAL = 2.0
+
+
+@pytest.fixture
+def domain_id() -> Iterator[int]:
+    did, fd = claim_domain(os.getpid() % 200 + 11)
+    try:
+        yield did
+    finally:
+        os.close(fd)
+
+
+@pytest.fixture(scope="session")
+def graph_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A real 2 s two-wheel lockstep run of the node graph, recorded (``./nh graph``)."""
+    run_dir = tmp_path_factory.mktemp("graph")
+    did, fd = claim_domain(os.getpid() % 200 + 101)
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-m", "nh_bringup.graph", "--system", "two_wheel", "--t-final",
+             str(GRAPH_T_FINAL), "--run-dir", str(run_dir), "--quiet", "--domain-id", str(did),
+             "--timeout", "120"],
+            env=node_env(did), capture_output=True, text=True, timeout=180)
+    finally:
+        os.close(fd)
+    bag = run_dir / "run.mcap"
+    assert proc.returncode == 0 and bag.exists(), proc.stdout + proc.stderr
+    return bag
