@@ -9,15 +9,25 @@ actuated joint in the layout's order) and ``~/diagnostics``
 and nothing of the dynamics.
 
 Safe behaviour: efforts are always finite and within ``effort_limit``; while
-saturated the adaptation is frozen (no wind-up); if no fresh state/v_d pair
-has arrived for ``max_input_age`` seconds (ROS time, 0 = no check) zero
-effort is published (checked at ``stale_check_rate``); a stamp jump larger
-than ``time_jump`` resets f, A, B.
+saturated the adaptation is frozen (no wind-up, ``anti_windup``; each
+saturation episode is counted in ``saturation_events``). Invalid inputs
+(state: see StateInput; v_d: wrong length, non-finite, other system or
+frame, stamps that repeat or go backwards) are rejected, logged rate-limited
+per reason and counted (``TrackerDiagnostics.rejected_messages``, which also
+counts malformed samples the runtime dropped). In ``mode: realtime``, if no
+fresh state/v_d pair has arrived for ``max_input_age`` seconds, or the pair
+is older than that (ROS time, 0 = no check), zero effort is published
+(checked at ``stale_check_rate``; each stale period is logged once and
+counted in ``stale_events``, and flagged ``stale_input`` in the diagnostics).
+A stamp jump larger than ``time_jump`` (plant restarted, bag replayed)
+resets f, A, B.
 """
 
 from __future__ import annotations
 
 import json
+import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -25,12 +35,21 @@ from nh_dds_runtime.node_tools import (
     ParameterError,
     declare,
     declare_positive_group,
+    declare_qos,
+    decode_errors,
     process_stats,
     run_node,
 )
-from nh_dds_runtime.seam import Node, QoSProfile, import_message
+from nh_dds_runtime.seam import Node, import_message
 from nh_kinematics.errors import NhInputError
-from nh_kinematics.ros_messages import NS_PER_S, StampPairer, StateInput, set_stamp, stamp_ns
+from nh_kinematics.ros_messages import (
+    NS_PER_S,
+    RejectLog,
+    StampPairer,
+    StateInput,
+    set_stamp,
+    stamp_ns,
+)
 
 from nh_adaptive_tracker.tracker import TrackerGains, make_tracker
 from nh_kinematics import KINEMATIC_PARAMETERS, SYSTEM_NAMES, make_system
@@ -60,8 +79,10 @@ class TrackerNode(Node):
         beta = declare(self, "beta", 10.0, lambda a: a > 0, "> 0")
         self.dt = declare(self, "dt", 0.002, lambda a: a > 0, "> 0")
         self.effort_limit = declare(self, "effort_limit", 1000.0, lambda a: a > 0, "> 0")
-        self.max_input_age = declare(self, "max_input_age", 0.0, lambda a: a >= 0,
-                                     ">= 0 (0: no check)")
+        self.anti_windup = declare(self, "anti_windup", True)
+        self.mode = declare(self, "mode", "lockstep", choices=("lockstep", "realtime"))
+        self.max_input_age = declare(self, "max_input_age", 0.2, lambda a: a >= 0,
+                                     ">= 0 (0: no check; realtime mode only)")
         stale_rate = declare(self, "stale_check_rate", 100.0, lambda a: a > 0, "> 0")
         time_jump = declare(self, "time_jump", 1.0, lambda a: a > 0, "> 0")
         self.summary_file = declare(self, "summary_file", "")
@@ -73,7 +94,10 @@ class TrackerNode(Node):
         self.state_input = StateInput(self.system, time_jump_s=time_jump)
         self.pairer = StampPairer(("state", "v_d"))
         self.time_jump_ns = int(time_jump * NS_PER_S)
-        qos = QoSProfile(depth=100)
+        self.reject_log = RejectLog(self.get_logger().warn)
+        self.check_age = self.mode == "realtime" and self.max_input_age > 0
+        self.max_input_age_ns = int(self.max_input_age * NS_PER_S)
+        qos = declare_qos(self)
         self.effort_pub = self.create_publisher(
             Float64MultiArray, "/effort_controller/commands", qos)
         self.diag_pub = self.create_publisher(TrackerDiagnostics, "~/diagnostics", qos)
@@ -81,7 +105,7 @@ class TrackerNode(Node):
         self.create_subscription(Odometry, "/odom", self.on_odometry, qos)
         self.create_subscription(ReducedVelocityStamped, "/desired_velocity",
                                  self.on_desired_velocity, qos)
-        if self.max_input_age > 0:
+        if self.check_age:
             self.create_timer(1.0 / stale_rate, self.check_stale)
         self.last_input_ns: int | None = None  # ROS time of the last computed command
         self.last_pair_stamp: int | None = None
@@ -89,14 +113,31 @@ class TrackerNode(Node):
         self.stale = False
         self.commands = 0
         self.diagnostics_published = 0
-        self.rejected = 0
+        self.rejected_by: Counter[str] = Counter()
         self.stale_events = 0
+        self.stale_commands = 0
+        self.old_pairs = 0
+        self._last_check: float | None = None
+        self._check_period = 1.0 / stale_rate
         self.saturation_events = 0
+        self.saturated_commands = 0
+        self.time_jump_resets = 0
         self.peak_effort = 0.0
         self.get_logger().info(
             f"tracker: {name} law={self.law} k={k} sigma={sigma} beta={beta} dt={self.dt} "
-            f"effort_limit={self.effort_limit}"
+            f"effort_limit={self.effort_limit} anti_windup={self.anti_windup} mode={self.mode} "
+            f"max_input_age={self.max_input_age if self.check_age else 'off'}"
         )
+
+    @property
+    def rejected(self) -> int:
+        """Every input rejected so far: v_d, state messages and malformed samples."""
+        return (sum(self.rejected_by.values()) + self.state_input.rejected_total
+                + decode_errors(self))
+
+    def _reject(self, reason: str, detail: str) -> None:
+        self.rejected_by[reason] += 1
+        self.reject_log(reason, detail)
 
     # ----------------------------------------------------------------- inputs
     def on_joint_state(self, msg: JointState) -> None:
@@ -109,33 +150,48 @@ class TrackerNode(Node):
         try:
             state = add(msg)
         except NhInputError as exc:
-            self.rejected += 1
-            self.get_logger().warn(f"rejected state message: {exc}", throttle_duration_sec=1.0)
+            self.reject_log(getattr(exc, "reason", "invalid"), str(exc))
             return
         if self.state_input.jumped:
             self.state_input.jumped = False
-            self._reset("time jump in state stamps")
+            self._reset(f"time jump in state stamps (jump {self.state_input.time_jumps})")
         if state is not None:
             self._pair("state", state.stamp_ns, state)
 
     def on_desired_velocity(self, msg: ReducedVelocityStamped) -> None:
         r = self.system.r
-        if len(msg.v_d) != r or len(msg.vdot_d) != r or not (
-            np.all(np.isfinite(msg.v_d)) and np.all(np.isfinite(msg.vdot_d))
-        ):
-            self.rejected += 1
-            self.get_logger().warn(
-                f"rejected desired velocity: expected {r} finite v_d and vdot_d entries",
-                throttle_duration_sec=1.0)
+        if len(msg.v_d) != r or len(msg.vdot_d) != r:
+            self._reject("desired_velocity_length",
+                         f"desired velocity has {len(msg.v_d)} v_d and {len(msg.vdot_d)} vdot_d "
+                         f"entries, expected {r}")
             return
-        self._pair("v_d", stamp_ns(msg.header.stamp), msg)
+        if not (np.all(np.isfinite(msg.v_d)) and np.all(np.isfinite(msg.vdot_d))):
+            self._reject("non_finite", "desired velocity has non-finite v_d or vdot_d")
+            return
+        if msg.system != self.system.name:
+            self._reject("system", f"desired velocity is for system {msg.system!r}, this tracker "
+                                   f"runs {self.system.name!r}")
+            return
+        if msg.header.frame_id != self.state_input.layout.base_frame:
+            self._reject("frame", f"desired velocity in frame {msg.header.frame_id!r}, expected "
+                                  f"{self.state_input.layout.base_frame!r}")
+            return
+        stamp = stamp_ns(msg.header.stamp)
+        last = self.last_pair_stamp
+        if last is not None and stamp <= last and last - stamp <= self.time_jump_ns:
+            self._reject("stamp_not_increasing",
+                         f"desired velocity stamp {stamp} ns is not after the last used pair "
+                         f"{last} ({'repeated' if stamp == last else 'backwards'})")
+            return
+        self._pair("v_d", stamp, msg)
 
     def _pair(self, stream: str, stamp: int, item) -> None:
         done = self.pairer.add(stream, stamp, item)
         if done is None:
             return
         if self.last_pair_stamp is not None and stamp <= self.last_pair_stamp:
-            self.rejected += 1
+            self._reject("stamp_not_increasing",
+                         f"state/v_d pair at {stamp} ns is not after the last used pair")
             return
         self.last_pair_stamp = stamp
         self.compute(done["state"], done["v_d"])
@@ -145,40 +201,58 @@ class TrackerNode(Node):
         self.pairer.clear()
         self.last_pair_stamp = None
         self.saturated = False
+        self.time_jump_resets += 1
         self.get_logger().warn(f"{why}: adaptive elements reset")
 
     # ---------------------------------------------------------------- control
     def compute(self, state, desired) -> None:
+        if self.check_age:
+            now = self.get_clock().now().nanoseconds
+            if now - state.stamp_ns > self.max_input_age_ns:
+                # Too old to act on (a backlog, or a sender's clock behind ours): not
+                # used; if nothing fresh follows, check_stale publishes zero effort.
+                self.old_pairs += 1
+                return
         v_d = np.asarray(desired.v_d, dtype=float)
         vdot_d = np.asarray(desired.vdot_d, dtype=float)
-        F = self.tracker.update(state.v, v_d, vdot_d, freeze=self.saturated)
+        F = self.tracker.update(state.v, v_d, vdot_d,
+                                freeze=self.saturated and self.anti_windup)
         T = self.system.efforts_from_force(state.x, F)
         limit = self.effort_limit
         saturated = bool(np.any(np.abs(T) > limit))
         if saturated:
+            self.saturated_commands += 1
             if not self.saturated:
                 self.saturation_events += 1
-                self.get_logger().warn(f"efforts saturated at +-{limit}: adaptation frozen",
-                                       throttle_duration_sec=1.0)
+                self.get_logger().warn(
+                    f"efforts saturated at +-{limit}"
+                    f"{': adaptation frozen' if self.anti_windup else ''} "
+                    f"(saturation event {self.saturation_events})",
+                    throttle_duration_sec=1.0)
             T = np.clip(T, -limit, limit)
         self.saturated = saturated
         if not np.all(np.isfinite(T)):  # last guard: never publish NaN
             self.get_logger().error("non-finite effort computed: publishing zero and resetting")
             self.tracker.reset()
             T = np.zeros(self.system.p)
+        if self.stale:
+            self.get_logger().info("fresh state and desired velocity again: tracking")
         self.stale = False
         self.last_input_ns = self.get_clock().now().nanoseconds
         self.publish(T)
+        self.publish_diagnostics(state.stamp_ns, v_d - state.v, F, T, saturated, stale=False)
+
+    def publish_diagnostics(self, stamp: int, e, F, T, saturated: bool, stale: bool) -> None:
         diag = TrackerDiagnostics()
-        set_stamp(diag.header.stamp, state.stamp_ns)
+        set_stamp(diag.header.stamp, stamp)
         diag.law = self.law
-        diag.tracking_error = (v_d - state.v).tolist()
+        diag.tracking_error = np.asarray(e, dtype=float).tolist()
         diag.reduced_force = np.asarray(F, dtype=float).tolist()
-        diag.effort = T.tolist()
+        diag.effort = np.asarray(T, dtype=float).tolist()
         diag.f_norm, diag.a_norm, diag.b_norm = self.tracker.norms()
         diag.saturated = saturated
-        diag.stale_input = False
-        diag.rejected_messages = self.rejected + sum(self.state_input.rejected.values())
+        diag.stale_input = stale
+        diag.rejected_messages = self.rejected
         diag.stale_events = self.stale_events
         diag.saturation_events = self.saturation_events
         self.diag_pub.publish(diag)
@@ -191,20 +265,32 @@ class TrackerNode(Node):
         self.commands += 1
         self.peak_effort = max(self.peak_effort, float(np.max(np.abs(T))))
 
-    def check_stale(self) -> None:
-        """Zero effort when the inputs stop (state or v_d older than max_input_age)."""
-        now = self.get_clock().now().nanoseconds
-        if self.last_input_ns is None:
-            return
-        age = (now - self.last_input_ns) / NS_PER_S
-        if age <= self.max_input_age:
-            return
+    def _go_stale(self, age: float, what: str) -> None:
+        """Publish zero effort (and flag it); log and count the transition once."""
         if not self.stale:
             self.stale = True
             self.stale_events += 1
             self.get_logger().warn(
-                f"no fresh state/desired velocity for {age:.3f} s: publishing zero effort")
-        self.publish(np.zeros(self.system.p))
+                f"{what} {age:.3f} s (max_input_age {self.max_input_age} s): publishing "
+                f"zero effort (stale event {self.stale_events})")
+        zero = np.zeros(self.system.p)
+        self.stale_commands += 1
+        self.publish(zero)
+        self.publish_diagnostics(self.get_clock().now().nanoseconds, np.zeros(self.system.r),
+                                 np.zeros(self.system.r), zero, False, stale=True)
+
+    def check_stale(self) -> None:
+        """Zero effort when the inputs stop (no state/v_d pair for max_input_age)."""
+        wall = time.monotonic()
+        slept = self._last_check is not None and wall - self._last_check > 3 * self._check_period
+        self._last_check = wall
+        if self.last_input_ns is None or slept:
+            # After a pause of this process (descheduled), timers run before the
+            # queued messages: look again once those are processed.
+            return
+        age = (self.get_clock().now().nanoseconds - self.last_input_ns) / NS_PER_S
+        if age > self.max_input_age:
+            self._go_stale(age, "no fresh state/desired velocity pair for")
 
     def on_shutdown(self) -> None:
         f, a, b = self.tracker.norms()
@@ -213,9 +299,19 @@ class TrackerNode(Node):
             "law": self.law,
             "commands": self.commands,
             "diagnostics_published": self.diagnostics_published,
-            "rejected": self.rejected + sum(self.state_input.rejected.values()),
+            "rejected": self.rejected,
+            "rejected_by_reason": {**dict(self.rejected_by), **{
+                f"state.{k}": n for k, n in self.state_input.rejected.items()}},
+            "decode_errors": decode_errors(self),
+            "unpaired": self.state_input.unpaired + self.pairer.dropped,
+            "time_jumps": self.state_input.time_jumps,
+            "time_jump_resets": self.time_jump_resets,
             "stale_events": self.stale_events,
+            "stale_commands": self.stale_commands,
+            "old_pairs": self.old_pairs,
             "saturation_events": self.saturation_events,
+            "saturated_commands": self.saturated_commands,
+            "effort_limit": self.effort_limit,
             "peak_effort": self.peak_effort,
             "adaptive_norms": {"f": f, "A": a, "B": b},
             **process_stats(),

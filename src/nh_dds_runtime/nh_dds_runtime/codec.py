@@ -371,6 +371,11 @@ def build_codec(
     dec.line("pos = 4")
     _decode_struct(dec, typename, "root", fielddefs, classes)
     dec.flush()
+    # Slices never fail, so a count that runs past the end of the sample would
+    # silently give a short sequence or string; the offset only grows, so one
+    # check at the end catches every such over-read.
+    dec.line("if pos > len(data):")
+    dec.line(f"    raise ValueError({typename + ': truncated sample'!r})")
     dec.line("return root")
     source = (
         "def encode(msg):\n" + "\n".join(enc.lines) + "\n\n"

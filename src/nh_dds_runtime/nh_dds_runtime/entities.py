@@ -122,6 +122,12 @@ class Subscription:
         self._deserialize = msg_type.deserialize
         self._with_info = _wants_info(callback)
         self._destroyed = False
+        # Samples that could not be deserialized (malformed bytes on the wire):
+        # dropped, counted and logged (at most once a second per subscription),
+        # never raised into spin.
+        self.decode_errors = 0
+        self._decode_logged = -1e9
+        self._decode_suppressed = 0
 
     @property
     def topic(self) -> str:
@@ -144,12 +150,33 @@ class Subscription:
         """Run the callback for one sample (deserializing it unless raw)."""
         if self._destroyed:
             return
-        msg = data if self.raw else self._deserialize(data)
+        if self.raw:
+            msg = data
+        else:
+            try:
+                msg = self._deserialize(data)
+            except Exception as exc:  # noqa: BLE001 - any malformed sample is dropped
+                self._decode_failed(data, exc)
+                return
         if self._with_info:
             self.callback(msg, MessageInfo(source_timestamp=info.source_timestamp,
                                            received_timestamp=time.time_ns()))
         else:
             self.callback(msg)
+
+    def _decode_failed(self, data: bytes, exc: Exception) -> None:
+        self.decode_errors += 1
+        now = time.monotonic()
+        if now - self._decode_logged < 1.0:
+            self._decode_suppressed += 1
+            return
+        more = f" ({self._decode_suppressed} more since the last report)" if (
+            self._decode_suppressed) else ""
+        self._decode_logged, self._decode_suppressed = now, 0
+        self._node.get_logger().warn(
+            f"dropped a malformed {self.msg_type.__name__} sample on {self.topic_name} "
+            f"({len(data)} bytes): {type(exc).__name__}: {exc}{more}"
+        )
 
     def get_publisher_count(self) -> int:
         return self._reader.get_subscription_matched_status().current_count

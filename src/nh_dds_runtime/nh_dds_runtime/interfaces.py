@@ -566,6 +566,8 @@ def _install_codec(cls: type, name: str) -> None:
         """A message from XCDR1/XCDR2 bytes (little-endian XCDR1 takes the fast path)."""
         if has_header and use_version_2 is None and data[:2] == b"\x00\x01":
             return decode(data)
+        if has_header and len(data) < 4:
+            raise ValueError(f"{name}: sample of {len(data)} bytes has no encapsulation header")
         return machine_deserialize(klass, data, has_header, use_version_2)
 
     cls.serialize = serialize

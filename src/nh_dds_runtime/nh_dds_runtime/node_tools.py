@@ -1,7 +1,8 @@
 """Small helpers every project node uses, identical on both backends.
 
 - :func:`run_node`: the ``main()`` body of a node: init, build (bad
-  parameters -> one clear line on stderr and exit code 2), spin until the
+  arguments, a malformed params file or bad parameters -> one clear line on
+  stderr and exit code 2), spin until the
   node says it is done or the process is interrupted, then write the node's
   summary and shut down cleanly.
 - :func:`declare`: declare one parameter and validate its value, so every
@@ -18,7 +19,7 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from .seam import ExternalShutdownException, rclpy
+from .seam import ExternalShutdownException, QoSProfile, ReliabilityPolicy, rclpy
 
 EXIT_BAD_PARAMETER = 2
 EXIT_RUNTIME_FAILURE = 3
@@ -73,7 +74,12 @@ def run_node(factory: Callable[[], Any], name: str, args: list[str] | None = Non
     and ``on_shutdown()`` (called once before the node is destroyed, also on
     Ctrl-C or SIGTERM).
     """
-    rclpy.init(args=args if args is not None else sys.argv)
+    try:
+        rclpy.init(args=args if args is not None else sys.argv)
+    except Exception as exc:  # noqa: BLE001 - bad --ros-args / params file / ROS_DOMAIN_ID
+        print(f"[{name}] invalid arguments or parameters file: {exc}", file=sys.stderr,
+              flush=True)
+        return EXIT_BAD_PARAMETER
     # SIGTERM (the graph runner's stop signal) behaves like Ctrl-C.
     signal.signal(signal.SIGTERM, _interrupt)
     node = None
@@ -111,6 +117,26 @@ def declare_positive_group(node: Any, prefix: str, defaults: dict[str, float]) -
         key: declare(node, f"{prefix}.{key}", float(value), lambda a: a > 0, "> 0")
         for key, value in defaults.items()
     }
+
+
+QOS_RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE,
+                   "best_effort": ReliabilityPolicy.BEST_EFFORT}
+
+
+def declare_qos(node: Any, default_depth: int = 100) -> QoSProfile:
+    """The node's topic QoS from ``qos_reliability`` and ``qos_depth`` (keep-last, volatile).
+
+    All nodes of a graph should use the same reliability: a reliable
+    subscription does not match a best-effort publisher (DDS rule).
+    """
+    reliability = declare(node, "qos_reliability", "reliable", choices=tuple(QOS_RELIABILITY))
+    depth = declare(node, "qos_depth", default_depth, lambda a: 1 <= a <= 10000, "in 1..10000")
+    return QoSProfile(depth=depth, reliability=QOS_RELIABILITY[reliability])
+
+
+def decode_errors(node: Any) -> int:
+    """Malformed samples the node's subscriptions dropped (0 where the backend does not say)."""
+    return sum(int(getattr(s, "decode_errors", 0)) for s in node.subscriptions)
 
 
 _PROCESS_START = time.monotonic()

@@ -5,12 +5,16 @@ vdot_d with the chosen chained-form law (Theorem 1 smoothing inside the
 eps-ball), and publishes ``/desired_velocity`` (nh_msgs/ReducedVelocityStamped)
 with the stamp of the state it was computed from. Knows kinematics only.
 
-Safe behaviour: invalid messages are rejected and counted; a state within
-``singular_margin`` of the chart's singular set gives status SINGULAR and
-v_d = 0 (stop commanding motion); a state older than ``max_state_age``
-(ROS time, 0 = no check) gives nothing at all. A stamp jump larger than
-``time_jump`` seconds (plant restarted, bag replayed) restarts the law's
-time origin.
+Safe behaviour: invalid messages are rejected (counted per reason in the
+summary's ``rejected``, logged rate-limited per reason) and never reach the
+law; malformed bytes are dropped by the runtime (``decode_errors``). A state
+within ``singular_margin`` of the chart's singular set gives status SINGULAR
+and v_d = 0 (stop commanding motion; entering and leaving are logged once
+each). In ``mode: realtime`` a state older than ``max_state_age`` (ROS time,
+0 = no check) gives nothing at all (each stale period is logged once and
+counted in ``stale_events``; in lockstep, stamps are simulated time and the
+check is off). A stamp jump larger than ``time_jump`` seconds (plant
+restarted, bag replayed) restarts the law's time origin (``time_jumps``).
 """
 
 from __future__ import annotations
@@ -23,12 +27,14 @@ from nh_dds_runtime.node_tools import (
     ParameterError,
     declare,
     declare_positive_group,
+    declare_qos,
+    decode_errors,
     process_stats,
     run_node,
 )
-from nh_dds_runtime.seam import Node, QoSProfile, import_message
+from nh_dds_runtime.seam import Node, import_message
 from nh_kinematics.errors import NhInputError, SingularStateError
-from nh_kinematics.ros_messages import NS_PER_S, StateInput, set_stamp
+from nh_kinematics.ros_messages import NS_PER_S, RejectLog, StateInput, set_stamp
 
 from nh_kinematic_stabilizer.laws import LAW_NAMES, default_law_name
 from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
@@ -59,8 +65,9 @@ class StabilizerNode(Node):
         eps = declare(self, "eps", 1e-3, lambda a: a > 0, "> 0")
         margin = declare(self, "singular_margin", 1e-3, lambda a: a >= 0, ">= 0")
         time_scale = declare(self, "time_scale", 1.0, lambda a: a > 0, "> 0")
-        self.max_state_age = declare(self, "max_state_age", 0.0, lambda a: a >= 0,
-                                     ">= 0 (0: no check)")
+        self.mode = declare(self, "mode", "lockstep", choices=("lockstep", "realtime"))
+        self.max_state_age = declare(self, "max_state_age", 0.2, lambda a: a >= 0,
+                                     ">= 0 (0: no check; realtime mode only)")
         time_jump = declare(self, "time_jump", 1.0, lambda a: a > 0, "> 0")
         self.summary_file = declare(self, "summary_file", "")
         try:
@@ -70,7 +77,9 @@ class StabilizerNode(Node):
             raise ParameterError(str(exc)) from None
         self.law_name = law
         self.input = StateInput(self.system, time_jump_s=time_jump)
-        qos = QoSProfile(depth=100)
+        self.reject_log = RejectLog(self.get_logger().warn)
+        self.check_age = self.mode == "realtime" and self.max_state_age > 0
+        qos = declare_qos(self)
         self.pub = self.create_publisher(ReducedVelocityStamped, "/desired_velocity", qos)
         self.create_subscription(JointState, "/joint_states", self.on_joint_state, qos)
         self.create_subscription(Odometry, "/odom", self.on_odometry, qos)
@@ -79,10 +88,15 @@ class StabilizerNode(Node):
         self.singular = 0
         self.invalid = 0
         self.stale = 0
+        self.stale_events = 0
         self._in_stale = False
+        self._in_singular = False
+        self.singular_events = 0
         self.last_rho = float("nan")
         self.get_logger().info(
-            f"stabilizer: {name} law={law} eps={eps} goal={self.system.goal.tolist()}"
+            f"stabilizer: {name} law={law} eps={eps} goal={self.system.goal.tolist()} "
+            f"singular_margin={margin} mode={self.mode} max_state_age="
+            f"{self.max_state_age if self.check_age else 'off'}"
         )
 
     def on_joint_state(self, msg: JointState) -> None:
@@ -95,24 +109,29 @@ class StabilizerNode(Node):
         try:
             state = add(msg)
         except NhInputError as exc:
-            self.get_logger().warn(f"rejected state message: {exc}", throttle_duration_sec=1.0)
+            self.reject_log(getattr(exc, "reason", "invalid"), str(exc))
             return
         if self.input.jumped:
             self.input.jumped = False
             self.t0_ns = None
-            self.get_logger().warn("time jump in state stamps: restarting the law's time origin")
+            self.get_logger().warn(
+                f"time jump in state stamps (jump {self.input.time_jumps}): restarting the "
+                "law's time origin")
         if state is None:
             return
-        if self.max_state_age > 0:
+        if self.check_age:
             age = (self.get_clock().now().nanoseconds - state.stamp_ns) / NS_PER_S
             if age > self.max_state_age:
                 self.stale += 1
                 if not self._in_stale:
-                    self.get_logger().warn(f"state is {age:.3f} s old: publishing nothing")
+                    self.stale_events += 1
+                    self.get_logger().warn(
+                        f"state is {age:.3f} s old (max_state_age {self.max_state_age} s): "
+                        "publishing nothing until fresh state arrives")
                 self._in_stale = True
                 return
             if self._in_stale:
-                self.get_logger().info("fresh state again")
+                self.get_logger().info("fresh state again: publishing")
             self._in_stale = False
         self.publish_for(state)
 
@@ -130,8 +149,10 @@ class StabilizerNode(Node):
             res = self.stabilizer.compute(t, state.x, state.v)
         except SingularStateError as exc:
             self.singular += 1
-            self.get_logger().error(f"singular state, commanding zero velocity: {exc}",
-                                    throttle_duration_sec=1.0)
+            if not self._in_singular:
+                self.singular_events += 1
+                self.get_logger().error(f"singular state, commanding zero velocity: {exc}")
+            self._in_singular = True
             out.status = ReducedVelocityStamped.STATUS_SINGULAR
             out.v_d, out.vdot_d, out.rho, out.z = [0.0] * r, [0.0] * r, -1.0, []
             self.pub.publish(out)
@@ -140,10 +161,15 @@ class StabilizerNode(Node):
         if not (np.all(np.isfinite(v_d)) and np.all(np.isfinite(vdot_d))):
             # Never publish NaN: the core guarantees finiteness, this is a last guard.
             self.invalid += 1
+            self.get_logger().error("non-finite v_d computed: commanding zero velocity",
+                                    throttle_duration_sec=1.0)
             out.status = ReducedVelocityStamped.STATUS_INVALID_STATE
             out.v_d, out.vdot_d, out.rho, out.z = [0.0] * r, [0.0] * r, -1.0, []
             self.pub.publish(out)
             return
+        if self._in_singular:
+            self._in_singular = False
+            self.get_logger().info("state is inside the chart again: commanding motion")
         out.status = ReducedVelocityStamped.STATUS_OK
         out.v_d = v_d.tolist()
         out.vdot_d = vdot_d.tolist()
@@ -160,8 +186,14 @@ class StabilizerNode(Node):
             "published": self.published,
             "published_total": self.published + self.singular + self.invalid,
             "singular": self.singular,
+            "singular_events": self.singular_events,
+            "invalid": self.invalid,
             "stale": self.stale,
+            "stale_events": self.stale_events,
             "rejected": dict(self.input.rejected),
+            "rejected_total": self.input.rejected_total,
+            "decode_errors": decode_errors(self),
+            "unpaired": self.input.unpaired,
             "time_jumps": self.input.time_jumps,
             "last_rho": self.last_rho,
             **process_stats(),

@@ -6,7 +6,21 @@ the same stamp. :class:`StateInput` checks every message (finite values,
 lengths, joint names, frames, stamps that move forward), pairs the two by
 stamp and decodes them with :class:`~nh_kinematics.ros_interface.StateDecoder`.
 A rejected message never reaches the math: it is counted per reason, and the
-node logs the reason (rate-limited).
+node logs the reason (rate-limited per reason, :class:`RejectLog`).
+
+What is checked (reason keys of ``StateInput.rejected``):
+
+- ``joint_state_length``: position/velocity (and effort, when not empty) not one
+  entry per name;
+- ``joint_state_names``: duplicate, missing or unknown joint names (a reordered
+  list is accepted and mapped by name);
+- ``non_finite``: NaN/inf in any value the controllers use;
+- ``frame``: odometry frames other than the layout's ``odom`` -> ``base_link``;
+- ``quaternion``: an orientation that is not a unit quaternion;
+- ``stamp_not_increasing``: a stamp that repeats or goes backwards (by less
+  than the time-jump threshold; a larger jump, confirmed by a complete pair,
+  is a time jump: history is dropped, ``time_jumps`` counts it and
+  ``jumped`` tells the node to reset its controllers).
 
 The fill helpers do the reverse for the plant (and for test publishers that
 stand in for hardware).
@@ -51,6 +65,34 @@ class MeasuredState:
     stamp_ns: int
     x: np.ndarray
     v: np.ndarray
+
+
+class RejectLog:
+    """Rate-limited rejection log: at most one line per reason per ``period`` seconds.
+
+    ``log`` is the node logger's warn (or any callable taking a string); the
+    suppressed count since the last line is appended, so nothing is hidden.
+    """
+
+    def __init__(self, log: Any, period: float = 1.0, clock: Any = None) -> None:
+        import time
+
+        self.log = log
+        self.period = period
+        self.clock = clock or time.monotonic
+        self._last: dict[str, float] = {}
+        self._suppressed: Counter[str] = Counter()
+
+    def __call__(self, reason: str, detail: str) -> None:
+        now = self.clock()
+        last = self._last.get(reason)
+        if last is not None and now - last < self.period:
+            self._suppressed[reason] += 1
+            return
+        self._last[reason] = now
+        more = self._suppressed.pop(reason, 0)
+        tail = f" ({more} more since the last report)" if more else ""
+        self.log(f"rejected message [{reason}]: {detail}{tail}")
 
 
 class StampPairer:
@@ -112,8 +154,11 @@ class StateInput:
         self.last_stamp_ns = None
 
     def _reject(self, reason: str, detail: str) -> NhInputError:
+        """Count a rejection; the returned error carries ``reason`` for the node's log."""
         self.rejected[reason] += 1
-        return NhInputError(detail)
+        err = NhInputError(detail)
+        err.reason = reason  # type: ignore[attr-defined]
+        return err
 
     def add_joint_state(self, msg: Any) -> MeasuredState | None:
         """Validate a JointState; return the decoded state if its odometry is there."""
@@ -125,6 +170,11 @@ class StateInput:
                     "joint_state_length",
                     f"joint_states: {n} names but {len(getattr(msg, field))} {field} entries",
                 )
+        if len(msg.effort) not in (0, n):
+            raise self._reject(
+                "joint_state_length",
+                f"joint_states: {n} names but {len(msg.effort)} effort entries (expected 0 or {n})",
+            )
         if len(set(names)) != n:
             raise self._reject("joint_state_names", f"joint_states: duplicate names {names}")
         missing = [j for j in self.layout.joint_names if j not in names]
@@ -132,6 +182,13 @@ class StateInput:
             raise self._reject(
                 "joint_state_names",
                 f"joint_states: missing joints {missing} for {self.system.name} (got {names})",
+            )
+        if n != len(self.layout.joint_names):
+            unknown = [j for j in names if j not in self.layout.joint_names]
+            raise self._reject(
+                "joint_state_names",
+                f"joint_states: unknown joints {unknown} for {self.system.name} "
+                f"(expected {list(self.layout.joint_names)})",
             )
         if not (np.all(np.isfinite(msg.position)) and np.all(np.isfinite(msg.velocity))):
             raise self._reject("non_finite", "joint_states: non-finite position or velocity")
@@ -152,35 +209,58 @@ class StateInput:
         values = (p.x, p.y, q.x, q.y, q.z, q.w, t.linear.x, t.linear.y, t.angular.z)
         if not all(math.isfinite(float(a)) for a in values):
             raise self._reject("non_finite", "odom: non-finite pose or twist")
+        norm2 = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w
+        if abs(norm2 - 1.0) > 1e-6:
+            raise self._reject(
+                "quaternion", f"odom: orientation is not a unit quaternion (|q|^2={norm2:.6g})"
+            )
         return self._add("odom", msg)
 
     def _add(self, stream: str, msg: Any) -> MeasuredState | None:
         stamp = stamp_ns(msg.header.stamp)
         last = self.last_stamp_ns
-        if last is not None and abs(stamp - last) > self.time_jump_ns:
-            self.reset()
-            self.time_jumps += 1
-            self.jumped = True
-        elif last is not None and stamp <= last:
+        # A stamp far from the last used one (either way) is a candidate time
+        # jump; it is confirmed only when a complete pair arrives at the new
+        # time base, so one stray message cannot reset the controllers.
+        jump = last is not None and abs(stamp - last) > self.time_jump_ns
+        if not jump and last is not None and stamp <= last:
             raise self._reject(
                 "stamp_not_increasing",
-                f"{stream}: stamp {stamp} ns is not after the last used state {self.last_stamp_ns}",
+                f"{stream}: stamp {stamp} ns is not after the last used state {last} "
+                f"({'repeated' if stamp == last else 'backwards'})",
             )
         pair = self.pairer.add(stream, stamp, msg)
         if pair is None:
             return None
+        if jump:
+            self.pairer.clear()  # pending halves belong to the old time base
+            self.decoder.reset()
+            self.time_jumps += 1
+            self.jumped = True
         js, od = pair["joint_states"], pair["odom"]
         q = od.pose.pose.orientation
         yaw = quaternion_to_yaw(q.x, q.y, q.z, q.w)
         p = od.pose.pose.position
         tw = od.twist.twist
-        x, v = self.decoder.decode(
-            list(js.name), np.asarray(js.position, dtype=float),
-            np.asarray(js.velocity, dtype=float), (p.x, p.y), yaw,
-            (tw.linear.x, tw.linear.y), tw.angular.z,
-        )
+        try:
+            x, v = self.decoder.decode(
+                list(js.name), np.asarray(js.position, dtype=float),
+                np.asarray(js.velocity, dtype=float), (p.x, p.y), yaw,
+                (tw.linear.x, tw.linear.y), tw.angular.z,
+            )
+        except NhInputError as exc:
+            raise self._reject("decode", str(exc)) from None
         self.last_stamp_ns = stamp
         return MeasuredState(stamp, x, v)
+
+    @property
+    def rejected_total(self) -> int:
+        return sum(self.rejected.values())
+
+    @property
+    def unpaired(self) -> int:
+        """Messages that never found their partner (lost or out of order)."""
+        return self.pairer.dropped
 
 
 def fill_joint_state(msg: Any, system: KinematicSystem, state: RosState, effort: Any) -> None:

@@ -18,13 +18,27 @@ Time modes (parameter ``mode``):
   latest command; stamps are ROS time. A step with no new command since the
   previous state counts as a late command; a command older than
   ``command_timeout`` is replaced by zero effort.
+
+Reliability: an invalid command (wrong length, non-finite) is rejected,
+counted per reason and logged (rate-limited); it is never applied and, in
+lockstep, never taken as the answer to a state (the step waits for a valid
+one, or the lockstep timeout reports it). Malformed bytes are dropped by the
+runtime and counted (``decode_errors``). ``qos_reliability``/``qos_depth``
+choose the topics' QoS; ``drop_probability`` (test only, seeded by
+``drop_seed``) drops each outgoing /joint_states and /odom message with that
+probability, to exercise message loss. Latency and deadline statistics are
+also reported per ``stats_window`` wall seconds (``windows`` in the summary,
+one log line each), with bounded memory however long the run.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import random
 import time
+from array import array
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -33,12 +47,14 @@ from nh_dds_runtime.node_tools import (
     ParameterError,
     declare,
     declare_positive_group,
+    declare_qos,
+    decode_errors,
     process_stats,
     run_node,
 )
-from nh_dds_runtime.seam import Node, QoSProfile, import_message
+from nh_dds_runtime.seam import Node, import_message
 from nh_kinematics.ros_interface import encode_state, layout
-from nh_kinematics.ros_messages import fill_joint_state, fill_odometry, set_stamp
+from nh_kinematics.ros_messages import RejectLog, fill_joint_state, fill_odometry, set_stamp
 
 from nh_kinematics import SYSTEM_NAMES, make_system
 from nh_plant.disturbance import PeriodicGaussianDisturbance
@@ -56,6 +72,38 @@ DEFAULT_INITIAL_STATE = {
     "hopping": [0.5, -0.5, 1.5],
     "space": [0.3, 0.4, math.radians(60.0)],
 }
+
+class BoundedSamples:
+    """Keeps every sample up to ``cap``, then a uniform reservoir of ``cap`` (seeded).
+
+    Percentiles of a long run stay representative while memory stays bounded
+    (8 bytes a sample: 160 kB at the default cap, reached after 40 s at 500 Hz).
+    """
+
+    def __init__(self, cap: int = 20_000, seed: int = 0) -> None:
+        self.cap = cap
+        self.count = 0
+        self.values = array("d")
+        self._rng = random.Random(seed)
+
+    def add(self, value: float) -> None:
+        self.count += 1
+        if len(self.values) < self.cap:
+            self.values.append(value)
+            return
+        j = self._rng.randrange(self.count)
+        if j < self.cap:
+            self.values[j] = value
+
+    def array(self) -> np.ndarray:
+        return np.frombuffer(self.values, dtype=float).copy()
+
+
+def _percentiles_ms(values) -> dict[str, float]:
+    a = np.asarray(values, dtype=float) * 1e3
+    return {"p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)),
+            "max": float(a.max())}
+
 
 # The kinematic parameter of nh_kinematics that each true dynamic parameter set implies.
 def _kinematic_params(system: str, dyn: dict[str, float]) -> dict[str, float]:
@@ -81,7 +129,7 @@ class PlantNode(Node):
         self.dt_ns = int(round(self.dt * 1e9))
         self.substeps = declare(self, "substeps", 4, lambda a: a >= 1, ">= 1")
         self.t_final = declare(self, "t_final", 60.0, lambda a: a >= 0, ">= 0 (0: forever)")
-        self.command_timeout = declare(self, "command_timeout", 0.05, lambda a: a > 0, "> 0")
+        self.command_timeout = declare(self, "command_timeout", 0.2, lambda a: a > 0, "> 0")
         self.lockstep_timeout = declare(self, "lockstep_timeout", 10.0, lambda a: a > 0, "> 0")
         self.effort_limit = declare(self, "effort_limit", 1000.0, lambda a: a > 0, "> 0")
         self.expected_subscribers = declare(self, "expected_subscribers", 2, lambda a: a >= 0,
@@ -91,6 +139,10 @@ class PlantNode(Node):
         bias = declare(self, "disturbance_bias", 0.0, lambda a: a >= 0, ">= 0")
         std = declare(self, "disturbance_std", 0.0, lambda a: a >= 0, ">= 0")
         seed = declare(self, "seed", 0, lambda a: a >= 0, ">= 0")
+        self.drop_probability = declare(self, "drop_probability", 0.0,
+                                        lambda a: 0.0 <= a < 1.0, "in [0, 1) (test only)")
+        drop_seed = declare(self, "drop_seed", 1, lambda a: a >= 0, ">= 0")
+        self.stats_window = declare(self, "stats_window", 60.0, lambda a: a > 0, "> 0 (s)")
 
         defaults = make_plant(system).params
         dyn = declare_positive_group(self, "dynamics", defaults)
@@ -112,7 +164,7 @@ class PlantNode(Node):
             self.disturbance = PeriodicGaussianDisturbance(bias, std, period=self.dt, seed=seed)
 
         self.layout = layout(self.system)
-        qos = QoSProfile(depth=100)  # reliable, volatile, keep-last (ROS default kind)
+        qos = declare_qos(self)  # default reliable, volatile, keep-last 100 (ROS default kind)
         self.js_pub = self.create_publisher(JointState, "/joint_states", qos)
         self.odom_pub = self.create_publisher(Odometry, "/odom", qos)
         self.clock_pub = self.create_publisher(Clock, "/clock", 10) if self.lockstep else None
@@ -127,16 +179,29 @@ class PlantNode(Node):
         self.command_wall = -math.inf
         self.commands_received = 0
         self.rejected_commands = 0
+        self.rejected_by: Counter[str] = Counter()
+        self.reject_log = RejectLog(self.get_logger().warn)
         self.late_commands = 0
         self.missed_deadlines = 0
         self.timeouts = 0
+        self.zero_effort_steps = 0  # realtime steps integrated with zero effort (timeout)
+        self.max_applied_effort = 0.0
         self._in_timeout = False
         self.started = False
         self._ready_since: float | None = None
+        self._waiting_logged = False
+        self._created = time.monotonic()
         self._state_wall = 0.0  # wall time the latest state was published
         self._answered = True
-        self.latencies: list[float] = []
-        self.tick_walls: list[float] = []
+        self._drop_rng = random.Random(drop_seed)
+        self.states_dropped = 0  # injected drops (drop_probability)
+        self.latencies = BoundedSamples(seed=seed)
+        self.periods = BoundedSamples(seed=seed + 1)
+        self._period_sum = 0.0
+        self._last_tick: float | None = None
+        self.windows: list[dict] = []
+        self._window: dict = {}
+        self._window_lat = array("d")
         self.wall_start = 0.0
         self.cpu_start = time.process_time()
         self._stall_reported = False
@@ -163,6 +228,14 @@ class PlantNode(Node):
                               or self.count_publishers("/effort_controller/commands") >= 1))
             if not connected:
                 self._ready_since = None
+                if not self._waiting_logged and now - self._created > 5.0:
+                    self._waiting_logged = True
+                    self.get_logger().warn(
+                        f"waiting for the graph: {self.js_pub.get_subscription_count()} of "
+                        f"{self.expected_subscribers} state subscribers, "
+                        f"{self.count_publishers('/effort_controller/commands')} command "
+                        "publishers (check that all nodes use the same qos_reliability "
+                        "and ROS_DOMAIN_ID)")
                 return
             if self._ready_since is None:
                 self._ready_since = now
@@ -170,16 +243,21 @@ class PlantNode(Node):
                 return
             self.started = True
             self.wall_start = now
+            self._open_window(now)
             self.cpu_start = time.process_time()
             self.get_logger().info("plant: graph connected, starting")
             self.publish_state()
             if not self.lockstep:
                 self.step_timer = self.create_timer(self.dt, self.realtime_tick)
             return
+        if now - self._window["wall"] >= self.stats_window:
+            self._close_window(now)
         if self.lockstep and not self._answered and now - self._state_wall > self.lockstep_timeout:
             self.get_logger().error(
                 f"lockstep: no effort command for step {self.k} (t={self.k * self.dt:.3f} s) "
                 f"within {self.lockstep_timeout} s: a message was lost or a node stopped"
+                + (f" ({self.states_dropped} state messages dropped by drop_probability)"
+                   if self.states_dropped else "")
             )
             self.exit_code = EXIT_RUNTIME_FAILURE
             self.done = True
@@ -187,34 +265,74 @@ class PlantNode(Node):
     # --------------------------------------------------------------- commands
     def _valid_command(self, msg: Float64MultiArray) -> np.ndarray | None:
         data = np.asarray(msg.data, dtype=float)
-        if data.shape != (self.system.p,) or not np.all(np.isfinite(data)):
-            self.rejected_commands += 1
-            self.get_logger().warn(
-                f"rejected effort command {list(msg.data)[:8]}: expected {self.system.p} finite "
-                f"entries {list(self.layout.effort_joints)}; applying zero effort",
-                throttle_duration_sec=1.0,
-            )
-            return None
-        return data
+        if data.shape != (self.system.p,):
+            reason = "command_length"
+            detail = (f"effort command has {data.size} entries, expected {self.system.p} "
+                      f"{list(self.layout.effort_joints)}")
+        elif not np.all(np.isfinite(data)):
+            reason = "non_finite"
+            detail = f"effort command {data.tolist()} is not finite"
+        else:
+            return data
+        self.rejected_commands += 1
+        self.rejected_by[reason] += 1
+        self.reject_log(reason, f"{detail}; not applied")
+        return None
 
     def on_command(self, msg: Float64MultiArray) -> None:
         now = time.monotonic()
         data = self._valid_command(msg)
         self.commands_received += 1
+        if data is None:
+            # Never applied, and in lockstep not an answer: the step waits for a
+            # valid command (or the lockstep timeout reports the loss).
+            return
         if self.started and self._answered is False:
-            self.latencies.append(now - self._state_wall)
+            self._add_latency(now - self._state_wall)
         if self.lockstep:
             if not self.started or self._answered:
                 return  # not an answer to a published state (e.g. a stale duplicate)
             self._answered = True
-            self.advance(np.zeros(self.system.p) if data is None else data)
+            self.advance(data)
             if not self.done:
                 self.publish_state()
             return
         self._answered = True
-        if data is not None:
-            self.command = data
-            self.command_wall = now
+        self.command = data
+        self.command_wall = now
+
+    # -------------------------------------------------------------- statistics
+    def _add_latency(self, seconds: float) -> None:
+        self.latencies.add(seconds)
+        self._window_lat.append(seconds)
+
+    def _counters(self) -> dict:
+        return {"steps": self.k, "late_commands": self.late_commands,
+                "missed_deadlines": self.missed_deadlines, "command_timeouts": self.timeouts,
+                "rejected_commands": self.rejected_commands,
+                "states_dropped": self.states_dropped, "decode_errors": decode_errors(self)}
+
+    def _open_window(self, now: float) -> None:
+        self._window = {"wall": now, **self._counters()}
+        self._window_lat = array("d")
+
+    def _close_window(self, now: float) -> None:
+        """One window of statistics (counters as differences), logged and kept."""
+        start = self._window
+        counts = self._counters()
+        entry = {"t_wall": now - self.wall_start, "duration_s": now - start["wall"]}
+        entry.update({k: counts[k] - start[k] for k in counts})
+        if len(self._window_lat):
+            entry["latency_ms"] = _percentiles_ms(np.frombuffer(self._window_lat, dtype=float))
+        self.windows.append(entry)
+        lat = entry.get("latency_ms", {})
+        self.get_logger().info(
+            f"window {len(self.windows)}: {entry['steps']} steps, latency p50 "
+            f"{lat.get('p50', float('nan')):.3f} ms p99 {lat.get('p99', float('nan')):.3f} ms, "
+            f"{entry['late_commands']} late, {entry['missed_deadlines']} missed deadlines, "
+            f"{entry['command_timeouts']} timeouts"
+        )
+        self._open_window(now)
 
     # ---------------------------------------------------------------- stepping
     def realtime_tick(self) -> None:
@@ -229,21 +347,31 @@ class PlantNode(Node):
         due = int((now - self.wall_start) / self.dt + 0.5)
         if due <= self.k:
             return
-        self.tick_walls.append(now)
+        if self._last_tick is not None:
+            self.periods.add(now - self._last_tick)
+            self._period_sum += now - self._last_tick
+        self._last_tick = now
         if due > self.k + 1:
             self.missed_deadlines += due - self.k - 1
         if not self._answered:
             self.late_commands += 1
-        fresh = self.command is not None and now - self.command_wall <= self.command_timeout
+        # A late tick (this process was descheduled) measures the command's age
+        # from when the tick was due: the answers may be queued behind this timer.
+        lateness = max(0.0, (due - self.k - 1) * self.dt)
+        fresh = (self.command is not None
+                 and now - self.command_wall <= self.command_timeout + lateness)
         if not fresh and not self._in_timeout and self.command is not None:
             self.timeouts += 1
             self.get_logger().warn(
-                f"no effort command for {self.command_timeout} s: applying zero effort"
+                f"no effort command for {self.command_timeout} s: applying zero effort "
+                f"(timeout {self.timeouts})"
             )
-        if fresh and self._in_timeout:
+        if fresh and self._in_timeout and self.command is not None:
             self.get_logger().info("effort commands resumed")
         self._in_timeout = not fresh
         effort = self.command if fresh else np.zeros(self.system.p)
+        if not fresh:
+            self.zero_effort_steps += due - self.k
         while self.k < due and not self.done:
             self.advance(effort)
         if not self.done:
@@ -265,6 +393,7 @@ class PlantNode(Node):
         qdot1 = self.system.actuator_map(x).T @ v
         self.wheel_angles += 0.5 * self.dt * (qdot0 + qdot1)
         self.x, self.v, self.applied = x, v, T
+        self.max_applied_effort = max(self.max_applied_effort, float(np.max(np.abs(T))))
         self.k += 1
         if self.t_final > 0 and self.k * self.dt >= self.t_final - 1e-12:
             self.publish_state()
@@ -288,27 +417,39 @@ class PlantNode(Node):
         self._answered = False
         self.states_published += 1
         self._state_wall = time.monotonic()
+        if self.drop_probability > 0.0:  # test-only loss injection, per message
+            for pub, msg in ((self.js_pub, js), (self.odom_pub, odom)):
+                if self._drop_rng.random() < self.drop_probability:
+                    self.states_dropped += 1
+                else:
+                    pub.publish(msg)
+            return
         self.js_pub.publish(js)
         self.odom_pub.publish(odom)
 
     # ---------------------------------------------------------------- summary
     def summary(self) -> dict:
         wall = time.monotonic() - self.wall_start if self.started else 0.0
-        lat = np.array(self.latencies) * 1e3
         out = {
             "node": "plant",
             "system": self.system.name,
             "mode": self.mode,
             "steps": self.k,
             "states_published": self.states_published,
+            "states_dropped": self.states_dropped,
             "t_sim": self.k * self.dt,
             "x_final": self.x.tolist(),
             "v_final": self.v.tolist(),
             "goal": self.system.goal.tolist(),
             "commands_received": self.commands_received,
             "rejected_commands": self.rejected_commands,
+            "rejected": dict(self.rejected_by),
+            "decode_errors": decode_errors(self),
             "late_commands": self.late_commands,
             "command_timeouts": self.timeouts,
+            "zero_effort_steps": self.zero_effort_steps,
+            "max_applied_effort": self.max_applied_effort,
+            "effort_limit": self.effort_limit,
             "wall_time_s": wall,
             "steps_per_s": self.k / wall if wall > 0 else 0.0,
             "real_time_factor": self.k * self.dt / wall if wall > 0 else 0.0,
@@ -316,21 +457,22 @@ class PlantNode(Node):
             "exit_code": self.exit_code,
             **process_stats(),
         }
-        if lat.size:
-            out["latency_ms"] = {"p50": float(np.percentile(lat, 50)),
-                                 "p99": float(np.percentile(lat, 99)),
-                                 "max": float(lat.max())}
-        if len(self.tick_walls) > 2:
-            periods = np.diff(self.tick_walls)
+        if self.latencies.count:
+            out["latency_ms"] = _percentiles_ms(self.latencies.array())
+        if self.periods.count > 1:
+            periods = self.periods.array()
             jitter = np.abs(periods - self.dt) * 1e3
-            out["period_ms"] = {"mean": float(periods.mean() * 1e3),
+            out["period_ms"] = {"mean": self._period_sum / self.periods.count * 1e3,
                                 "jitter_p99": float(np.percentile(jitter, 99))}
         if not self.lockstep:
             out["missed_deadlines"] = self.missed_deadlines
             out["missed_deadline_fraction"] = self.missed_deadlines / max(self.k, 1)
+        out["windows"] = list(self.windows)
         return out
 
     def on_shutdown(self) -> None:
+        if self.started and time.monotonic() - self._window["wall"] > 0.5 * self.stats_window:
+            self._close_window(time.monotonic())  # a last, partial window if it is substantial
         summary = self.summary()
         if self.summary_file:
             Path(self.summary_file).write_text(json.dumps(summary, indent=2))

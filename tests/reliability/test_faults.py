@@ -1,0 +1,210 @@
+"""Faults with real processes: SIGKILL and restart of each node, time jumps, message loss.
+
+Realtime mode, the shipped two_wheel params (command_timeout, max_input_age
+and max_state_age 0.2 s). A monitor in this process records /joint_states
+(the plant reports the efforts it applied), /desired_velocity (rho) and the
+tracker's diagnostics (every command it publishes, zero ones included).
+
+Criteria:
+- safe while a node is down: every applied and commanded effort is finite
+  and within effort_limit throughout; zero effort is applied (tracker or
+  stabilizer killed) or commanded (plant killed) within the timeout plus
+  ``SLACK`` of the kill;
+- recovery: after the restart rho decreases again: over the last
+  ``POST - 2`` seconds it falls by at least ``RECOVERY`` (10 %) and ends
+  below its value at the restart (plant restart: below the restart's first
+  rho, the robot starting over from x0);
+- a plant restart is a time jump for the controllers: both count it, and the
+  tracker's adaptive elements restart from zero instead of carrying over.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+
+import numpy as np
+import pytest
+from nh_adaptive_tracker.tracker_node import TrackerNode
+from nh_bringup.graph import CONFIG_DIR, GraphRun, run_graph
+from nh_kinematic_stabilizer.stabilizer_node import StabilizerNode
+from nh_kinematics.ros_messages import stamp_ns
+from reliability_helpers import FakeRobot, InProcess, ProcessGraph
+
+PRE, DOWN, POST = 3.0, 1.0, 7.0
+TIMEOUT = 0.2  # command_timeout = max_input_age = max_state_age in the shipped YAMLs
+SLACK = 0.15  # detection runs at 50-100 Hz on a shared, loaded 2-core machine
+LIMIT = 1000.0
+RECOVERY = 0.10
+
+
+def _zero(values) -> bool:
+    return all(a == 0.0 for a in values)
+
+
+def _rho_series(mon: FakeRobot) -> tuple[np.ndarray, np.ndarray]:
+    pts = [(r.wall, r.msg.rho) for r in mon.v_d if r.msg.status == 0]
+    arr = np.array(pts) if pts else np.zeros((0, 2))
+    return arr[:, 0], arr[:, 1]
+
+
+def _check_efforts(mon: FakeRobot) -> None:
+    applied = [list(r.msg.effort) for r in mon.states]
+    commanded = [list(r.msg.effort) for r in mon.diagnostics]
+    for name, series in (("applied", applied), ("commanded", commanded)):
+        bad = [v for v in series if not all(math.isfinite(a) and abs(a) <= LIMIT for a in v)]
+        assert not bad, f"{name} efforts not finite or beyond +-{LIMIT}: {bad[:3]}"
+    assert applied and commanded
+
+
+@pytest.mark.parametrize("victim", ["adaptive_tracker", "kinematic_stabilizer", "plant"])
+def test_kill_and_restart(victim: str, domain_id: int, tmp_path) -> None:
+    graph = ProcessGraph("two_wheel", tmp_path, domain_id,
+                         overrides=["mode:=realtime", "t_final:=0.0"])
+    with InProcess(domain_id) as g:
+        mon = g.add(FakeRobot("two_wheel", name="monitor", publish=False,
+                              listen=("v_d", "diagnostics", "states")))
+        graph.start_all()
+        try:
+            assert g.spin_until(lambda: len(mon.states) > 100, 40), "graph did not start"
+            g.spin_for(PRE)
+            assert all(graph.alive().values()), graph.alive()
+            n_states, n_diag = len(mon.states), len(mon.diagnostics)
+            t_kill = time.time()
+            graph.kill(victim)
+            g.spin_for(DOWN)
+            assert all(graph.alive().values()), f"a node died with {victim}: {graph.alive()}"
+            t_restart = time.time()
+            graph.start(victim)
+            g.spin_for(POST)
+            assert all(graph.alive().values()), graph.alive()
+        finally:
+            graph.stop()
+        g.spin_for(0.2)
+    _check_efforts(mon)
+
+    # Safe while down.
+    if victim == "plant":
+        zeros = [r for r in mon.diagnostics[n_diag:] if r.msg.stale_input]
+        assert zeros, "tracker never went stale with the plant dead"
+        delay = zeros[0].wall - t_kill
+        assert _zero(zeros[0].msg.effort)
+        print(f"\n{victim} killed: zero effort commanded after {delay:.3f} s")
+        assert delay <= TIMEOUT + SLACK, f"zero effort commanded {delay:.3f} s after the kill"
+    else:
+        down = [r for r in mon.states[n_states:] if stamp_ns(r.msg.header.stamp) / 1e9 > t_kill]
+        first = next((r for r in down if _zero(r.msg.effort)), None)
+        assert first is not None, "the plant kept applying non-zero effort"
+        delay = stamp_ns(first.msg.header.stamp) / 1e9 - t_kill
+        print(f"\n{victim} killed: zero effort applied after {delay:.3f} s")
+        assert delay <= TIMEOUT + SLACK, f"zero effort applied {delay:.3f} s after the kill"
+        later = [r for r in down if t_kill + TIMEOUT + SLACK
+                 < stamp_ns(r.msg.header.stamp) / 1e9 < t_restart]
+        assert later and all(_zero(r.msg.effort) for r in later), "non-zero effort while down"
+
+    # Recovery: rho decreasing again after the restart.
+    t, rho = _rho_series(mon)
+    pre = rho[(t > t_kill - PRE + 1.0) & (t < t_kill)]
+    post_t, post = t[t > t_restart], rho[t > t_restart]
+    assert post.size > 100, "no v_d after the restart"
+    window = post[post_t > post_t[-1] - (POST - 2.0)]
+    assert window[-1] < (1 - RECOVERY) * window[0], (
+        f"rho did not decrease after the restart: {window[0]:.3f} -> {window[-1]:.3f}")
+    print(f"rho: {pre[0]:.3f} -> {pre[-1]:.3f} before the kill; {post[0]:.3f} at the restart "
+          f"-> {window[0]:.3f} -> {post[-1]:.3f} at the end")
+    assert post[-1] < post[0], f"rho after restart {post[0]:.3f} -> {post[-1]:.3f}"
+    assert pre[-1] < pre[0], "no convergence before the fault either"
+    summary = {n: graph.summary(n) for n in graph.children}
+    if victim == "plant":
+        # Restarted plant: stamps jump by > time_jump (1 s) -> controllers reset.
+        assert summary["adaptive_tracker"]["time_jumps"] >= 1, summary["adaptive_tracker"]
+        assert summary["kinematic_stabilizer"]["time_jumps"] >= 1
+        assert "time jump in state stamps" in graph.log("adaptive_tracker")
+        after = [r.msg for r in mon.diagnostics
+                 if not r.msg.stale_input and r.wall > t_restart]
+        assert after and after[0].f_norm == 0.0 and after[0].a_norm == 0.0, (
+            "adaptive elements carried over the time jump")
+        before = [r.msg for r in mon.diagnostics[:n_diag] if not r.msg.stale_input]
+        assert before[-1].f_norm > 0.0
+    plant = summary["plant"]
+    assert plant["max_applied_effort"] <= LIMIT and plant["exit_code"] == 0
+    if victim == "adaptive_tracker":
+        assert plant["command_timeouts"] >= 1
+    if victim == "kinematic_stabilizer":
+        assert summary["adaptive_tracker"]["stale_events"] >= 1 or plant["command_timeouts"] >= 1
+
+
+def test_replayed_stamps_reset_the_controllers(domain_id: int, capfd) -> None:
+    """A bag replayed into running controllers: stamps jump back 10 s -> reset, no step."""
+    with InProcess(domain_id, ["system:=two_wheel", "mode:=lockstep"]) as g:
+        fake = g.add(FakeRobot("two_wheel"))
+        stab = g.add(StabilizerNode())
+        trk = g.add(TrackerNode())
+        assert g.spin_until(lambda: fake.js_pub.get_subscription_count() >= 2
+                            and trk.diag_pub.get_subscription_count() >= 1, 10)
+        t0 = 20_000_000_000
+        x, v = np.array([1.0, 1.0, 0.5]), np.zeros(2)
+
+        def run(start: int, steps: int) -> None:
+            for k in range(steps):
+                stamp = start + k * 2_000_000
+                fake.send_state(x, v, stamp)
+                g.spin_until(lambda s=stamp: fake.diagnostics
+                             and stamp_ns(fake.diagnostics[-1].msg.header.stamp) == s, 2)
+
+        run(t0, 200)
+        norms_before = fake.diagnostics[-1].msg.f_norm
+        peak_before = max(abs(a) for r in fake.diagnostics for a in r.msg.effort)
+        n = len(fake.diagnostics)
+        run(t0 - 10_000_000_000, 50)  # the replay: 10 s back
+        after = fake.diagnostics[n:]
+    assert norms_before > 0.0
+    assert stab.input.time_jumps == 1 and trk.state_input.time_jumps == 1
+    assert trk.time_jump_resets == 1
+    assert after[0].msg.f_norm == 0.0 and after[0].msg.b_norm == 0.0
+    peak_after = max(abs(a) for r in after for a in r.msg.effort)
+    assert peak_after <= 1.01 * peak_before, "the time jump produced an effort step"
+    err = capfd.readouterr().err
+    assert "time jump in state stamps (jump 1): adaptive elements reset" in err
+    assert "restarting the law's time origin" in err
+
+
+def test_message_loss_realtime_best_effort_degrades_gracefully(domain_id: int, tmp_path) -> None:
+    overrides = ["system:=two_wheel", "mode:=realtime", "t_final:=8.0",
+                 "qos_reliability:=best_effort", "drop_probability:=0.2", "drop_seed:=7"]
+    run = GraphRun(system="two_wheel", run_dir=tmp_path, params_file=CONFIG_DIR / "two_wheel.yaml",
+                   overrides=overrides, record=False, quiet=True, timeout=90.0,
+                   domain_id=domain_id)
+    code, summary = run_graph(run)
+    assert code == 0, json.dumps(summary, indent=1)
+    plant = summary["nodes"]["plant"]
+    stab = summary["nodes"]["kinematic_stabilizer"]
+    trk = summary["nodes"]["adaptive_tracker"]
+    sent = 2 * plant["states_published"]
+    assert 0.15 < plant["states_dropped"] / sent < 0.25
+    assert stab["unpaired"] > 0 and trk["unpaired"] > 0  # loss is seen and counted
+    assert plant["max_applied_effort"] <= LIMIT and trk["peak_effort"] <= LIMIT
+    # Converging: x0 = (1, 1, 0.5) has rho ~1.4; nominal at 8 s is ~0.45.
+    assert stab["last_rho"] < 0.7, stab["last_rho"]
+    assert summary["final_distance"] < 0.8 * math.dist([1.0, 1.0, 0.5], [0.0, 0.0, 0.0])
+
+
+def test_lockstep_message_loss_is_reported_not_hung(domain_id: int, tmp_path, capsys) -> None:
+    overrides = ["system:=two_wheel", "mode:=lockstep", "t_final:=5.0",
+                 "drop_probability:=0.01", "lockstep_timeout:=1.5"]
+    run = GraphRun(system="two_wheel", run_dir=tmp_path, params_file=CONFIG_DIR / "two_wheel.yaml",
+                   overrides=overrides, record=False, quiet=True, timeout=60.0,
+                   domain_id=domain_id)
+    started = time.monotonic()
+    code, summary = run_graph(run)
+    wall = time.monotonic() - started
+    assert code != 0
+    assert summary["failure"] == "node 'plant' died (exit code 3)", summary.get("failure")
+    assert wall < 30.0, f"took {wall:.1f} s: the loss should be reported within lockstep_timeout"
+    log = (tmp_path / "plant.log").read_text()
+    assert "no effort command for step" in log and "a message was lost" in log
+    err = capsys.readouterr().err
+    assert "FAILED: node 'plant' died (exit code 3)" in err and "no effort command for step" in err
+    plant = summary["nodes"]["plant"]
+    assert plant["states_dropped"] >= 1 and plant["exit_code"] == 3
