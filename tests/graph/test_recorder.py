@@ -13,14 +13,13 @@ import os
 import numpy as np
 import pytest
 from mcap_ros2.reader import read_ros2_messages
-from rosbags.rosbag2 import Reader
-from rosbags.typesys import Stores, get_typestore
-
 from nh_bringup.bag.check import check_structure
 from nh_bringup.bag.message_definition import types_from_schema
 from nh_bringup.bag.reader import open_bag
 from nh_bringup.graph import CONFIG_DIR, GraphRun, run_graph
 from nh_bringup.recorder_node import GRAPH_TOPICS
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_typestore
 
 
 @pytest.fixture(scope="module")

@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 from msg_values import EXTRA_TYPES, USED_TYPES, build
 from nh_dds_runtime.interfaces import (
     InterfaceError,
-    import_message,
     definition_text,
+    import_message,
     type_hash,
     typestore,
 )

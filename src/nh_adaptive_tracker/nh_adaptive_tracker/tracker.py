@@ -227,6 +227,131 @@ class ComputedTorqueTracker:
         return (0.0, 0.0, 0.0)
 
 
+# --------------------------------------------------------------------- batches
+# Law (12) for many starts at once (experiments, sweeps): the same trapezoidal
+# update as AdaptiveTracker, with per-start gains and freeze and a batch-last
+# memory layout (f[r, B], A[r, r, B], B[r, r^2, B]) so that every numpy
+# operation runs on whole contiguous blocks. Equal to AdaptiveTracker to
+# rounding (tests/experiments/test_closed_loop_batch.py).
+
+Array = np.ndarray
+
+
+def per_start(name: str, value: float | Array, size: int, positive: bool = True) -> Array:
+    """``value`` (scalar or shape (size,)) as a float array of shape (size,), validated."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim > 1 or (arr.ndim == 1 and arr.shape[0] != size):
+        raise NhInputError(f"per-start {name} has shape {arr.shape}, expected () or ({size},)")
+    arr = np.broadcast_to(arr, (size,)).copy()
+    if not np.all(np.isfinite(arr)):
+        raise NhInputError(f"per-start {name} must be finite, got {arr}")
+    if positive and not np.all(arr > 0):
+        raise NhInputError(f"per-start {name} must be > 0, got {arr}")
+    if not positive and not np.all(arr >= 0):
+        raise NhInputError(f"per-start {name} must be >= 0, got {arr}")
+    return arr
+
+
+class BatchAdaptiveTracker:
+    """Law (12) for a batch of B starts with per-start gains (see the comment above).
+
+    ``update(v, v_d, vdot_d, freeze)`` takes ``[B, r]`` arrays like the single
+    tracker and returns F ``[B, r]``; ``freeze`` is None or a bool mask ``[B]``
+    (starts whose previous command saturated keep f, A, B for this sample).
+    """
+
+    law = "adaptive"
+
+    def __init__(
+        self,
+        r: int,
+        k: float | Array,
+        sigma: float | Array,
+        beta: float | Array,
+        dt: float,
+        batch: int,
+    ) -> None:
+        if not (isinstance(r, int) and r >= 1):
+            raise NhInputError(f"tracker: reduced dimension r={r!r} must be a positive int")
+        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+            raise NhInputError(f"tracker: sample period dt={dt!r} must be a finite number > 0")
+        self.r, self.batch, self.dt = r, int(batch), float(dt)
+        self.k = per_start("k", k, self.batch)
+        self.sigma = per_start("sigma", sigma, self.batch)
+        # beta = 0 is allowed: f, A, B then stay zero and F = k e (the proportional law)
+        self.beta = per_start("beta", beta, self.batch, positive=False)
+        # Tustin coefficients of p' = -sigma p + beta u (as AdaptiveTracker).
+        hs = 0.5 * self.sigma * self.dt
+        self._decay = (1.0 - hs) / (1.0 + hs)
+        self._gain = 0.5 * self.beta * self.dt / (1.0 + hs)
+        self.reset()
+
+    def reset(self) -> None:
+        """Zero the adaptive elements of every start."""
+        r, b = self.r, self.batch
+        self.f = np.zeros((r, b))
+        self.A = np.zeros((r, r, b))
+        self.B = np.zeros((r, r * r, b))
+        self._prev: tuple[Array, Array, Array] | None = None
+
+    def reset_starts(self, mask: Array) -> None:
+        """Zero the adaptive elements (and the integrand memory) of the starts in ``mask``."""
+        m = np.asarray(mask, dtype=bool)
+        self.f[:, m] = 0.0
+        self.A[:, :, m] = 0.0
+        self.B[:, :, m] = 0.0
+        if self._prev is not None:
+            for p in self._prev:
+                p[..., m] = 0.0
+
+    def update(
+        self, v: Array, v_d: Array, vdot_d: Array, freeze: Array | bool | None = None
+    ) -> Array:
+        """Advance the adaptation one sample (trapezoidal) and return F ``[B, r]``."""
+        r, b = self.r, self.batch
+        shape = (b, r)
+        if np.shape(v) != shape or np.shape(v_d) != shape or np.shape(vdot_d) != shape:
+            raise NhInputError(
+                f"tracker: v, v_d, vdot_d have shapes {np.shape(v)}, {np.shape(v_d)}, "
+                f"{np.shape(vdot_d)}; expected {shape}"
+            )
+        vt = np.ascontiguousarray(np.transpose(v))
+        vdt = np.ascontiguousarray(np.transpose(v_d))
+        adt = np.ascontiguousarray(np.transpose(vdot_d))
+        e = vdt - vt
+        phi = (vt[:, None, :] * vdt[None, :, :]).reshape(r * r, b)  # [v v_d], batch last
+        u_a = e[:, None, :] * adt[None, :, :]
+        u_b = e[:, None, :] * phi[None, :, :]
+        if self._prev is not None:
+            mask = None
+            if freeze is not None and np.any(freeze):
+                mask = np.broadcast_to(np.asarray(freeze, dtype=bool), (b,))
+            pf, pa, pb = self._prev
+            decay, gain = self._decay, self._gain
+            f = decay * self.f + gain * (pf + e)
+            A = decay * self.A + gain * (pa + u_a)
+            B = decay * self.B + gain * (pb + u_b)
+            if mask is not None:
+                f = np.where(mask, self.f, f)
+                A = np.where(mask, self.A, A)
+                B = np.where(mask, self.B, B)
+            self.f, self.A, self.B = f, A, B
+        self._prev = (e, u_a, u_b)
+        F = (self.A * adt[None, :, :]).sum(axis=1)
+        F += (self.B * phi[None, :, :]).sum(axis=1)
+        F += self.f
+        F += self.k * e
+        return F.T
+
+    def norms(self) -> tuple[Array, Array, Array]:
+        """Per-start (|f|, |A|_F, |B|_F), each of shape [B]."""
+        return (
+            np.sqrt((self.f**2).sum(axis=0)),
+            np.sqrt((self.A**2).sum(axis=(0, 1))),
+            np.sqrt((self.B**2).sum(axis=(0, 1))),
+        )
+
+
 def make_tracker(
     law: str,
     r: int,

@@ -10,27 +10,61 @@ One sample k (t_k = k dt), exactly as the node graph runs it:
 3. tracker: F_k = tracker(v_k, v_d, vdot_d) (frozen adaptation if the
    previous command saturated);
 4. actuators: T_k = B(x_k)^-1 F_k, clipped to the effort limit;
-5. plant: (x_{k+1}, v_{k+1}) = plant.step(x_k, v_k, T_k, dt) with T_k held.
+5. plant: (x_{k+1}, v_{k+1}) = plant.step(x_k, v_k, T_k, dt) with T_k held
+   (and the disturbance of period k held).
 
 ``tracker="kinematic_ideal"`` replaces 3-5 by v = v_d realised instantly
 (the limit of what any tracker can do).
+
+Batches (:func:`simulate_batch`) run the same sample order on B starts at
+once, with three differences that do not exist for one start:
+
+* the adaptive tracker is :class:`~nh_adaptive_tracker.tracker.BatchAdaptiveTracker`
+  (law (12), equal to the single tracker to rounding), so tracker gains and
+  the ball radius eps may vary per start (:class:`PerStart`), and the
+  saturation freeze is per start;
+* the disturbance, if any, is drawn from one seeded stream per start
+  (:class:`~nh_plant.disturbance.KeyedGaussianDisturbance`), so a start sees
+  the same disturbance whatever batch it is in;
+* ``on_singular="freeze"`` stops a start that comes within
+  :data:`FREEZE_MARGIN` of its chart's singular set, whose plant step
+  fails, whose tracker output is not finite or whose state goes further
+  than :data:`DIVERGED_DISTANCE` from the goal (the loop diverged):
+  its state is held from then on, its time is reported in
+  ``SimResult.failed_at``, and the other starts go on.  (The default,
+  ``"raise"``, raises like :func:`simulate`.)
+
+Every run also accumulates, at every sample (independent of
+``record_every``), the peak ``|F|``, peak ``|T|`` and RMS ``T`` per component.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import contextlib
+import math
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
 
 import numpy as np
-
-from nh_adaptive_tracker.tracker import TrackerGains, make_tracker
+from nh_adaptive_tracker.tracker import BatchAdaptiveTracker, TrackerGains, make_tracker, per_start
 from nh_kinematic_stabilizer.laws import default_law_name, make_law
+from nh_kinematic_stabilizer.polar import PolarMoveToPose
 from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
-from nh_kinematics import make_system
-from nh_kinematics.errors import NhInputError
-from nh_plant.disturbance import PeriodicGaussianDisturbance
+from nh_kinematics.errors import NhInputError, SingularStateError
+from nh_plant.disturbance import KeyedGaussianDisturbance, PeriodicGaussianDisturbance
 from nh_plant.dynamics import make_plant
+from nh_plant.errors import PlantSingularStateError
+
+from nh_kinematics import KinematicSystem, make_system
 
 TRACKER_CHOICES = ("adaptive", "proportional", "computed_torque", "kinematic_ideal")
+STABILIZER_CHOICES = ("chained", "polar")
+#: chart margin (chart units: rad, or m for the hopping robot's r) below which a
+#: start of a batch run with ``on_singular="freeze"`` counts as failed.
+FREEZE_MARGIN = 0.05
+#: distance from the goal (max-abs over coordinates) beyond which a start of a
+#: freeze-mode batch counts as diverged.
+DIVERGED_DISTANCE = 1e3
 
 
 @dataclass
@@ -49,19 +83,31 @@ class ClosedLoopConfig:
     time_scale: float = 1.0  # stabilizer time scale a: w_s(t, z) = a w(a t, z)
     tracker: str = "adaptive"
     goal: np.ndarray | None = None
-    plant_params: dict | None = None  # true parameters (None -> paper's)
-    model_params: dict | None = None  # what a computed-torque tracker is told
+    plant_params: Any = None  # true parameters (None -> paper's; dict or params dataclass)
+    # what a computed-torque tracker is told: dict or params dataclass (-> make_plant),
+    # or any object with reduced_model(x, v) -> (H, c, G)
+    model_params: Any = None
     effort_limit: float | None = None
-    # Two-wheel disturbance (world-frame forces): bias per axis and noise std, seeded.
+    # Disturbance (two-wheel, car: world-frame force on the axle; hopping, space: on the
+    # efforts): bias per component and noise std, resampled every period, seeded.
     disturbance_bias: float = 0.0
     disturbance_std: float = 0.0
     seed: int = 0
     record_every: int = 1
+    # "chained": KinematicStabilizer(law); "polar": PolarMoveToPose (two_wheel only)
+    stabilizer: str = "chained"
+    stabilizer_params: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.x0 = np.asarray(self.x0, dtype=float)
         if self.tracker not in TRACKER_CHOICES:
-            raise NhInputError(f"unknown tracker {self.tracker!r}; expected one of {TRACKER_CHOICES}")
+            raise NhInputError(
+                f"unknown tracker {self.tracker!r}; expected one of {TRACKER_CHOICES}"
+            )
+        if self.stabilizer not in STABILIZER_CHOICES:
+            raise NhInputError(
+                f"unknown stabilizer {self.stabilizer!r}; expected one of {STABILIZER_CHOICES}"
+            )
         if not (self.t_final > 0 and self.dt > 0 and self.substeps >= 1):
             raise NhInputError(
                 f"t_final={self.t_final}, dt={self.dt}, substeps={self.substeps} must be positive"
@@ -72,6 +118,35 @@ class ClosedLoopConfig:
     @property
     def steps(self) -> int:
         return int(round(self.t_final / self.dt))
+
+
+@dataclass(frozen=True)
+class PerStart:
+    """Parameters that differ across the starts of one batch (each None or shape [B]).
+
+    None means "the config's value".  ``noise_key`` names each start's
+    disturbance stream (default 0..B-1): equal keys, equal disturbance.
+    """
+
+    k: np.ndarray | None = None
+    sigma: np.ndarray | None = None
+    beta: np.ndarray | None = None
+    eps: np.ndarray | None = None
+    disturbance_bias: np.ndarray | None = None
+    disturbance_std: np.ndarray | None = None
+    noise_key: np.ndarray | None = None
+
+    def merged(self, other: PerStart) -> PerStart:
+        """``other``'s entries where they are set, ours elsewhere."""
+        return PerStart(**{
+            f.name: getattr(other, f.name) if getattr(other, f.name) is not None
+            else getattr(self, f.name)
+            for f in fields(self)
+        })
+
+    @property
+    def has_gains(self) -> bool:
+        return any(a is not None for a in (self.k, self.sigma, self.beta))
 
 
 @dataclass
@@ -87,10 +162,14 @@ class SimResult:
     z: np.ndarray
     force: np.ndarray
     effort: np.ndarray
-    adaptive_norms: np.ndarray  # (|f|, |A|_F, |B|_F) per sample (unbatched runs)
+    adaptive_norms: np.ndarray  # (|f|, |A|_F, |B|_F) per sample ([n_rec, (B,) 3])
     saturated: np.ndarray
     x_final: np.ndarray
     v_final: np.ndarray
+    force_peak: np.ndarray  # [..., r] max over all samples of |F_i| (0: kinematic ideal)
+    effort_peak: np.ndarray  # [..., p] max over all samples of |T_j|
+    effort_rms: np.ndarray  # [..., p] sqrt(mean over samples of T_j^2)
+    failed_at: np.ndarray  # [...] time a start left the chart ("freeze" mode); inf: never
     config: ClosedLoopConfig
 
     @property
@@ -98,34 +177,85 @@ class SimResult:
         return self.v_d - self.v
 
 
+def _make_stabilizer(
+    c: ClosedLoopConfig, system: KinematicSystem
+) -> KinematicStabilizer | PolarMoveToPose:
+    """The config's stabilizer: the chained-form law (default) or the polar baseline."""
+    if c.stabilizer == "polar":
+        if c.law is not None or c.law_params or c.time_scale != 1.0:
+            raise NhInputError("the polar stabilizer takes stabilizer_params, not law/time_scale")
+        return PolarMoveToPose(system, eps=c.eps, **c.stabilizer_params)
+    law = c.law
+    if c.law_params:
+        law = make_law(c.law or default_law_name(system.chained_dim), **c.law_params)
+    return KinematicStabilizer(system, law=law, eps=c.eps, time_scale=c.time_scale,
+                               **c.stabilizer_params)
+
+
 class ClosedLoop:
     """The three blocks of the paper wired in-process, for one state or a batch."""
 
-    def __init__(self, config: ClosedLoopConfig, batch_shape: tuple[int, ...] = ()) -> None:
+    def __init__(
+        self,
+        config: ClosedLoopConfig,
+        batch_shape: tuple[int, ...] = (),
+        per_start_params: PerStart | None = None,
+    ) -> None:
         c = config
+        ps = per_start_params or PerStart()
+        if len(batch_shape) > 1:
+            raise NhInputError(f"batch_shape={batch_shape}: only one batch axis is supported")
+        batch = batch_shape[0] if batch_shape else 0
+        if per_start_params is not None and not batch_shape:
+            raise NhInputError("per-start parameters need a batch run")
         self.config = c
+        self.batch_shape = tuple(batch_shape)
         self.system = make_system(c.system, goal=c.goal)
         self.plant = make_plant(c.system, params=c.plant_params, effort_limit=c.effort_limit)
-        law = c.law
-        if c.law_params:
-            law = make_law(c.law or default_law_name(self.system.chained_dim), **c.law_params)
-        self.stabilizer = KinematicStabilizer(self.system, law=law, eps=c.eps,
-                                              time_scale=c.time_scale)
+        self.stabilizer = _make_stabilizer(c, self.system)
+        if ps.eps is not None:
+            # compute() uses eps only elementwise (ball test, smoothstep), so an
+            # array [B] gives each start its own ball.
+            self.stabilizer.eps = per_start("eps", ps.eps, batch)
         model = None
         if c.tracker == "computed_torque":
-            model = make_plant(c.system, params=c.model_params)
+            model = c.model_params  # an object with reduced_model(x, v) is used as is
+            if not hasattr(model, "reduced_model"):
+                model = make_plant(c.system, params=c.model_params)
         self.tracker = None
-        if c.tracker != "kinematic_ideal":
+        if c.tracker == "adaptive" and batch_shape:
+            g = c.gains
+            self.tracker = BatchAdaptiveTracker(
+                self.system.r,
+                g.k if ps.k is None else ps.k,
+                g.sigma if ps.sigma is None else ps.sigma,
+                g.beta if ps.beta is None else ps.beta,
+                c.dt,
+                batch,
+            )
+        elif c.tracker != "kinematic_ideal":
+            if ps.has_gains:
+                raise NhInputError(f"per-start gains need the adaptive tracker, not {c.tracker}")
             self.tracker = make_tracker(
                 c.tracker, self.system.r, c.gains, c.dt, model=model, batch_shape=batch_shape
             )
-        self.disturbance = None
-        if c.disturbance_bias or c.disturbance_std:
-            self.disturbance = PeriodicGaussianDisturbance(
-                c.disturbance_bias, c.disturbance_std, period=c.dt, seed=c.seed,
-                batch_shape=batch_shape,
-            )
+        self.disturbance: PeriodicGaussianDisturbance | KeyedGaussianDisturbance | None = None
+        bias = c.disturbance_bias if ps.disturbance_bias is None else ps.disturbance_bias
+        std = c.disturbance_std if ps.disturbance_std is None else ps.disturbance_std
+        if np.any(bias) or np.any(std):
+            if batch_shape:
+                self.disturbance = KeyedGaussianDisturbance(
+                    per_start("disturbance_bias", bias, batch, positive=False),
+                    per_start("disturbance_std", std, batch, positive=False),
+                    batch, seed=c.seed, keys=ps.noise_key,
+                )
+            else:
+                self.disturbance = PeriodicGaussianDisturbance(
+                    bias, std, period=c.dt, seed=c.seed, batch_shape=batch_shape
+                )
         self._saturated = np.zeros(batch_shape, dtype=bool)
+        #: hook of a batch run in freeze mode: F -> F with failed starts handled
+        self.force_guard = None
 
     def control(self, t: float, x: np.ndarray, v: np.ndarray):
         """Steps 2-4 of a sample: (stabilizer output, F, T, saturated)."""
@@ -134,7 +264,12 @@ class ClosedLoop:
             return out, None, None, self._saturated
         if hasattr(self.tracker, "set_state"):
             self.tracker.set_state(x)
-        F = self.tracker.update(v, out.v_d, out.vdot_d, freeze=bool(np.any(self._saturated)))
+        if isinstance(self.tracker, BatchAdaptiveTracker):
+            F = self.tracker.update(v, out.v_d, out.vdot_d, freeze=self._saturated)
+        else:
+            F = self.tracker.update(v, out.v_d, out.vdot_d, freeze=bool(np.any(self._saturated)))
+        if self.force_guard is not None:
+            F = self.force_guard(F)
         T = self.system.efforts_from_force(x, F)
         limit = self.config.effort_limit
         if limit is not None:
@@ -145,12 +280,19 @@ class ClosedLoop:
         self._saturated = saturated
         return out, F, T, saturated
 
-    def advance(self, k: int, x: np.ndarray, v: np.ndarray, T, v_d: np.ndarray):
-        """Step 5: the plant (or the kinematic ideal) over control period k."""
+    def advance(self, k: int, x: np.ndarray, v: np.ndarray, T, v_d: np.ndarray,
+                index: slice | None = None):
+        """Step 5: the plant (or the kinematic ideal) over control period k.
+
+        ``index`` selects the starts of a batch that x, v, T hold (the
+        disturbance of period k is taken for them).
+        """
         c = self.config
         if self.tracker is None:
             return self._kinematic_step(x, v_d), v_d
         d = self.disturbance.value(k) if self.disturbance is not None else None
+        if d is not None and index is not None:
+            d = d[index]
         return self.plant.step(x, v, T, dt=c.dt, substeps=c.substeps, disturbance=d)
 
     def _kinematic_step(self, x: np.ndarray, v_d: np.ndarray) -> np.ndarray:
@@ -176,23 +318,68 @@ def simulate(config: ClosedLoopConfig) -> SimResult:
     return _run(config, np.asarray(config.x0, dtype=float), batch_shape=())
 
 
-def simulate_batch(config: ClosedLoopConfig, x0s: np.ndarray) -> SimResult:
-    """Run many initial conditions at once (numpy over the batch axis); x0s is (B, n)."""
+def simulate_batch(
+    config: ClosedLoopConfig,
+    x0s: np.ndarray,
+    per_start_params: PerStart | None = None,
+    on_singular: str = "raise",
+) -> SimResult:
+    """Run many initial conditions at once (numpy over the batch axis); x0s is (B, n).
+
+    ``per_start_params`` varies gains / eps / disturbance across the starts;
+    ``on_singular="freeze"`` stops failing starts instead of raising (module
+    docstring).  ``config.x0`` is not used.
+    """
     x0s = np.asarray(x0s, dtype=float)
     if x0s.ndim != 2:
         raise NhInputError(f"simulate_batch: x0s has shape {x0s.shape}, expected (B, n)")
-    return _run(config, x0s, batch_shape=x0s.shape[:1])
+    if on_singular not in ("raise", "freeze"):
+        raise NhInputError(f"on_singular={on_singular!r}: expected 'raise' or 'freeze'")
+    return _run(config, x0s, batch_shape=x0s.shape[:1], per_start_params=per_start_params,
+                freeze=on_singular == "freeze")
 
 
-def _run(config: ClosedLoopConfig, x0: np.ndarray, batch_shape: tuple[int, ...]) -> SimResult:
-    loop = ClosedLoop(config, batch_shape=batch_shape)
+class _Stats:
+    """Running peak |F|, peak |T| and sum of T^2 over the samples of live starts."""
+
+    def __init__(self, batch_shape: tuple[int, ...], r: int, p: int) -> None:
+        self.force_peak = np.zeros((*batch_shape, r))
+        self.effort_peak = np.zeros((*batch_shape, p))
+        self.effort_sq = np.zeros((*batch_shape, p))
+        self.count = np.zeros(batch_shape)
+
+    def add(self, F: np.ndarray, T: np.ndarray, alive: np.ndarray | None) -> None:
+        aF, aT = np.abs(F), np.abs(T)
+        sq = T * T
+        if alive is not None:
+            m = alive[..., None]
+            aF, aT, sq = np.where(m, aF, 0.0), np.where(m, aT, 0.0), np.where(m, sq, 0.0)
+            self.count += alive
+        else:
+            self.count += 1.0
+        np.maximum(self.force_peak, aF, out=self.force_peak)
+        np.maximum(self.effort_peak, aT, out=self.effort_peak)
+        self.effort_sq += sq
+
+    def rms(self) -> np.ndarray:
+        return np.sqrt(self.effort_sq / np.maximum(self.count, 1.0)[..., None])
+
+
+def _run(
+    config: ClosedLoopConfig,
+    x0: np.ndarray,
+    batch_shape: tuple[int, ...],
+    per_start_params: PerStart | None = None,
+    freeze: bool = False,
+) -> SimResult:
+    loop = ClosedLoop(config, batch_shape=batch_shape, per_start_params=per_start_params)
     system = loop.system
     x = x0.copy()
     system.check_state(x)
     v = np.zeros((*batch_shape, system.r))
-    every = config.record_every
-    n_rec = config.steps // every + 1
+    n_rec = config.steps // config.record_every + 1
     shape = (n_rec, *batch_shape)
+    batched = bool(batch_shape)
     rec = {
         "t": np.zeros(n_rec),
         "x": np.zeros((*shape, system.n)),
@@ -203,27 +390,141 @@ def _run(config: ClosedLoopConfig, x0: np.ndarray, batch_shape: tuple[int, ...])
         "z": np.zeros((*shape, system.chained_dim)),
         "force": np.zeros((*shape, system.r)),
         "effort": np.zeros((*shape, system.p)),
-        "adaptive_norms": np.zeros((n_rec, 3)),
+        "adaptive_norms": np.zeros((*shape, 3) if batched else (n_rec, 3)),
         "saturated": np.zeros(shape, dtype=bool),
     }
+    stats = _Stats(batch_shape, system.r, system.p)
+    guard = _FreezeGuard(loop, x) if freeze else None
+    # in freeze mode a diverging start may overflow before the guard sees it
+    with np.errstate(all="ignore") if freeze else contextlib.nullcontext():
+        return _loop(config, loop, x, v, rec, stats, guard, batch_shape)
+
+
+def _loop(
+    config: ClosedLoopConfig,
+    loop: ClosedLoop,
+    x: np.ndarray,
+    v: np.ndarray,
+    rec: dict[str, np.ndarray],
+    stats: _Stats,
+    guard: _FreezeGuard | None,
+    batch_shape: tuple[int, ...],
+) -> SimResult:
+    """The sample loop of :func:`_run`, in the order of the module docstring."""
+    every = config.record_every
+    batched = bool(batch_shape)
     for k in range(config.steps + 1):
         t = k * config.dt
-        out, F, T, saturated = loop.control(t, x, v)
+        xs, vs = (x, v) if guard is None else guard.before(k, t, x, v)
+        out, F, T, saturated = loop.control(t, xs, vs)
+        if F is not None:
+            stats.add(F, T, None if guard is None or guard.all_alive else guard.alive)
         if k % every == 0:
             i = k // every
             rec["t"][i] = t
-            rec["x"][i], rec["v"][i] = x, v
-            rec["v_d"][i], rec["vdot_d"][i] = out.v_d, out.vdot_d
-            rec["rho"][i], rec["z"][i] = out.rho, out.z
+            if guard is None:
+                rec["x"][i], rec["v"][i] = x, v
+                rec["v_d"][i], rec["vdot_d"][i] = out.v_d, out.vdot_d
+                rec["rho"][i], rec["z"][i] = out.rho, out.z
+            else:
+                guard.record(rec, i, x, v, out)
             if F is not None:
                 rec["force"][i], rec["effort"][i] = F, T
                 rec["saturated"][i] = saturated
-                if not batch_shape:
+                if not batched:
                     rec["adaptive_norms"][i] = loop.tracker.norms()
+                elif isinstance(loop.tracker, BatchAdaptiveTracker):
+                    rec["adaptive_norms"][i] = np.stack(loop.tracker.norms(), axis=-1)
         if k == config.steps:
             break
-        x, v = loop.advance(k, x, v, T, out.v_d)
-    return SimResult(**rec, x_final=x, v_final=v, config=config)
+        if guard is None:
+            x, v = loop.advance(k, x, v, T, out.v_d)
+        else:
+            x, v = guard.advance(k, t, x, v, xs, vs, T, out.v_d)
+    failed = guard.failed_at if guard is not None else np.full(batch_shape, math.inf)
+    return SimResult(**rec, x_final=x, v_final=v, force_peak=stats.force_peak,
+                     effort_peak=stats.effort_peak, effort_rms=stats.rms(), failed_at=failed,
+                     config=config)
+
+
+class _FreezeGuard:
+    """``on_singular="freeze"`` bookkeeping of a batch run (module docstring).
+
+    Failed starts keep their last state; the blocks are fed the goal at rest
+    for them instead (where every law's output is zero), so the batch stays
+    in the charts.
+    """
+
+    def __init__(self, loop: ClosedLoop, x0: np.ndarray) -> None:
+        self.loop = loop
+        b = x0.shape[0]
+        self.alive = np.ones(b, dtype=bool)
+        self.all_alive = True
+        self.failed_at = np.full(b, math.inf)
+        self.safe_x = np.broadcast_to(loop.system.goal, x0.shape)
+        self.last_rho = np.zeros(b)
+        self.last_z = np.zeros((b, loop.system.chained_dim))
+        self._t = 0.0
+        loop.force_guard = self.check_force
+
+    def check_force(self, F: np.ndarray) -> np.ndarray:
+        """Fail the live starts whose force is not finite; zero the force of failed ones."""
+        bad = self.alive & ~np.all(np.isfinite(F), axis=-1)
+        if bad.any():
+            self._kill(bad, self._t)
+            trk = self.loop.tracker
+            if isinstance(trk, BatchAdaptiveTracker):
+                trk.reset_starts(bad)
+        if self.all_alive:
+            return F
+        return np.where(self.alive[:, None], F, 0.0)
+
+    def _kill(self, dead: np.ndarray, t: float) -> None:
+        self.alive &= ~dead
+        self.failed_at[dead] = t
+        self.all_alive = bool(self.alive.all())
+
+    def before(self, k: int, t: float, x: np.ndarray, v: np.ndarray):
+        self._t = t
+        margin = self.loop.system.chart_margin(x)
+        far = np.max(np.abs(x - self.loop.system.goal), axis=-1)
+        dead = self.alive & ~((margin > FREEZE_MARGIN) & (far < DIVERGED_DISTANCE))
+        if dead.any():
+            self._kill(dead, t)
+        if self.all_alive:
+            return x, v
+        m = self.alive[:, None]
+        return np.where(m, x, self.safe_x), np.where(m, v, 0.0)
+
+    def record(self, rec: dict, i: int, x: np.ndarray, v: np.ndarray, out) -> None:
+        a = self.alive
+        self.last_rho = np.where(a, out.rho, self.last_rho)
+        self.last_z = np.where(a[:, None], out.z, self.last_z)
+        rec["x"][i], rec["v"][i] = x, v
+        rec["v_d"][i] = np.where(a[:, None], out.v_d, 0.0)
+        rec["vdot_d"][i] = np.where(a[:, None], out.vdot_d, 0.0)
+        rec["rho"][i], rec["z"][i] = self.last_rho, self.last_z
+
+    def advance(self, k, t, x, v, xs, vs, T, v_d):
+        loop = self.loop
+        try:
+            xn, vn = loop.advance(k, xs, vs, T, v_d)
+        except (PlantSingularStateError, SingularStateError):
+            # some start's step left the model's domain: step them one by one
+            xn, vn = xs.copy(), vs.copy()
+            dead = np.zeros_like(self.alive)
+            for j in np.flatnonzero(self.alive):
+                sl = slice(j, j + 1)
+                Tj = None if T is None else T[sl]
+                try:
+                    xn[sl], vn[sl] = loop.advance(k, xs[sl], vs[sl], Tj, v_d[sl], index=sl)
+                except (PlantSingularStateError, SingularStateError):
+                    dead[j] = True
+            self._kill(dead, t + loop.config.dt)
+        if self.all_alive:
+            return xn, vn
+        m = self.alive[:, None]
+        return np.where(m, xn, x), np.where(m, vn, v)
 
 
 def max_undisturbed_control_force(config: ClosedLoopConfig) -> float:
@@ -231,14 +532,14 @@ def max_undisturbed_control_force(config: ClosedLoopConfig) -> float:
 
     "Maximum undisturbed control force": the peak magnitude of the translational
     reduced force F_1 = p1 (T1 + T2) (newtons, the force that pushes the robot
-    along its wheels' direction) over an undisturbed run from the same start
-    with the same gains. The disturbance is then, on each world axis, a bias of
-    half that plus Gaussian noise of one tenth of it (resampled every 2 ms).
+    along its wheels' direction) over all samples of an undisturbed run from
+    the same start with the same gains and horizon. The disturbance is then,
+    on each world axis, a bias of half that plus Gaussian noise of one tenth
+    of it (resampled every 2 ms).
     """
-    clean = ClosedLoopConfig(**{**config.__dict__, "disturbance_bias": 0.0,
-                                "disturbance_std": 0.0, "record_every": 1})
-    result = simulate(clean)
-    return float(np.max(np.abs(result.force[..., 0])))
+    clean = replace(config, disturbance_bias=0.0, disturbance_std=0.0,
+                    record_every=config.steps)
+    return float(simulate(clean).force_peak[0])
 
 
 def with_paper_disturbance(config: ClosedLoopConfig) -> ClosedLoopConfig:
@@ -246,5 +547,38 @@ def with_paper_disturbance(config: ClosedLoopConfig) -> ClosedLoopConfig:
     if config.system != "two_wheel":
         raise NhInputError("the paper's disturbance model is defined for the two-wheel robot")
     f_max = max_undisturbed_control_force(config)
-    return ClosedLoopConfig(**{**config.__dict__, "disturbance_bias": 0.5 * f_max,
-                               "disturbance_std": 0.1 * f_max})
+    return replace(config, disturbance_bias=0.5 * f_max, disturbance_std=0.1 * f_max)
+
+
+def disturbance_scale(result: SimResult) -> np.ndarray:
+    """The "maximum undisturbed control force" of each start of an undisturbed run.
+
+    Two-wheel (the paper's definition) and car (the same world-force
+    disturbance on the axle): peak |F_1|, the translational reduced force (N).
+    Hopping and space robot, whose plant takes the disturbance on the efforts
+    (the paper defines none for them): the peak |T_j| over both actuators.
+    """
+    if result.config.system in ("two_wheel", "car"):
+        return np.asarray(result.force_peak[..., 0])
+    return np.max(result.effort_peak, axis=-1)
+
+
+def paper_disturbance_per_start(
+    config: ClosedLoopConfig,
+    x0s: np.ndarray,
+    per_start_params: PerStart | None = None,
+) -> tuple[PerStart, np.ndarray]:
+    """The paper's disturbance for each start of a batch, and the F_max it came from.
+
+    F_max of start i is :func:`disturbance_scale` of an undisturbed batch run
+    of ``config`` with ``per_start_params`` (for the two-wheel robot: the
+    :func:`max_undisturbed_control_force` of that start; a start that fails
+    keeps the peak it reached).  Returns ``(per_start_params with
+    disturbance_bias = F_max/2 and disturbance_std = F_max/10, F_max)``.
+    """
+    base = per_start_params or PerStart()
+    clean_ps = replace(base, disturbance_bias=None, disturbance_std=None)
+    clean = replace(config, disturbance_bias=0.0, disturbance_std=0.0,
+                    record_every=config.steps)
+    f_max = disturbance_scale(simulate_batch(clean, x0s, clean_ps, on_singular="freeze"))
+    return replace(base, disturbance_bias=0.5 * f_max, disturbance_std=0.1 * f_max), f_max

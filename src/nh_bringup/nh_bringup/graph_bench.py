@@ -168,3 +168,21 @@ def main(argv: list[str] | None = None) -> None:
 
 if __name__ == "__main__":
     main()
+
+
+def _bench_section(ctx):  # noqa: ANN001 - BenchContext, imported lazily (no cycle)
+    """``./nh bench`` section: the three runs above (shorter with --quick)."""
+    from nh_bringup.bench import SectionOutput
+
+    result = run_all(3.0 if ctx.quick else 20.0)
+    report = format_report(result)
+    body = "| figure | value |\n|---|---|\n" + "\n".join(
+        f"| {line[:34].strip()} | {line[34:].strip()} |" for line in report.splitlines())
+    return SectionOutput(markdown=body, data=result)
+
+
+def bench_section() -> tuple[str, str, object]:
+    """(name, title, run) of the ``graph`` section of ``./nh bench`` (nh_bringup.bench
+    registers it)."""
+    return ("graph", "Node graph: lockstep throughput, real-time latency, CPU", _bench_section)
+

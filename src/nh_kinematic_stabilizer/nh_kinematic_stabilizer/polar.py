@@ -45,6 +45,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from nh_kinematics import KinematicSystem, NhInputError, wrap_angle
 
 from .stabilizer import StabilizerOutput, smoothstep
@@ -95,7 +96,8 @@ class PolarMoveToPose:
         except (TypeError, ValueError):
             raise NhInputError(f"polar: {name}={value!r} is not a number") from None
         if not math.isfinite(val) or not sign * val > 0.0:
-            raise NhInputError(f"polar: {name}={value!r} must be finite and {'>' if sign > 0 else '<'} 0")
+            bound = ">" if sign > 0 else "<"
+            raise NhInputError(f"polar: {name}={value!r} must be finite and {bound} 0")
         return val
 
     def __repr__(self) -> str:

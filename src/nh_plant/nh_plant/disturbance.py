@@ -111,3 +111,80 @@ def paper_disturbance(
     return PeriodicGaussianDisturbance(
         0.5 * fmax, 0.1 * fmax, period=period, seed=seed, batch_shape=batch_shape
     )
+
+
+# A start with a given key sees the same disturbance sequence whatever batch it
+# runs in (so baselines and gain variants face identical disturbances), unlike
+# one shared generator whose draws depend on the batch size. Streams are drawn
+# in blocks (one call per start per ``block`` periods).
+class KeyedGaussianDisturbance:
+    """Bias + i.i.d. Gaussian noise per start, one seeded stream per key (seeded by (seed, key)).
+
+    ``bias`` and ``noise_std`` are scalars or arrays of shape [B] or [B, dim];
+    ``keys`` are non-negative ints (default 0..B-1).  ``value(k)`` is the held
+    force [B, dim] of control period k; periods must be visited in order from
+    0 (a step back restarts the streams, which reproduces the same values).
+    """
+
+    def __init__(
+        self,
+        bias: float | Array,
+        noise_std: float | Array,
+        batch: int,
+        seed: int = 0,
+        keys: Array | None = None,
+        dim: int = 2,
+        block: int = 2048,
+    ) -> None:
+        shape = (int(batch), int(dim))
+        self.bias = self._field("bias", bias, shape)
+        self.noise_std = self._field("noise_std", noise_std, shape)
+        if np.any(self.noise_std < 0):
+            raise PlantInputError("disturbance: noise_std must be >= 0")
+        if keys is None:
+            keys = np.arange(shape[0])
+        keys = np.asarray(keys)
+        if keys.shape != (shape[0],) or not np.all(keys >= 0):
+            raise PlantInputError(f"disturbance: keys must be {shape[0]} non-negative ints")
+        self.keys = keys.astype(np.int64)
+        self.seed = int(seed)
+        self.shape = shape
+        self._block = int(block)
+        self._noisy = bool(np.any(self.noise_std > 0))
+        self.reset()
+
+    @staticmethod
+    def _field(name: str, value: float | Array, shape: tuple[int, int]) -> Array:
+        arr = np.asarray(value, dtype=float)
+        if arr.ndim == 1:
+            arr = arr[:, None]
+        try:
+            arr = np.broadcast_to(arr, shape).copy()
+        except ValueError:
+            raise PlantInputError(
+                f"disturbance: {name} has shape {np.shape(value)}, not broadcastable to {shape}"
+            ) from None
+        if not np.all(np.isfinite(arr)):
+            raise PlantInputError(f"disturbance: {name} must be finite")
+        return arr
+
+    def reset(self) -> None:
+        """Restart every stream from its seed."""
+        self._rngs = [np.random.default_rng([self.seed, int(key)]) for key in self.keys]
+        self._first = -self._block  # first period index of the current block
+        self._noise: Array | None = None
+
+    def value(self, k: int) -> Array:
+        """The held disturbance [B, dim] of control period k (k = 0, 1, ...)."""
+        if k < 0:
+            raise PlantInputError(f"disturbance: period index k={k} must be >= 0")
+        if not self._noisy:
+            return self.bias.copy()
+        if k < self._first:
+            self.reset()
+        while k >= self._first + self._block:
+            n, d = self._block, self.shape[1]
+            self._noise = np.stack([g.standard_normal((n, d)) for g in self._rngs], axis=1)
+            self._first += self._block
+        assert self._noise is not None
+        return self.bias + self.noise_std * self._noise[k - self._first]

@@ -1,0 +1,163 @@
+"""Core performance figures (measurements for the report, not timed tests).
+
+* per-call compute time of ``stabilizer.compute``, ``tracker.update``
+  (law (12), single state) and ``plant.step`` (RK4 x4 over 2 ms, single
+  state): median and 99th percentile of ``perf_counter_ns`` around each call,
+  along a recorded closed-loop trajectory (so the inputs are realistic);
+* in-process closed loop (``simulate``, one start): steps per second;
+* batched closed loop (``simulate_batch``): system-steps per second (batch
+  size x steps / time) at batch 1, 10, 100, 1000, wall-clock and CPU time,
+  and the per-block split of a batched step;
+* peak memory: ``tracemalloc`` peak of a batch-1000 run and the process's
+  peak resident set size (``resource.getrusage``).
+
+The machine is shared: wall-clock figures depend on its load (recorded in
+the machine info), and on this VM CPU time is slowed by the load as much as
+wall time, so throughputs are the best of 3 repeats (the least disturbed).
+"""
+
+from __future__ import annotations
+
+import gc
+import math
+import resource
+import time
+import tracemalloc
+from collections.abc import Callable
+
+import numpy as np
+from nh_adaptive_tracker.tracker import AdaptiveTracker
+
+from nh_kinematics import make_system
+
+from ..closed_loop import ClosedLoop, simulate, simulate_batch
+from . import protocol
+from .runs import base_config
+from .starts import sample_starts
+
+SYSTEMS = ("two_wheel", "car", "hopping", "space")
+BATCH_SIZES = (1, 10, 100, 1000)
+
+
+def _percentiles(ns: list[int]) -> dict[str, float]:
+    a = np.asarray(ns, dtype=float) / 1e3
+    return {"median_us": float(np.median(a)), "p99_us": float(np.percentile(a, 99)),
+            "n": int(a.size)}
+
+
+def _time_calls(fn: Callable[[int], object], n: int) -> dict[str, float]:
+    fn(0)  # warm-up
+    samples = []
+    for i in range(n):
+        t0 = time.perf_counter_ns()
+        fn(i)
+        samples.append(time.perf_counter_ns() - t0)
+    return _percentiles(samples)
+
+
+def per_call_times(system: str, n: int) -> dict[str, dict[str, float]]:
+    """Median / p99 per call of the three blocks along a reference-gain trajectory."""
+    x0 = sample_starts(system, 1)[0]
+    cfg = base_config(system, n * protocol.DT, x0=x0, gains=protocol.REFERENCE_GAINS,
+                      record_every=1)
+    traj = simulate(cfg)
+    loop = ClosedLoop(cfg)
+    stab, plant = loop.stabilizer, loop.plant
+    trk = AdaptiveTracker(loop.system.r, protocol.REFERENCE_GAINS, protocol.DT)
+    xs, vs, T = traj.x, traj.v, traj.effort
+    vd, ad = traj.v_d, traj.vdot_d
+    gc_was = gc.isenabled()
+    gc.disable()
+    try:
+        out = {
+            "stabilizer.compute": _time_calls(lambda i: stab.compute(i * protocol.DT, xs[i], vs[i]),
+                                              n),
+            "tracker.update": _time_calls(lambda i: trk.update(vs[i], vd[i], ad[i]), n),
+            "plant.step": _time_calls(
+                lambda i: plant.step(xs[i], vs[i], T[i], dt=protocol.DT,
+                                     substeps=protocol.SUBSTEPS), n),
+        }
+    finally:
+        if gc_was:
+            gc.enable()
+    return out
+
+
+def _best_of(fn: Callable[[], object], repeats: int) -> tuple[float, float]:
+    """(wall, cpu) seconds of the fastest of ``repeats`` runs of ``fn`` (least disturbed)."""
+    best = (math.inf, math.inf)
+    for _ in range(repeats):
+        w0, c0 = time.perf_counter(), time.process_time()
+        fn()
+        wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+        if wall < best[0]:
+            best = (wall, cpu)
+    return best
+
+
+def closed_loop_rate(system: str, steps: int, repeats: int = 3) -> dict[str, float]:
+    """Steps per second of ``simulate`` (one start, reference gains), best of ``repeats``."""
+    x0 = sample_starts(system, 1)[0]
+    cfg = base_config(system, steps * protocol.DT, x0=x0, gains=protocol.REFERENCE_GAINS,
+                      record_every=1)
+    wall, cpu = _best_of(lambda: simulate(cfg), repeats)
+    return {"steps": steps, "repeats": repeats, "steps_per_s_wall": steps / wall,
+            "steps_per_s_cpu": steps / cpu, "us_per_step_wall": wall / steps * 1e6}
+
+
+def batch_rate(system: str, batch: int, steps: int, repeats: int = 3) -> dict[str, float]:
+    """System-steps per second of ``simulate_batch`` at one batch size, best of ``repeats``."""
+    base = sample_starts(system, min(batch, 20))
+    starts = np.resize(base, (batch, base.shape[1]))
+    cfg = base_config(system, steps * protocol.DT, gains=protocol.REFERENCE_GAINS,
+                      record_every=steps)
+    wall, cpu = _best_of(lambda: simulate_batch(cfg, starts), repeats)
+    return {"batch": batch, "steps": steps, "repeats": repeats,
+            "system_steps_per_s_wall": batch * steps / wall,
+            "system_steps_per_s_cpu": batch * steps / cpu,
+            "us_per_step_wall": wall / steps * 1e6}
+
+
+def batch_block_times(system: str, batch: int, n: int) -> dict[str, dict[str, float]]:
+    """Where a batched step's time goes: median / p99 per call of each block at ``batch``.
+
+    stabilizer.compute, the batch tracker's update, efforts_from_force and
+    plant.step on states from a short reference-gain batch run.
+    """
+    base = sample_starts(system, min(batch, 20))
+    starts = np.resize(base, (batch, base.shape[1]))
+    cfg = base_config(system, 0.5, gains=protocol.REFERENCE_GAINS, record_every=1)
+    res = simulate_batch(cfg, starts)
+    loop = ClosedLoop(cfg, batch_shape=(batch,))
+    x, v = res.x[-1], res.v[-1]
+    out = loop.stabilizer.compute(0.5, x, v)
+    F = loop.tracker.update(v, out.v_d, out.vdot_d)
+    T = loop.system.efforts_from_force(x, F)
+    return {
+        "stabilizer.compute": _time_calls(lambda i: loop.stabilizer.compute(0.5, x, v), n),
+        "tracker.update (batch)": _time_calls(
+            lambda i: loop.tracker.update(v, out.v_d, out.vdot_d), n),
+        "efforts_from_force": _time_calls(lambda i: loop.system.efforts_from_force(x, F), n),
+        "plant.step": _time_calls(lambda i: loop.plant.step(x, v, T, dt=protocol.DT,
+                                                            substeps=protocol.SUBSTEPS), n),
+    }
+
+
+def peak_memory(system: str, batch: int, steps: int) -> dict[str, float]:
+    """tracemalloc peak (MiB) of a batch run and the process's peak RSS (MiB) so far."""
+    starts = np.resize(sample_starts(system, 20), (batch, make_system(system).n))
+    cfg = base_config(system, steps * protocol.DT, gains=protocol.REFERENCE_GAINS,
+                      record_every=1)
+    tracemalloc.start()
+    try:
+        simulate_batch(cfg, starts)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    rss_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return {"batch": batch, "steps": steps, "recorded_every_step": True,
+            "tracemalloc_peak_mib": peak / 2**20, "process_peak_rss_mib": rss_kib / 1024}
+
+
+__all__ = ["BATCH_SIZES", "SYSTEMS", "batch_block_times", "batch_rate", "closed_loop_rate",
+           "peak_memory", "per_call_times"]

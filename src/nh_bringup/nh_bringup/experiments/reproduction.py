@@ -1,0 +1,81 @@
+"""Paper reproduction: the method on every system, paper gains vs reference gains.
+
+Per system, the seeded starts of :mod:`.starts` run undisturbed with the
+paper's gains and with the reference gains (protocol), in one batch that
+also holds the proportional baseline F = k e (k = 100; it shares the
+stabilizer, see :mod:`.baselines`).  The two-wheel robot also runs with the
+paper's disturbance; following the paper, each controller's disturbance
+scale comes from its own undisturbed run from the same start (F_max = peak
+|F_1| of that run), and the proportional baseline gets the reference
+controller's (so it faces the same disturbance as the method it is compared
+with).  Horizons: ``protocol.HORIZON``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..closed_loop import SimResult, disturbance_scale
+from . import protocol
+from .metrics import run_metrics, summarize
+from .runs import Variant, base_config, run_variants
+
+#: Names of the variants of the method batch.
+PAPER = "adaptive, paper gains"
+REFERENCE = "adaptive, reference gains"
+PROPORTIONAL = "proportional F = k e (k = 100)"
+
+
+@dataclass
+class MethodRuns:
+    """The method batch of one system (undisturbed or disturbed)."""
+
+    system: str
+    disturbed: bool
+    results: dict[str, SimResult]
+    f_max: dict[str, np.ndarray] | None = None  # per variant, per start (disturbed runs)
+
+
+def method_variants(f_max: dict[str, np.ndarray] | None = None) -> list[Variant]:
+    """Paper gains, reference gains and the proportional law, with optional disturbance."""
+    def dist(name: str) -> dict[str, np.ndarray | float]:
+        if f_max is None:
+            return {}
+        return {"disturbance_bias": 0.5 * f_max[name], "disturbance_std": 0.1 * f_max[name]}
+
+    return [
+        Variant(PAPER, protocol.PAPER_GAINS, **dist(PAPER)),
+        Variant(REFERENCE, protocol.REFERENCE_GAINS, **dist(REFERENCE)),
+        Variant(PROPORTIONAL, protocol.REFERENCE_GAINS, adaptive=False, **dist(PROPORTIONAL)),
+    ]
+
+
+def run_method(system: str, starts: np.ndarray, horizon: float,
+               undisturbed: MethodRuns | None = None) -> MethodRuns:
+    """The method batch; with ``undisturbed`` given, the disturbed version of it."""
+    cfg = base_config(system, horizon)
+    if undisturbed is None:
+        return MethodRuns(system, False, run_variants(cfg, starts, method_variants()))
+    f_max = {name: disturbance_scale(res) for name, res in undisturbed.results.items()}
+    f_max[PROPORTIONAL] = f_max[REFERENCE]
+    return MethodRuns(system, True, run_variants(cfg, starts, method_variants(f_max)), f_max)
+
+
+def reproduction_rows(runs: MethodRuns, names: tuple[str, ...] = (PAPER, REFERENCE)) -> list[dict]:
+    """One summary row per controller (JSON-ready, see :func:`.metrics.summarize`)."""
+    rows = []
+    for name in names:
+        row = {"system": runs.system, "controller": name,
+               "disturbance": "paper" if runs.disturbed else "none"}
+        row.update(summarize(run_metrics(runs.results[name])))
+        if runs.f_max is not None:
+            f = runs.f_max[name]
+            row["f_max"] = {"median": float(np.median(f)), "worst": float(np.max(f))}
+        rows.append(row)
+    return rows
+
+
+__all__ = ["PAPER", "PROPORTIONAL", "REFERENCE", "MethodRuns", "method_variants",
+           "reproduction_rows", "run_method"]

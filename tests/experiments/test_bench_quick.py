@@ -1,0 +1,50 @@
+"""The benchmark harness runs end to end in its reduced (--quick) form (so it does not rot)."""
+
+from __future__ import annotations
+
+import json
+import time
+
+from nh_bringup import bench
+
+
+def test_bench_quick_writes_every_section(tmp_path) -> None:
+    lines: list[str] = []
+    t0 = time.perf_counter()
+    bench.run(list(bench.SECTIONS), quick=True, out=tmp_path, log=lines.append)
+    elapsed = time.perf_counter() - t0
+    for name in bench.SECTIONS:
+        data = json.loads((tmp_path / f"{name}.json").read_text())
+        assert data["section"] == name and data["quick"] is True
+        assert data["machine"]["cpu_model"] and data["machine"]["numpy"]
+        assert data["machine"]["git_commit"]
+        assert "|---|" in (tmp_path / f"{name}.md").read_text() or name == "plots"
+    md = (tmp_path / "bench.md").read_text()
+    assert all(f"section `{n}`" in md for n in bench.SECTIONS)
+    repro = json.loads((tmp_path / "reproduction.json").read_text())["data"]
+    assert set(repro) == set(bench.SYSTEMS)
+    row = repro["two_wheel"]["rows"][0]
+    assert {"settle_0.1", "rho_final", "effort_peak", "effort_rms", "offset_final"} <= set(row)
+    for png in ("reproduction_rho.png", "comparison_two_wheel.png",
+                "comparison_two_wheel_disturbed.png"):
+        assert (tmp_path / png).stat().st_size > 10_000
+    perf = json.loads((tmp_path / "perf.json").read_text())["data"]
+    assert perf["batch"]["two_wheel"][-1]["system_steps_per_s_wall"] > 0
+    assert elapsed < 120, f"quick bench took {elapsed:.0f} s"
+
+
+def test_sections_can_be_selected_and_added(tmp_path) -> None:
+    calls = []
+
+    def _extra(ctx: bench.BenchContext) -> bench.SectionOutput:
+        calls.append(ctx.quick)
+        return bench.SectionOutput("| a |\n|---|\n| 1 |", {"a": 1})
+
+    bench.register(bench.Section("extra_test", "Extra", _extra))
+    try:
+        assert bench.main(["--quick", "--only", "extra_test", "--out", str(tmp_path)]) == 0
+    finally:
+        bench.SECTIONS.pop("extra_test")
+    assert calls == [True]
+    assert json.loads((tmp_path / "extra_test.json").read_text())["data"] == {"a": 1}
+    assert "Extra" in (tmp_path / "bench.md").read_text()
