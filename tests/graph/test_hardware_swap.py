@@ -1,0 +1,47 @@
+"""The controllers need nothing from the simulator beyond its three topics.
+
+A separate process that is not nh_plant (tests/graph/hardware_standin.py:
+its own physics with different mass and inertia, its own joint order,
+wall-clock stamps, no /clock) replaces the plant, as a ros2_control robot
+would. The stabilizer and tracker, started exactly as in a graph run with
+realtime semantics, drive it towards the goal.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from nh_bringup.graph import CONFIG_DIR, GraphRun, start_child, stop_children
+
+HERE = Path(__file__).resolve().parent
+
+
+def test_controllers_drive_a_plant_like_process(tmp_path) -> None:
+    env = {**os.environ, "ROS_DOMAIN_ID": str(60 + os.getpid() % 30)}
+    run = GraphRun(system="two_wheel", run_dir=tmp_path, params_file=CONFIG_DIR /
+                   "two_wheel.yaml", overrides=["system:=two_wheel", "mode:=realtime"],
+                   record=False, quiet=True)
+    controllers = [
+        start_child(run, "kinematic_stabilizer", "nh_kinematic_stabilizer.stabilizer_node", env),
+        start_child(run, "adaptive_tracker", "nh_adaptive_tracker.tracker_node", env),
+    ]
+    x0 = (0.6, 0.5, 0.3)
+    try:
+        robot = subprocess.run(
+            [sys.executable, str(HERE / "hardware_standin.py"), "20", *map(str, x0)],
+            env=env, capture_output=True, text=True, timeout=120)
+    finally:
+        stop_children(controllers)
+    assert robot.returncode == 0, robot.stderr[-2000:]
+    line = next(ln for ln in robot.stdout.splitlines() if ln.startswith("RESULT"))
+    x, y, th, commands = (float(a) for a in line.split()[1:])
+    assert commands > 0.8 * 20 / 0.002, f"only {commands} effort commands arrived"
+    start = max(abs(a) for a in x0)
+    final = max(abs(x), abs(y), abs(math.remainder(th, 2 * math.pi)))
+    # 20 s of the law from this start: the error falls several-fold (in-process
+    # runs of the same law reach rho ~ 0.1 at 20 s).
+    assert final < 0.35 * start, (x, y, th)
