@@ -1,26 +1,16 @@
-"""Fixtures for the analysis tests: a private DDS domain, and one real lockstep graph bag."""
+"""Fixtures for the analysis tests: one real lockstep graph bag."""
 
 from __future__ import annotations
 
 import os
 import subprocess
 import sys
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from analysis_helpers import claim_domain, node_env
+from dds_domains import claim_domain, node_env
 
 GRAPH_T_FINAL = 2.0
-
-
-@pytest.fixture
-def domain_id() -> Iterator[int]:
-    did, fd = claim_domain(os.getpid() % 200 + 11)
-    try:
-        yield did
-    finally:
-        os.close(fd)
 
 
 @pytest.fixture(scope="session")

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from analysis_helpers import node_env
+from dds_domains import node_env
 from nh_bringup.analysis.run_data import load_run
 from nh_bringup.analysis.run_params import RunParameters
 from nh_bringup.bag.reader import open_bag

@@ -70,7 +70,8 @@ def main() -> None:
         od.child_frame_id = "base_link"
         od.pose.pose.position.x, od.pose.pose.position.y = x, y
         yaw = th + math.pi / 2
-        od.pose.pose.orientation.z, od.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+        q = od.pose.pose.orientation
+        q.z, q.w = math.sin(yaw / 2), math.cos(yaw / 2)
         od.twist.twist.linear.x, od.twist.twist.angular.z = u, omega
         js_pub.publish(js)
         odom_pub.publish(od)

@@ -10,7 +10,6 @@ transport: the convergence claims tested in-process hold for the graph.
 from __future__ import annotations
 
 import json
-import os
 
 import numpy as np
 import pytest
@@ -21,17 +20,13 @@ from nh_bringup.params import closed_loop_config
 T_FINAL = 3.0
 
 
-def _domain(offset: int) -> int:
-    return 100 + (os.getpid() + offset) % 100
-
-
 @pytest.mark.parametrize("system", ["two_wheel", "car", "hopping", "space"])
-def test_lockstep_graph_equals_in_process(system: str, tmp_path) -> None:
+def test_lockstep_graph_equals_in_process(system: str, tmp_path, domain_id: int) -> None:
     params = CONFIG_DIR / f"{system}.yaml"
     overrides = [f"system:={system}", f"t_final:={T_FINAL}"]
     run = GraphRun(system=system, run_dir=tmp_path, params_file=params, overrides=overrides,
                    record=False, quiet=True, timeout=240.0,
-                   domain_id=_domain(hash(system) % 50))
+                   domain_id=domain_id)
     code, summary = run_graph(run)
     assert code == 0, json.dumps(summary, indent=1)
     plant = summary["nodes"]["plant"]

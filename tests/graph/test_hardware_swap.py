@@ -10,18 +10,18 @@ realtime semantics, drive it towards the goal.
 from __future__ import annotations
 
 import math
-import os
 import subprocess
 import sys
 from pathlib import Path
 
+from dds_domains import node_env
 from nh_bringup.graph import CONFIG_DIR, GraphRun, start_child, stop_children
 
 HERE = Path(__file__).resolve().parent
 
 
-def test_controllers_drive_a_plant_like_process(tmp_path) -> None:
-    env = {**os.environ, "ROS_DOMAIN_ID": str(60 + os.getpid() % 30)}
+def test_controllers_drive_a_plant_like_process(tmp_path, domain_id: int) -> None:
+    env = node_env(domain_id)
     run = GraphRun(system="two_wheel", run_dir=tmp_path, params_file=CONFIG_DIR /
                    "two_wheel.yaml", overrides=["system:=two_wheel", "mode:=realtime"],
                    record=False, quiet=True)

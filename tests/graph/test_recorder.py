@@ -12,6 +12,7 @@ import os
 
 import numpy as np
 import pytest
+from dds_domains import claim_domain
 from mcap_ros2.reader import read_ros2_messages
 from nh_bringup.bag.check import check_structure
 from nh_bringup.bag.message_definition import types_from_schema
@@ -24,12 +25,16 @@ from rosbags.typesys import Stores, get_typestore
 
 @pytest.fixture(scope="module")
 def recorded_run(tmp_path_factory):
+    did, fd = claim_domain(os.getpid() * 3 + 5)
     run_dir = tmp_path_factory.mktemp("rec")
     params = CONFIG_DIR / "two_wheel.yaml"
     run = GraphRun(system="two_wheel", run_dir=run_dir, params_file=params,
                    overrides=["system:=two_wheel", "t_final:=2.0", "seed:=7"], record=True,
-                   quiet=True, timeout=240.0, domain_id=150 + os.getpid() % 40)
-    code, summary = run_graph(run)
+                   quiet=True, timeout=240.0, domain_id=did)
+    try:
+        code, summary = run_graph(run)
+    finally:
+        os.close(fd)
     assert code == 0, summary
     return run_dir / "run.mcap", summary
 

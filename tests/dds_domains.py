@@ -1,7 +1,9 @@
-"""DDS helpers for the analysis tests: domain claiming and child-process environments.
+"""Private DDS domains for tests, shared by every test directory.
 
-Domain ids are claimed with an exclusive ``flock`` on ``/tmp/nh_dds_domain_<id>.lock``
-(the scheme of tests/runtime), so concurrent test runs never share a domain.
+Domain ids are claimed with an exclusive ``flock`` on
+``/tmp/nh_dds_domain_<id>.lock`` (starting from an offset derived from the
+pid), so concurrent test runs on one machine never share a domain; the lock
+dies with the process.
 """
 
 from __future__ import annotations
@@ -10,9 +12,10 @@ import fcntl
 import os
 import tempfile
 
-FIRST_DOMAIN, LAST_DOMAIN = 20, 219
-_CONFINED = ("CYCLONEDDS_URI", "ROS_AUTOMATIC_DISCOVERY_RANGE", "NH_DDS_NETWORK",
-             "ROS_STATIC_PEERS", "NH_INTERFACE_PATH")
+FIRST_DOMAIN, LAST_DOMAIN = 1, 232
+#: Variables that would take DDS off loopback or change interfaces; tests clear them.
+CONFINED = ("CYCLONEDDS_URI", "ROS_AUTOMATIC_DISCOVERY_RANGE", "NH_DDS_NETWORK",
+            "ROS_STATIC_PEERS", "NH_INTERFACE_PATH")
 
 
 def claim_domain(start: int) -> tuple[int, int]:
@@ -33,6 +36,6 @@ def claim_domain(start: int) -> tuple[int, int]:
 
 def node_env(domain: int) -> dict[str, str]:
     """Environment for child node processes: this runtime, loopback, the given domain."""
-    env = {k: v for k, v in os.environ.items() if k not in _CONFINED}
+    env = {k: v for k, v in os.environ.items() if k not in CONFINED}
     env.update(NH_ROS_BACKEND="dds", ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
     return env
