@@ -14,15 +14,15 @@ and keeps the others.  Default ``<out>``: the checkout's ``results/``
 Sections are entries of :data:`SECTIONS`; another part of the project adds
 its own with :func:`register` (e.g. a node-graph or DDS benchmark section
 in its own module, listed in :data:`EXTRA_SECTION_MODULES`, whose
-``bench_section()`` returns ``(name, title, run)``)::
+``bench_sections()`` returns ``[(name, title, run), ...]``)::
 
     # nh_bringup/my_bench.py, listed in EXTRA_SECTION_MODULES
     def _run(ctx) -> SectionOutput:   # ctx: BenchContext
         ...
         return SectionOutput(markdown=table, data={...})
 
-    def bench_section():
-        return ("mine", "My benchmark", _run)
+    def bench_sections():
+        return [("mine", "My benchmark", _run)]
 
 Runs shared by several sections (the method batch of a system, its
 baselines) are computed once per invocation (:meth:`BenchContext.memo`).
@@ -439,7 +439,8 @@ def main(argv: list[str] | None = None) -> int:
     for mod in EXTRA_SECTION_MODULES:
         # The module hands its section over (it must not import this module back:
         # run as ``-m nh_bringup.bench`` this module is ``__main__``).
-        register(Section(*importlib.import_module(mod).bench_section()))
+        for spec in importlib.import_module(mod).bench_sections():
+            register(Section(*spec))
     ap = argparse.ArgumentParser(prog="./nh bench", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="reduced version (a few starts)")
     ap.add_argument("--only", default="", help="comma-separated section names")

@@ -181,8 +181,60 @@ def _bench_section(ctx):  # noqa: ANN001 - BenchContext, imported lazily (no cyc
     return SectionOutput(markdown=body, data=result)
 
 
-def bench_section() -> tuple[str, str, object]:
-    """(name, title, run) of the ``graph`` section of ``./nh bench`` (nh_bringup.bench
-    registers it)."""
-    return ("graph", "Node graph: lockstep throughput, real-time latency, CPU", _bench_section)
+def four_system_runs(t_final: float = 60.0, run_root: Path | None = None) -> list[dict]:
+    """Each seed system through the recorded lockstep graph, compared with the
+    in-process simulator for the same parameters (the README's first table)."""
+    import numpy as np
+
+    from nh_bringup.closed_loop import simulate
+    from nh_bringup.params import closed_loop_config
+
+    rows = []
+    base = 230 - os.getpid() % 20
+    with tempfile.TemporaryDirectory() as tmp:
+        root = run_root or Path(tmp)
+        for i, system in enumerate(("two_wheel", "car", "hopping", "space")):
+            params = CONFIG_DIR / f"{system}.yaml"
+            overrides = [f"system:={system}", f"t_final:={t_final}"]
+            run = GraphRun(system=system, run_dir=root / system, params_file=params,
+                           overrides=overrides, record=True, quiet=True, timeout=900.0,
+                           domain_id=base - i)
+            code, summary = run_graph(run)
+            plant = summary["nodes"]["plant"]
+            ref = simulate(closed_loop_config(params, overrides))
+            goal = np.array(plant["goal"])
+            x0, xf = ref.x[0], np.array(plant["x_final"])
+            rows.append({
+                "system": system, "exit_code": code, "x0": x0.tolist(), "x_final": xf.tolist(),
+                "max_abs_error_start": float(np.max(np.abs(x0 - goal))),
+                "max_abs_error_final": float(np.max(np.abs(xf - goal))),
+                "rho_final": summary["nodes"]["kinematic_stabilizer"].get("last_rho"),
+                "graph_vs_in_process": float(np.max(np.abs(xf - ref.x_final))),
+                "recorded": summary["nodes"].get("recorder", {}).get("recorded"),
+                "dropped": summary.get("recording", {}).get("dropped"),
+                "steps_per_s": plant.get("steps_per_s"),
+            })
+    return rows
+
+
+def _runs_section(ctx):  # noqa: ANN001 - BenchContext
+    from nh_bringup.bench import SectionOutput
+
+    rows = four_system_runs(2.0 if ctx.quick else 60.0)
+    head = ("| system | x0 | max abs error at start | at the end | final rho | graph vs "
+            "in-process | recorded, dropped |\n|---|---|---|---|---|---|---|\n")
+    body = "\n".join(
+        f"| {r['system']} | {[round(a, 3) for a in r['x0']]} | {r['max_abs_error_start']:.3g} "
+        f"| {r['max_abs_error_final']:.2g} | {r['rho_final']:.2g} | "
+        f"{r['graph_vs_in_process']:.1g} | {r['recorded']}, {r['dropped']} |" for r in rows)
+    return SectionOutput(markdown=head + body, data={"runs": rows})
+
+
+def bench_sections() -> list[tuple[str, str, object]]:
+    """(name, title, run) of the graph sections of ``./nh bench`` (nh_bringup.bench
+    registers them)."""
+    return [
+        ("graph", "Node graph: lockstep throughput, real-time latency, CPU", _bench_section),
+        ("graph_runs", "The four systems through the recorded lockstep graph", _runs_section),
+    ]
 
