@@ -21,7 +21,7 @@ def system(request: pytest.FixtureRequest) -> KinematicSystem:
     return build(request.param)
 
 
-def _close(a: np.ndarray, b: np.ndarray, tol: float) -> None:
+def assert_close(a: np.ndarray, b: np.ndarray, tol: float) -> None:
     """|a - b| <= tol (1 + |b|), elementwise."""
     a, b = np.asarray(a), np.asarray(b)
     assert a.shape == b.shape
@@ -39,7 +39,7 @@ def test_chained_form_directional_derivative(system: KinematicSystem) -> None:
     fd = d5(lambda h: system.chained_coordinates(x + h * xd), 2.5e-4)
     z = system.chained_coordinates(x)
     w = system.chained_from_velocity(x, v)
-    _close(fd, chained_vector_field(z, w), 1e-9)
+    assert_close(fd, chained_vector_field(z, w), 1e-9)
 
 
 def test_chained_form_along_rk4_arcs(system: KinematicSystem) -> None:
@@ -55,7 +55,7 @@ def test_chained_form_along_rk4_arcs(system: KinematicSystem) -> None:
     fd = (-zs[k + 2] + 8 * zs[k + 1] - 8 * zs[k - 1] + zs[k - 2]) / (12 * dt)
     xk = traj[k]
     field = chained_vector_field(zs[k], system.chained_from_velocity(xk, v))
-    _close(fd, field, 1e-9)
+    assert_close(fd, field, 1e-9)
 
 
 def test_velocity_chained_transforms_invert(system: KinematicSystem) -> None:
@@ -63,10 +63,10 @@ def test_velocity_chained_transforms_invert(system: KinematicSystem) -> None:
     x = sample_states(system, rng, 100)
     v = rng.normal(size=(100, 2))
     w = system.chained_from_velocity(x, v)
-    _close(system.velocity_from_chained(x, w), v, 1e-12)
+    assert_close(system.velocity_from_chained(x, w), v, 1e-12)
     Tm = system.chained_input_matrix(x)
-    _close(Tm @ w[..., None], v[..., None], 1e-12)
-    _close(system.chained_from_velocity(x, system.velocity_from_chained(x, w)), w, 1e-12)
+    assert_close(Tm @ w[..., None], v[..., None], 1e-12)
+    assert_close(system.chained_from_velocity(x, system.velocity_from_chained(x, w)), w, 1e-12)
 
 
 def test_chained_input_matrix_rate(system: KinematicSystem) -> None:
@@ -75,7 +75,7 @@ def test_chained_input_matrix_rate(system: KinematicSystem) -> None:
     x = sample_states(system, rng, 100)
     xd = rng.normal(size=x.shape)
     fd = d5(lambda h: system.chained_input_matrix(x + h * xd), 2.5e-4)
-    _close(system.chained_input_matrix_rate(x, xd), fd, 1e-8)
+    assert_close(system.chained_input_matrix_rate(x, xd), fd, 1e-8)
 
 
 def test_chained_terms_match_individual_methods(system: KinematicSystem) -> None:
@@ -83,13 +83,13 @@ def test_chained_terms_match_individual_methods(system: KinematicSystem) -> None
     x = sample_states(system, rng, 30)
     v = rng.normal(size=(30, 2))
     terms = system.chained_terms(x, v)
-    _close(terms.z, system.chained_coordinates(x), 1e-14)
-    _close(terms.Tm, system.chained_input_matrix(x), 1e-14)
-    _close(terms.w, system.chained_from_velocity(x, v), 1e-13)
-    _close(terms.Tm_rate, system.chained_input_matrix_rate(x, xdot_of(system, x, v)), 1e-12)
+    assert_close(terms.z, system.chained_coordinates(x), 1e-14)
+    assert_close(terms.Tm, system.chained_input_matrix(x), 1e-14)
+    assert_close(terms.w, system.chained_from_velocity(x, v), 1e-13)
+    assert_close(terms.Tm_rate, system.chained_input_matrix_rate(x, xdot_of(system, x, v)), 1e-12)
     one = system.chained_terms(x[3], v[3])
     for a, b in zip(one, terms, strict=True):
-        _close(a, b[3], 1e-15)
+        assert_close(a, b[3], 1e-15)
 
 
 def test_goal_maps_to_zero_and_is_in_chart(system: KinematicSystem) -> None:
@@ -145,10 +145,10 @@ def test_actuator_map_is_RT_M_and_inverted(system: KinematicSystem) -> None:
     B = system.actuator_map(x)
     R = system.constraint_map(x)
     M = system.generalized_force_map(x)
-    _close(B, np.swapaxes(R, -1, -2) @ M, 1e-13)
+    assert_close(B, np.swapaxes(R, -1, -2) @ M, 1e-13)
     T = rng.normal(size=(100, system.p))
     F = (B @ T[..., None])[..., 0]
-    _close(system.efforts_from_force(x, F), T, 1e-12)
+    assert_close(system.efforts_from_force(x, F), T, 1e-12)
 
 
 def test_actuator_maps_match_paper() -> None:
@@ -360,7 +360,7 @@ def test_mobile_goal_frame_is_a_rigid_motion() -> None:
         xw[:, 0] = goal[0] + c * xl[:, 0] - s * xl[:, 1]
         xw[:, 1] = goal[1] + s * xl[:, 0] + c * xl[:, 1]
         xw[:, 2] = xl[:, 2] + goal[2] + 2 * math.pi  # an extra turn: wrapped away
-        _close(sg.chained_coordinates(xw), s0.chained_coordinates(xl), 1e-12)
+        assert_close(sg.chained_coordinates(xw), s0.chained_coordinates(xl), 1e-12)
 
 
 def test_theta_difference_wrapped() -> None:
