@@ -170,6 +170,21 @@ class Node:
             "nh_dds_runtime.seam.import_message('pkg/msg/Type')"
         )
 
+    def _endpoint(
+        self, msg_type: Any, topic: str, qos_profile: QoSProfile | int, writer: bool
+    ) -> tuple[Any, QoSProfile, str, Any, Any]:
+        """What a publisher or subscription needs: message class, QoS profile, resolved
+        name, DDS topic (``rt/...``) and DDS QoS with ``typehash=...;`` in USER_DATA."""
+        self._check_alive()
+        cls = self._msg_class(msg_type)
+        profile = as_profile(qos_profile)
+        fqn = self.resolve_topic_name(topic)
+        dds_topic = self._context.session.topic(
+            dds_topic_name(fqn, profile.avoid_ros_namespace_conventions), cls
+        )
+        user_data = f"typehash={type_hash(cls)};".encode()
+        return cls, profile, fqn, dds_topic, dds_qos(profile, user_data=user_data, writer=writer)
+
     def create_publisher(
         self,
         msg_type: Any,
@@ -181,18 +196,8 @@ class Node:
         qos_overriding_options: Any = None,
         publisher_class: Any = None,
     ) -> Publisher:
-        self._check_alive()
-        cls = self._msg_class(msg_type)
-        profile = as_profile(qos_profile)
-        fqn = self.resolve_topic_name(topic)
-        session = self._context.session
-        dds_topic = session.topic(
-            dds_topic_name(fqn, profile.avoid_ros_namespace_conventions), cls
-        )
-        user_data = f"typehash={type_hash(cls)};".encode()
-        writer = DataWriter(
-            session.publisher, dds_topic, qos=dds_qos(profile, user_data=user_data, writer=True)
-        )
+        cls, profile, fqn, dds_topic, qos = self._endpoint(msg_type, topic, qos_profile, True)
+        writer = DataWriter(self._context.session.publisher, dds_topic, qos=qos)
         pub = Publisher(self, cls, fqn, profile, writer)
         with self._lock:
             self._publishers.append(pub)
@@ -211,18 +216,8 @@ class Node:
         qos_overriding_options: Any = None,
         raw: bool = False,
     ) -> Subscription:
-        self._check_alive()
-        cls = self._msg_class(msg_type)
-        profile = as_profile(qos_profile)
-        fqn = self.resolve_topic_name(topic)
-        session = self._context.session
-        dds_topic = session.topic(
-            dds_topic_name(fqn, profile.avoid_ros_namespace_conventions), cls
-        )
-        user_data = f"typehash={type_hash(cls)};".encode()
-        reader = DataReader(
-            session.subscriber, dds_topic, qos=dds_qos(profile, user_data=user_data, writer=False)
-        )
+        cls, profile, fqn, dds_topic, qos = self._endpoint(msg_type, topic, qos_profile, False)
+        reader = DataReader(self._context.session.subscriber, dds_topic, qos=qos)
         sub = Subscription(self, cls, fqn, callback, profile, reader, raw)
         with self._lock:
             self._subscriptions.append(sub)
