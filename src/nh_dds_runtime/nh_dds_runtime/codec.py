@@ -83,6 +83,25 @@ class _Gen:
         if self.mod > 1:
             self.rem = (self.rem + nbytes) % self.mod
 
+    def align(self, a: int) -> None:
+        """Align to ``a``: as padding in the pending format when the offset is known,
+        else by code that computes it at run time (after flushing)."""
+        pad = self.static_pad(a)
+        if pad is None:
+            self.flush()
+            self.line(self.runtime_align(min(a, 8) - 1))
+            self.mod, self.rem = min(a, 8), 0
+        elif pad:
+            self.fmt += f"{pad}x"
+            self.advance(pad)
+
+    def flush(self) -> None:
+        raise NotImplementedError
+
+    def runtime_align(self, mask: int) -> str:
+        """Source line aligning the stream offset to ``mask + 1`` at run time."""
+        raise NotImplementedError
+
 
 class _Encoder(_Gen):
     def flush(self) -> None:
@@ -91,15 +110,9 @@ class _Encoder(_Gen):
             self.line(f"out += {packer}({', '.join(self.items)})")
             self.fmt, self.items = "", []
 
-    def align(self, a: int) -> None:
-        pad = self.static_pad(a)
-        if pad is None:
-            self.flush()
-            self.line(f"out += _Z[(4 - len(out)) & {min(a, 8) - 1}]")
-            self.mod, self.rem = min(a, 8), 0
-        elif pad:
-            self.fmt += f"{pad}x"
-            self.advance(pad)
+    def runtime_align(self, mask: int) -> str:
+        # the offset counts from the 4-byte encapsulation header
+        return f"out += _Z[(4 - len(out)) & {mask}]"
 
     def scalar(self, code: str, expr: str) -> None:
         size = struct.calcsize(code)
@@ -173,15 +186,8 @@ class _Decoder(_Gen):
             self.line(build)
         self.builds = []
 
-    def align(self, a: int) -> None:
-        pad = self.static_pad(a)
-        if pad is None:
-            self.flush()
-            self.line(f"pos += (4 - pos) & {min(a, 8) - 1}")
-            self.mod, self.rem = min(a, 8), 0
-        elif pad:
-            self.fmt += f"{pad}x"
-            self.advance(pad)
+    def runtime_align(self, mask: int) -> str:
+        return f"pos += (4 - pos) & {mask}"
 
     def scalar(self, code: str, var: str) -> None:
         size = struct.calcsize(code)
