@@ -60,10 +60,12 @@ def main() -> None:
         stamp = node.get_clock().now().to_msg()
         js = JointState()
         js.header.stamp = stamp
-        js.name = ["left_wheel_joint", "right_wheel_joint"]  # a driver's own order
-        js.position = [wheels[1], wheels[0]]
-        js.velocity = [u - omega, u + omega]
-        js.effort = [left, right]
+        # A driver's own order, and every joint of the robot as a
+        # joint_state_broadcaster publishes them: the passive caster too.
+        js.name = ["left_wheel_joint", "caster_wheel_joint", "right_wheel_joint"]
+        js.position = [wheels[1], 0.0, wheels[0]]
+        js.velocity = [u - omega, 0.0, u + omega]
+        js.effort = [left, 0.0, right]
         od = Odometry()
         od.header.stamp = stamp
         od.header.frame_id = "odom"

@@ -1,14 +1,15 @@
 """The controllers need nothing from the simulator beyond its three topics.
 
 A separate process that is not nh_plant (tests/graph/hardware_standin.py:
-its own physics with different mass and inertia, its own joint order,
-wall-clock stamps, no /clock) replaces the plant, as a ros2_control robot
+its own physics with different mass and inertia, its own joint order, a
+caster joint the controllers do not use, wall-clock stamps, no /clock) replaces the plant, as a ros2_control robot
 would. The stabilizer and tracker, started exactly as in a graph run with
 realtime semantics, drive it towards the goal.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import subprocess
 import sys
@@ -45,3 +46,6 @@ def test_controllers_drive_a_plant_like_process(tmp_path, domain_id: int) -> Non
     # 20 s of the law from this start: the error falls several-fold (in-process
     # runs of the same law reach rho ~ 0.1 at 20 s).
     assert final < 0.35 * start, (x, y, th)
+    for name in ("kinematic_stabilizer", "adaptive_tracker"):
+        summary = json.loads((tmp_path / f"{name}.summary.json").read_text())
+        assert summary["ignored_joints"] == ["caster_wheel_joint"], name

@@ -24,7 +24,10 @@ MODULES = {"plant": "nh_plant.plant_node",
            "adaptive_tracker": "nh_adaptive_tracker.tracker_node"}
 
 COMMON = [("system:=tricycle", "system"), ("mode:=fast", "mode"),
-          ("qos_reliability:=sometimes", "qos_reliability"), ("qos_depth:=0", "qos_depth")]
+          ("qos_reliability:=sometimes", "qos_reliability"), ("qos_depth:=0", "qos_depth"),
+          ("thread_priority:=100", "thread_priority"), ("thread_priority:=-1", "thread_priority"),
+          ("cpu_affinity:=[-2]", "cpu_affinity"), ("cpu_affinity:=[0, -1]", "cpu_affinity"),
+          ("cpu_affinity:=fast", "cpu_affinity")]
 BAD = {
     "plant": COMMON + [
         ("dt:=-0.001", "dt"), ("dt:=fast", "dt"), ("substeps:=0", "substeps"),

@@ -118,3 +118,23 @@ def test_saturation_freezes_adaptation_no_windup(domain_id: int) -> None:
     assert f_frozen <= 0.01 * f_wound, (f_frozen, f_wound)
     # Adaptation resumes once out of saturation.
     assert max(d.f_norm for d in frozen[300:320]) >= f_frozen
+
+
+def test_plant_stops_cleanly_when_the_state_leaves_the_model(domain_id: int, capfd) -> None:
+    """Hopping robot with its leg almost retracted, pushed in at full effort: the leg
+    length reaches 0, where the true model is singular; the plant reports it and
+    exits with code 3 instead of raising out of the callback or integrating NaN."""
+    from nh_plant.plant_node import PlantNode
+
+    with InProcess(domain_id, ["system:=hopping", "expected_subscribers:=0",
+                               "initial_state:=[0.5, -0.5, 0.01]"]) as g:
+        plant = g.add(PlantNode())
+        x_before = plant.x.copy()
+        for _ in range(200):
+            plant.advance(np.array([0.0, -1000.0]))  # leg force inwards
+            if plant.done:
+                break
+        assert plant.done and plant.exit_code == 3
+        assert np.all(np.isfinite(plant.x)) and plant.x[2] > 0  # the last valid state
+        assert plant.k < 200 and not np.array_equal(plant.x, x_before)
+    assert "failed" in capfd.readouterr().err

@@ -1,13 +1,14 @@
 """Every subscription validates its input: bad messages are rejected, counted, logged, unused.
 
 The real node classes run in this process against a fake robot. For each
-kind of bad input (non-finite values, wrong lengths, unknown/missing/
-duplicate joint names, wrong frames, non-unit quaternions, stamps that
+kind of bad input (non-finite values, wrong lengths, missing/duplicate
+joint names, wrong frames, non-unit quaternions, stamps that
 repeat or go backwards, v_d for another system, commands of the wrong
 length, malformed bytes) the test checks that the node counts it under the
 right reason, logs it naming the problem (rate-limited), and that it never
 reaches the math (the core's compute/update is not called and nothing is
-published for it). A reordered joint list is accepted and mapped by name.
+published for it). A reordered joint list is accepted and mapped by name;
+joints the system does not use (a caster) are ignored and reported once.
 """
 
 from __future__ import annotations
@@ -87,7 +88,6 @@ BAD_JOINT_STATES = [
     ("non_finite", _nan_position),
     ("joint_state_length", _short_velocity),
     ("joint_state_length", _bad_effort_length),
-    ("joint_state_names", _extra_joint),
     ("joint_state_names", _missing_joint),
     ("joint_state_names", _duplicate_joint),
 ]
@@ -166,6 +166,14 @@ def test_stabilizer_rejects_bad_state_messages(domain_id: int, capfd) -> None:
         np.testing.assert_allclose(calls[-1][1], x_ref, atol=1e-12)
         np.testing.assert_allclose(calls[-1][2], v_ref, atol=1e-12)
 
+        # Joints the system does not use (a caster) are ignored, reported once.
+        for _ in range(2):
+            stamp += MS
+            send(stamp, _extra_joint)
+            assert g.spin_until(lambda s=stamp: fake.v_d_for(s), 5), "an extra joint was refused"
+            np.testing.assert_allclose(calls[-1][1], x_ref, atol=1e-12)
+        assert stab.input.ignored_joints == {"caster_joint"}
+
         # Malformed bytes on /joint_states: dropped and counted, the node keeps working.
         for _ in range(2):
             assert ddspy_write(fake.js_pub._ref, garbage_joint_state()) == 0
@@ -177,7 +185,7 @@ def test_stabilizer_rejects_bad_state_messages(domain_id: int, capfd) -> None:
     for reason in ("non_finite", "joint_state_length", "joint_state_names", "frame",
                    "quaternion", "stamp_not_increasing"):
         assert f"rejected message [{reason}]" in err, reason
-    assert "unknown joints ['caster_joint']" in err
+    assert err.count("ignoring joints ['caster_joint']") == 1
     assert "dropped a malformed JointState sample on /joint_states" in err
 
 

@@ -66,7 +66,9 @@ def _check_vector(name: str, value: np.ndarray, r: int) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
     if arr.shape[-1:] != (r,):
         raise NhInputError(f"tracker: {name} has shape {arr.shape}, expected (..., {r})")
-    if not np.all(np.isfinite(arr)):
+    # one sum is finite iff every entry is (barring overflow, then look closer);
+    # a single sample is a handful of numbers, where this is 3x cheaper than isfinite
+    if not math.isfinite(arr.sum()) and not np.all(np.isfinite(arr)):
         raise NhInputError(f"tracker: {name} contains non-finite values: {arr}")
     return arr
 
@@ -140,8 +142,8 @@ class AdaptiveTracker:
             self.B = self._decay * self.B + self._gain * (pb + u_b)
         self._prev = (u_f, u_a, u_b)
         return (
-            np.einsum("...ij,...j->...i", self.A, vdot_d)
-            + np.einsum("...ij,...j->...i", self.B, phi)
+            (self.A @ vdot_d[..., None])[..., 0]
+            + (self.B @ phi[..., None])[..., 0]
             + self.f
             + self.gains.k * e
         )
@@ -149,9 +151,9 @@ class AdaptiveTracker:
     def norms(self) -> tuple[float, float, float]:
         """(|f|, |A|_F, |B|_F) of an unbatched tracker, for diagnostics."""
         return (
-            float(np.linalg.norm(self.f)),
-            float(np.linalg.norm(self.A)),
-            float(np.linalg.norm(self.B)),
+            math.hypot(*self.f.ravel().tolist()),
+            math.hypot(*self.A.ravel().tolist()),
+            math.hypot(*self.B.ravel().tolist()),
         )
 
 

@@ -26,16 +26,19 @@ resets f, A, B.
 from __future__ import annotations
 
 import json
+import math
 import time
 from collections import Counter
 from pathlib import Path
 
 import numpy as np
 from nh_dds_runtime.node_tools import (
+    ActiveCpu,
     ParameterError,
     declare,
     declare_positive_group,
     declare_qos,
+    declare_scheduling,
     decode_errors,
     process_stats,
     run_node,
@@ -81,6 +84,7 @@ class TrackerNode(Node):
         self.effort_limit = declare(self, "effort_limit", 1000.0, lambda a: a > 0, "> 0")
         self.anti_windup = declare(self, "anti_windup", True)
         self.mode = declare(self, "mode", "lockstep", choices=("lockstep", "realtime"))
+        declare_scheduling(self, self.mode)
         self.max_input_age = declare(self, "max_input_age", 0.2, lambda a: a >= 0,
                                      ">= 0 (0: no check; realtime mode only)")
         stale_rate = declare(self, "stale_check_rate", 100.0, lambda a: a > 0, "> 0")
@@ -91,7 +95,8 @@ class TrackerNode(Node):
                                         TrackerGains(k=k, sigma=sigma, beta=beta), self.dt)
         except NhInputError as exc:
             raise ParameterError(str(exc)) from None
-        self.state_input = StateInput(self.system, time_jump_s=time_jump)
+        self.state_input = StateInput(self.system, time_jump_s=time_jump,
+                                      notice=self.get_logger().info)
         self.pairer = StampPairer(("state", "v_d"))
         self.time_jump_ns = int(time_jump * NS_PER_S)
         self.reject_log = RejectLog(self.get_logger().warn)
@@ -101,6 +106,8 @@ class TrackerNode(Node):
         self.effort_pub = self.create_publisher(
             Float64MultiArray, "/effort_controller/commands", qos)
         self.diag_pub = self.create_publisher(TrackerDiagnostics, "~/diagnostics", qos)
+        self._command = Float64MultiArray()
+        self._diag = TrackerDiagnostics(law=self.law)
         self.create_subscription(JointState, "/joint_states", self.on_joint_state, qos)
         self.create_subscription(Odometry, "/odom", self.on_odometry, qos)
         self.create_subscription(ReducedVelocityStamped, "/desired_velocity",
@@ -123,6 +130,7 @@ class TrackerNode(Node):
         self.saturated_commands = 0
         self.time_jump_resets = 0
         self.peak_effort = 0.0
+        self.active_cpu = ActiveCpu()
         self.get_logger().info(
             f"tracker: {name} law={self.law} k={k} sigma={sigma} beta={beta} dt={self.dt} "
             f"effort_limit={self.effort_limit} anti_windup={self.anti_windup} mode={self.mode} "
@@ -165,7 +173,7 @@ class TrackerNode(Node):
                          f"desired velocity has {len(msg.v_d)} v_d and {len(msg.vdot_d)} vdot_d "
                          f"entries, expected {r}")
             return
-        if not (np.all(np.isfinite(msg.v_d)) and np.all(np.isfinite(msg.vdot_d))):
+        if not (all(map(math.isfinite, msg.v_d)) and all(map(math.isfinite, msg.vdot_d))):
             self._reject("non_finite", "desired velocity has non-finite v_d or vdot_d")
             return
         if msg.system != self.system.name:
@@ -206,6 +214,7 @@ class TrackerNode(Node):
 
     # ---------------------------------------------------------------- control
     def compute(self, state, desired) -> None:
+        self.active_cpu.mark()
         if self.check_age:
             now = self.get_clock().now().nanoseconds
             if now - state.stamp_ns > self.max_input_age_ns:
@@ -219,7 +228,7 @@ class TrackerNode(Node):
                                 freeze=self.saturated and self.anti_windup)
         T = self.system.efforts_from_force(state.x, F)
         limit = self.effort_limit
-        saturated = bool(np.any(np.abs(T) > limit))
+        saturated = any(abs(a) > limit for a in T.tolist())
         if saturated:
             self.saturated_commands += 1
             if not self.saturated:
@@ -231,21 +240,21 @@ class TrackerNode(Node):
                     throttle_duration_sec=1.0)
             T = np.clip(T, -limit, limit)
         self.saturated = saturated
-        if not np.all(np.isfinite(T)):  # last guard: never publish NaN
+        if not all(map(math.isfinite, T.tolist())):  # last guard: never publish NaN
             self.get_logger().error("non-finite effort computed: publishing zero and resetting")
             self.tracker.reset()
             T = np.zeros(self.system.p)
         if self.stale:
             self.get_logger().info("fresh state and desired velocity again: tracking")
         self.stale = False
-        self.last_input_ns = self.get_clock().now().nanoseconds
+        if self.check_age:  # what check_stale measures the input age from
+            self.last_input_ns = self.get_clock().now().nanoseconds
         self.publish(T)
         self.publish_diagnostics(state.stamp_ns, v_d - state.v, F, T, saturated, stale=False)
 
     def publish_diagnostics(self, stamp: int, e, F, T, saturated: bool, stale: bool) -> None:
-        diag = TrackerDiagnostics()
+        diag = self._diag  # refilled every time, like the command message
         set_stamp(diag.header.stamp, stamp)
-        diag.law = self.law
         diag.tracking_error = np.asarray(e, dtype=float).tolist()
         diag.reduced_force = np.asarray(F, dtype=float).tolist()
         diag.effort = np.asarray(T, dtype=float).tolist()
@@ -259,11 +268,13 @@ class TrackerNode(Node):
         self.diagnostics_published += 1
 
     def publish(self, T: np.ndarray) -> None:
-        msg = Float64MultiArray()
-        msg.data = [float(a) for a in T]
-        self.effort_pub.publish(msg)
+        # One message object, refilled for every command: publish serializes at
+        # once, and building a message costs more than filling one.
+        efforts = np.asarray(T, dtype=float).tolist()
+        self._command.data = efforts
+        self.effort_pub.publish(self._command)
         self.commands += 1
-        self.peak_effort = max(self.peak_effort, float(np.max(np.abs(T))))
+        self.peak_effort = max(self.peak_effort, *map(abs, efforts))
 
     def _go_stale(self, age: float, what: str) -> None:
         """Publish zero effort (and flag it); log and count the transition once."""
@@ -305,6 +316,7 @@ class TrackerNode(Node):
             "decode_errors": decode_errors(self),
             "unpaired": self.state_input.unpaired + self.pairer.dropped,
             "time_jumps": self.state_input.time_jumps,
+            "ignored_joints": sorted(self.state_input.ignored_joints),
             "time_jump_resets": self.time_jump_resets,
             "stale_events": self.stale_events,
             "stale_commands": self.stale_commands,
@@ -314,7 +326,7 @@ class TrackerNode(Node):
             "effort_limit": self.effort_limit,
             "peak_effort": self.peak_effort,
             "adaptive_norms": {"f": f, "A": a, "B": b},
-            **process_stats(),
+            **process_stats(self.active_cpu),
         }
         if self.summary_file:
             Path(self.summary_file).write_text(json.dumps(summary, indent=2))

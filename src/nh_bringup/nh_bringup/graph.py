@@ -36,6 +36,7 @@ NODES = (
     ("adaptive_tracker", "nh_adaptive_tracker.tracker_node"),
 )
 RECORDER = ("recorder", "nh_bringup.recorder_node")
+NODE_NAMES = frozenset(name for name, _ in (*NODES, RECORDER))
 SYSTEMS = ("two_wheel", "car", "hopping", "space")
 
 
@@ -75,8 +76,14 @@ class GraphRun:
     def node_args(self, name: str, summary: Path) -> list[str]:
         # Overrides are addressed to the node (``node:name:=value``) so that they
         # win over the node's own section of the params file on both backends.
+        # ``node:name:=value`` in the overrides is for that node only.
         args = ["--ros-args", "--params-file", str(self.params_file)]
         for ov in [*self.overrides, f"summary_file:={summary}"]:
+            target, sep, rest = ov.partition(":")
+            if sep and target in NODE_NAMES and not rest.startswith("="):
+                if target == name:
+                    args += ["-p", ov]
+                continue
             args += ["-p", f"{name}:{ov}"]
         return args
 
@@ -346,7 +353,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--params-file", type=Path, default=None,
                     help="ros__parameters YAML (default: the system's shipped file)")
     ap.add_argument("-p", dest="overrides", action="append", default=[],
-                    metavar="NAME:=VALUE", help="parameter override for every node")
+                    metavar="[NODE:]NAME:=VALUE",
+                    help="parameter override for every node, or for NODE only")
     ap.add_argument("--run-dir", type=Path, default=None)
     ap.add_argument("--no-record", action="store_true")
     ap.add_argument("--domain-id", type=int, default=None)

@@ -20,14 +20,16 @@ restarted, bag replayed) restarts the law's time origin (``time_jumps``).
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
-import numpy as np
 from nh_dds_runtime.node_tools import (
+    ActiveCpu,
     ParameterError,
     declare,
     declare_positive_group,
     declare_qos,
+    declare_scheduling,
     decode_errors,
     process_stats,
     run_node,
@@ -66,6 +68,7 @@ class StabilizerNode(Node):
         margin = declare(self, "singular_margin", 1e-3, lambda a: a >= 0, ">= 0")
         time_scale = declare(self, "time_scale", 1.0, lambda a: a > 0, "> 0")
         self.mode = declare(self, "mode", "lockstep", choices=("lockstep", "realtime"))
+        declare_scheduling(self, self.mode)
         self.max_state_age = declare(self, "max_state_age", 0.2, lambda a: a >= 0,
                                      ">= 0 (0: no check; realtime mode only)")
         time_jump = declare(self, "time_jump", 1.0, lambda a: a > 0, "> 0")
@@ -76,14 +79,18 @@ class StabilizerNode(Node):
         except NhInputError as exc:
             raise ParameterError(str(exc)) from None
         self.law_name = law
-        self.input = StateInput(self.system, time_jump_s=time_jump)
+        self.input = StateInput(self.system, time_jump_s=time_jump,
+                                notice=self.get_logger().info)
         self.reject_log = RejectLog(self.get_logger().warn)
         self.check_age = self.mode == "realtime" and self.max_state_age > 0
         qos = declare_qos(self)
         self.pub = self.create_publisher(ReducedVelocityStamped, "/desired_velocity", qos)
+        self._out = ReducedVelocityStamped(system=name, law=law)
+        self._out.header.frame_id = self.input.layout.base_frame
         self.create_subscription(JointState, "/joint_states", self.on_joint_state, qos)
         self.create_subscription(Odometry, "/odom", self.on_odometry, qos)
         self.t0_ns: int | None = None
+        self.active_cpu = ActiveCpu()
         self.published = 0
         self.singular = 0
         self.invalid = 0
@@ -136,15 +143,10 @@ class StabilizerNode(Node):
         self.publish_for(state)
 
     def publish_for(self, state) -> None:
+        self.active_cpu.mark()
         if self.t0_ns is None:
             self.t0_ns = state.stamp_ns
         t = (state.stamp_ns - self.t0_ns) / NS_PER_S
-        out = ReducedVelocityStamped()
-        set_stamp(out.header.stamp, state.stamp_ns)
-        out.header.frame_id = "base_link"
-        out.system = self.system.name
-        out.law = self.law_name
-        r = self.system.r
         try:
             res = self.stabilizer.compute(t, state.x, state.v)
         except SingularStateError as exc:
@@ -153,32 +155,39 @@ class StabilizerNode(Node):
                 self.singular_events += 1
                 self.get_logger().error(f"singular state, commanding zero velocity: {exc}")
             self._in_singular = True
-            out.status = ReducedVelocityStamped.STATUS_SINGULAR
-            out.v_d, out.vdot_d, out.rho, out.z = [0.0] * r, [0.0] * r, -1.0, []
-            self.pub.publish(out)
+            self._publish_zero(state.stamp_ns, ReducedVelocityStamped.STATUS_SINGULAR)
             return
-        v_d, vdot_d = np.asarray(res.v_d), np.asarray(res.vdot_d)
-        if not (np.all(np.isfinite(v_d)) and np.all(np.isfinite(vdot_d))):
+        v_d, vdot_d = res.v_d.tolist(), res.vdot_d.tolist()
+        if not (all(map(math.isfinite, v_d)) and all(map(math.isfinite, vdot_d))):
             # Never publish NaN: the core guarantees finiteness, this is a last guard.
             self.invalid += 1
             self.get_logger().error("non-finite v_d computed: commanding zero velocity",
                                     throttle_duration_sec=1.0)
-            out.status = ReducedVelocityStamped.STATUS_INVALID_STATE
-            out.v_d, out.vdot_d, out.rho, out.z = [0.0] * r, [0.0] * r, -1.0, []
-            self.pub.publish(out)
+            self._publish_zero(state.stamp_ns, ReducedVelocityStamped.STATUS_INVALID_STATE)
             return
         if self._in_singular:
             self._in_singular = False
             self.get_logger().info("state is inside the chart again: commanding motion")
-        out.status = ReducedVelocityStamped.STATUS_OK
-        out.v_d = v_d.tolist()
-        out.vdot_d = vdot_d.tolist()
-        out.rho = float(res.rho)
-        out.inside_eps_ball = bool(res.inside_ball)
-        out.z = np.asarray(res.z).tolist()
-        self.last_rho = out.rho
-        self.pub.publish(out)
+        self.last_rho = float(res.rho)
+        self._publish(state.stamp_ns, ReducedVelocityStamped.STATUS_OK, v_d, vdot_d,
+                      self.last_rho, bool(res.inside_ball), res.z.tolist())
         self.published += 1
+
+    def _publish_zero(self, stamp_ns: int, status: int) -> None:
+        zero = [0.0] * self.system.r
+        self._publish(stamp_ns, status, zero, zero, -1.0, False, [])
+
+    def _publish(self, stamp_ns: int, status: int, v_d: list[float], vdot_d: list[float],
+                 rho: float, inside_ball: bool, z: list[float]) -> None:
+        # One message object, refilled every time (publish serializes at once);
+        # header.frame_id, system and law were set when it was made.
+        out = self._out
+        set_stamp(out.header.stamp, stamp_ns)
+        out.status = status
+        out.v_d, out.vdot_d, out.rho = v_d, vdot_d, rho
+        out.inside_eps_ball = inside_ball
+        out.z = z
+        self.pub.publish(out)
 
     def on_shutdown(self) -> None:
         summary = {
@@ -194,9 +203,10 @@ class StabilizerNode(Node):
             "rejected_total": self.input.rejected_total,
             "decode_errors": decode_errors(self),
             "unpaired": self.input.unpaired,
+            "ignored_joints": sorted(self.input.ignored_joints),
             "time_jumps": self.input.time_jumps,
             "last_rho": self.last_rho,
-            **process_stats(),
+            **process_stats(self.active_cpu),
         }
         if self.summary_file:
             Path(self.summary_file).write_text(json.dumps(summary, indent=2))

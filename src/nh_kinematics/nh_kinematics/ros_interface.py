@@ -191,10 +191,11 @@ class StateDecoder:
                 f"{self.system.name}: joint_states has {len(joint_names)} names but "
                 f"{len(joint_position)} positions and {len(joint_velocity)} velocities"
             )
-        q = np.array([joint_position[i] for i in idx], dtype=float)
-        qd = np.array([joint_velocity[i] for i in idx], dtype=float)
-        values = np.concatenate([q, qd, position, linear, [yaw, angular_z]])
-        if not np.all(np.isfinite(values)):
+        # Plain floats: these are two or three numbers, numpy would cost more than the math.
+        q = [float(joint_position[i]) for i in idx]
+        qd = [float(joint_velocity[i]) for i in idx]
+        values = (*q, *qd, *position, *linear, yaw, angular_z)
+        if not all(map(math.isfinite, values)):
             raise NhInputError(f"{self.system.name}: state messages contain non-finite values")
         name = self.system.name
         if name == "two_wheel":
@@ -208,5 +209,5 @@ class StateDecoder:
             return np.array([th1, th1 + q[0], q[1]]), np.array([angular_z + qd[0], qd[1]])
         if name == "space":
             phi = self._unwrap(yaw)
-            return np.array([phi, q[0], q[1]]), qd.copy()
+            return np.array([phi, q[0], q[1]]), np.array(qd)
         raise NhInputError(f"no ROS layout for system {name!r}")

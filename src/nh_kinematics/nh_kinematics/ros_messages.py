@@ -12,8 +12,11 @@ What is checked (reason keys of ``StateInput.rejected``):
 
 - ``joint_state_length``: position/velocity (and effort, when not empty) not one
   entry per name;
-- ``joint_state_names``: duplicate, missing or unknown joint names (a reordered
-  list is accepted and mapped by name);
+- ``joint_state_names``: duplicate or missing joint names (a reordered list is
+  accepted and mapped by name; joints the system does not use -- casters, an
+  arm on the base -- are ignored, as a joint_state_broadcaster publishes every
+  joint of the robot: they are listed in ``ignored_joints`` and reported once
+  through ``notice``);
 - ``non_finite``: NaN/inf in any value the controllers use;
 - ``frame``: odometry frames other than the layout's ``odom`` -> ``base_link``;
 - ``quaternion``: an orientation that is not a unit quaternion;
@@ -30,6 +33,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter, OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -132,9 +136,13 @@ class StateInput:
     """Validates JointState/Odometry messages and yields MeasuredState pairs."""
 
     def __init__(
-        self, system: KinematicSystem, depth: int = 16, time_jump_s: float = 1.0
+        self, system: KinematicSystem, depth: int = 16, time_jump_s: float = 1.0,
+        notice: Callable[[str], Any] | None = None,
     ) -> None:
         self.system = system
+        self.notice = notice  # told once about each new set of ignored joints
+        self.ignored_joints: set[str] = set()
+        self._checked_names: set[tuple[str, ...]] = set()  # name lists already accepted
         # A stamp this far from the last one (either way) is a time jump (plant
         # restarted, bag replayed): history is dropped and the node is told to
         # reset its controllers, instead of rejecting every message forever.
@@ -142,6 +150,7 @@ class StateInput:
         self.time_jumps = 0
         self.jumped = False
         self.layout = layout(system)
+        self._expected_names = tuple(self.layout.joint_names)
         self.decoder = StateDecoder(system)
         self.pairer = StampPairer(("joint_states", "odom"), depth)
         self.rejected: Counter[str] = Counter()
@@ -162,19 +171,32 @@ class StateInput:
 
     def add_joint_state(self, msg: Any) -> MeasuredState | None:
         """Validate a JointState; return the decoded state if its odometry is there."""
-        names = list(msg.name)
+        names = msg.name
         n = len(names)
-        for field in ("position", "velocity"):
-            if len(getattr(msg, field)) != n:
-                raise self._reject(
-                    "joint_state_length",
-                    f"joint_states: {n} names but {len(getattr(msg, field))} {field} entries",
-                )
+        position, velocity = msg.position, msg.velocity
+        if len(position) != n or len(velocity) != n:
+            field, count = ("position", len(position)) if len(position) != n else (
+                "velocity", len(velocity))
+            raise self._reject(
+                "joint_state_length", f"joint_states: {n} names but {count} {field} entries")
         if len(msg.effort) not in (0, n):
             raise self._reject(
                 "joint_state_length",
                 f"joint_states: {n} names but {len(msg.effort)} effort entries (expected 0 or {n})",
             )
+        key = tuple(names)
+        if key != self._expected_names and key not in self._checked_names:
+            self._check_names(list(names))  # the usual case skips this analysis
+            if len(self._checked_names) < 64:
+                self._checked_names.add(key)
+        if not (all(map(math.isfinite, position)) and all(map(math.isfinite, velocity))):
+            raise self._reject("non_finite", "joint_states: non-finite position or velocity")
+        return self._add("joint_states", msg)
+
+    def _check_names(self, names: list[str]) -> None:
+        """Names in another order and extra joints are fine; duplicates or missing ones
+        are not."""
+        n = len(names)
         if len(set(names)) != n:
             raise self._reject("joint_state_names", f"joint_states: duplicate names {names}")
         missing = [j for j in self.layout.joint_names if j not in names]
@@ -183,16 +205,13 @@ class StateInput:
                 "joint_state_names",
                 f"joint_states: missing joints {missing} for {self.system.name} (got {names})",
             )
-        if n != len(self.layout.joint_names):
-            unknown = [j for j in names if j not in self.layout.joint_names]
-            raise self._reject(
-                "joint_state_names",
-                f"joint_states: unknown joints {unknown} for {self.system.name} "
-                f"(expected {list(self.layout.joint_names)})",
-            )
-        if not (np.all(np.isfinite(msg.position)) and np.all(np.isfinite(msg.velocity))):
-            raise self._reject("non_finite", "joint_states: non-finite position or velocity")
-        return self._add("joint_states", msg)
+        extra = {j for j in names if j not in self.layout.joint_names}
+        if not extra <= self.ignored_joints:
+            self.ignored_joints |= extra
+            if self.notice is not None:
+                self.notice(f"joint_states: ignoring joints {sorted(extra)} that "
+                            f"{self.system.name} does not use "
+                            f"(it uses {list(self.layout.joint_names)})")
 
     def add_odometry(self, msg: Any) -> MeasuredState | None:
         """Validate an Odometry; return the decoded state if its joint state is there."""
@@ -244,8 +263,7 @@ class StateInput:
         tw = od.twist.twist
         try:
             x, v = self.decoder.decode(
-                list(js.name), np.asarray(js.position, dtype=float),
-                np.asarray(js.velocity, dtype=float), (p.x, p.y), yaw,
+                js.name, js.position, js.velocity, (p.x, p.y), yaw,
                 (tw.linear.x, tw.linear.y), tw.angular.z,
             )
         except NhInputError as exc:
@@ -265,10 +283,18 @@ class StateInput:
 
 def fill_joint_state(msg: Any, system: KinematicSystem, state: RosState, effort: Any) -> None:
     """Copy a RosState (and applied efforts) into a sensor_msgs/JointState."""
-    msg.name = list(layout(system).joint_names)
-    msg.position = [float(a) for a in state.joint_position]
-    msg.velocity = [float(a) for a in state.joint_velocity]
-    msg.effort = [float(a) for a in effort]
+    names = layout(system).joint_names
+    if tuple(msg.name) != names:  # a reused message keeps its names
+        msg.name = list(names)
+    msg.position = _floats(state.joint_position)
+    msg.velocity = _floats(state.joint_velocity)
+    msg.effort = _floats(effort)
+
+
+def _floats(values: Any) -> list[float]:
+    if isinstance(values, np.ndarray):
+        return values.astype(float, copy=False).tolist()
+    return [float(a) for a in values]
 
 
 def fill_odometry(msg: Any, system: KinematicSystem, state: RosState) -> None:

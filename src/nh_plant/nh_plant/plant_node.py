@@ -44,10 +44,12 @@ from pathlib import Path
 import numpy as np
 from nh_dds_runtime.node_tools import (
     EXIT_RUNTIME_FAILURE,
+    ActiveCpu,
     ParameterError,
     declare,
     declare_positive_group,
     declare_qos,
+    declare_scheduling,
     decode_errors,
     process_stats,
     run_node,
@@ -59,6 +61,7 @@ from nh_kinematics.ros_messages import RejectLog, fill_joint_state, fill_odometr
 from nh_kinematics import SYSTEM_NAMES, make_system
 from nh_plant.disturbance import PeriodicGaussianDisturbance
 from nh_plant.dynamics import make_plant
+from nh_plant.errors import PlantInputError
 
 JointState = import_message("sensor_msgs/msg/JointState")
 Odometry = import_message("nav_msgs/msg/Odometry")
@@ -125,6 +128,7 @@ class PlantNode(Node):
         self.exit_code = 0
         system = declare(self, "system", "two_wheel", choices=SYSTEM_NAMES)
         self.mode = declare(self, "mode", "lockstep", choices=("lockstep", "realtime"))
+        declare_scheduling(self, self.mode)
         self.dt = declare(self, "dt", 0.002, lambda a: a > 0, "> 0")
         self.dt_ns = int(round(self.dt * 1e9))
         self.substeps = declare(self, "substeps", 4, lambda a: a >= 1, ">= 1")
@@ -159,6 +163,8 @@ class PlantNode(Node):
             raise ParameterError(f"parameter 'initial_state': {exc}") from None
         self.v = np.zeros(self.system.r)
         self.wheel_angles = np.zeros(2)
+        self._joint_rates = self.system.actuator_map(self.x).T @ self.v  # B^T v
+        self._js, self._odom, self._clock_msg = JointState(), Odometry(), Clock()
         self.disturbance = None
         if bias or std:
             self.disturbance = PeriodicGaussianDisturbance(bias, std, period=self.dt, seed=seed)
@@ -204,6 +210,7 @@ class PlantNode(Node):
         self._window_lat = array("d")
         self.wall_start = 0.0
         self.cpu_start = time.process_time()
+        self.active_cpu = ActiveCpu()
         self._stall_reported = False
         # Wall-clock timers: the plant owns time, it never follows /clock.
         self.create_timer(0.02, self.supervise)
@@ -245,6 +252,7 @@ class PlantNode(Node):
             self.wall_start = now
             self._open_window(now)
             self.cpu_start = time.process_time()
+            self.active_cpu.mark()
             self.get_logger().info("plant: graph connected, starting")
             self.publish_state()
             if not self.lockstep:
@@ -264,16 +272,16 @@ class PlantNode(Node):
 
     # --------------------------------------------------------------- commands
     def _valid_command(self, msg: Float64MultiArray) -> np.ndarray | None:
-        data = np.asarray(msg.data, dtype=float)
-        if data.shape != (self.system.p,):
+        data = msg.data
+        if len(data) != self.system.p:
             reason = "command_length"
-            detail = (f"effort command has {data.size} entries, expected {self.system.p} "
+            detail = (f"effort command has {len(data)} entries, expected {self.system.p} "
                       f"{list(self.layout.effort_joints)}")
-        elif not np.all(np.isfinite(data)):
+        elif not all(map(math.isfinite, data)):
             reason = "non_finite"
-            detail = f"effort command {data.tolist()} is not finite"
+            detail = f"effort command {list(data)} is not finite"
         else:
-            return data
+            return np.array(data, dtype=float)
         self.rejected_commands += 1
         self.rejected_by[reason] += 1
         self.reject_log(reason, f"{detail}; not applied")
@@ -381,37 +389,40 @@ class PlantNode(Node):
         """Integrate one period with the effort held; stop at t_final."""
         T, _ = self.plant.clip_effort(effort)
         d = self.disturbance.value(self.k) if self.disturbance is not None else None
-        x, v = self.plant.step(self.x, self.v, T, dt=self.dt, substeps=self.substeps,
-                               disturbance=d)
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(v))):
-            self.get_logger().error(f"plant state became non-finite at step {self.k}; stopping")
+        try:
+            # The plant core raises (never returns NaN) if the state leaves its domain.
+            x, v = self.plant.step(self.x, self.v, T, dt=self.dt, substeps=self.substeps,
+                                   disturbance=d)
+        except PlantInputError as exc:
+            self.get_logger().error(f"plant step {self.k} failed: {exc}; stopping")
             self.exit_code = EXIT_RUNTIME_FAILURE
             self.done = True
             return
-        # Wheel (and drive) joint angles: trapezoid of their velocities B^T v.
-        qdot0 = self.system.actuator_map(self.x).T @ self.v
+        # Wheel (and drive) joint angles: trapezoid of their velocities B^T v
+        # (the previous step's end rate is this step's start rate).
         qdot1 = self.system.actuator_map(x).T @ v
-        self.wheel_angles += 0.5 * self.dt * (qdot0 + qdot1)
+        self.wheel_angles += 0.5 * self.dt * (self._joint_rates + qdot1)
+        self._joint_rates = qdot1
         self.x, self.v, self.applied = x, v, T
-        self.max_applied_effort = max(self.max_applied_effort, float(np.max(np.abs(T))))
+        self.max_applied_effort = max(self.max_applied_effort, *map(abs, T.tolist()))
         self.k += 1
         if self.t_final > 0 and self.k * self.dt >= self.t_final - 1e-12:
             self.publish_state()
             self.done = True
 
     def publish_state(self) -> None:
+        # One message object per topic, refilled each step (publish serializes
+        # at once): building a fresh Odometry costs more than filling it.
+        js, odom = self._js, self._odom
         if self.lockstep:
             stamp = self.k * self.dt_ns
-            clock = Clock()
-            set_stamp(clock.clock, stamp)
-            self.clock_pub.publish(clock)
+            set_stamp(self._clock_msg.clock, stamp)
+            self.clock_pub.publish(self._clock_msg)
         else:
             stamp = self.get_clock().now().nanoseconds
         state = encode_state(self.system, self.x, self.v, self.wheel_angles)
-        js = JointState()
         set_stamp(js.header.stamp, stamp)
         fill_joint_state(js, self.system, state, self.applied)
-        odom = Odometry()
         set_stamp(odom.header.stamp, stamp)
         fill_odometry(odom, self.system, state)
         self._answered = False
@@ -455,7 +466,7 @@ class PlantNode(Node):
             "real_time_factor": self.k * self.dt / wall if wall > 0 else 0.0,
             "cpu_s": time.process_time() - self.cpu_start,
             "exit_code": self.exit_code,
-            **process_stats(),
+            **process_stats(self.active_cpu),
         }
         if self.latencies.count:
             out["latency_ms"] = _percentiles_ms(self.latencies.array())
