@@ -2,9 +2,10 @@
 
 A separate process that is not nh_plant (tests/graph/hardware_standin.py:
 its own physics with different mass and inertia, its own joint order, a
-caster joint the controllers do not use, wall-clock stamps, no /clock) replaces the plant, as a ros2_control robot
-would. The stabilizer and tracker, started exactly as in a graph run with
-realtime semantics, drive it towards the goal.
+caster joint the controllers do not use, wall-clock stamps, no /clock)
+replaces the plant, as a ros2_control robot would. The stabilizer and
+tracker, started exactly as in a graph run with realtime semantics, drive it
+towards the goal.
 """
 
 from __future__ import annotations

@@ -112,3 +112,14 @@ def test_graph_overrides_can_address_one_node(tmp_path) -> None:
     assert "adaptive_tracker:cpu_affinity:=[1]" in tracker
     assert not any("thread_priority" in a for a in tracker)
     assert "adaptive_tracker:system:=car" in tracker
+
+
+def test_node_parameters_follow_node_addressed_overrides() -> None:
+    """The in-process mirror of the graph's parameters honours ``node:name:=value``."""
+    from nh_bringup.params import node_parameters
+
+    nodes = node_parameters(CONFIG_DIR / "car.yaml",
+                            ["mode:=realtime", "plant:t_final:=3.0", "k:=5.0"])
+    assert nodes["plant"]["t_final"] == 3.0 and "t_final" not in nodes["adaptive_tracker"]
+    assert all(n["mode"] == "realtime" for n in nodes.values())
+    assert nodes["adaptive_tracker"]["k"] == 5.0

@@ -20,7 +20,8 @@ def node_parameters(params_file: Path, overrides: list[str] | None = None) -> di
     """Effective parameters per node name from a ros__parameters file and ``name:=value``s.
 
     Follows the node semantics used by the runtime: ``/**`` applies to every
-    node, then the node's own section, then the overrides (to every node).
+    node, then the node's own section, then the overrides (to every node, or
+    to one with ``node:name:=value``, as the graph runner passes them).
     Nested mappings flatten to dotted names.
     """
     doc = yaml.safe_load(Path(params_file).read_text()) or {}
@@ -34,15 +35,18 @@ def node_parameters(params_file: Path, overrides: list[str] | None = None) -> di
                 out[f"{prefix}{k}"] = v
         return out
 
+    names = ("plant", "kinematic_stabilizer", "adaptive_tracker")
     common = flat(doc.get("/**", {}).get("ros__parameters", {}))
-    extra = {}
+    extra: dict[str, dict] = {node: {} for node in names}
     for ov in overrides or []:
         name, _, value = ov.partition(":=")
-        extra[name] = yaml.safe_load(value)
+        target, sep, rest = name.partition(":")
+        for node in ([target] if sep and target in names else names):
+            extra[node][rest if sep and target in names else name] = yaml.safe_load(value)
     nodes = {}
-    for node in ("plant", "kinematic_stabilizer", "adaptive_tracker"):
+    for node in names:
         own = flat((doc.get(node) or doc.get(f"/{node}") or {}).get("ros__parameters", {}))
-        nodes[node] = {**common, **own, **extra}
+        nodes[node] = {**common, **own, **extra[node]}
     return nodes
 
 
