@@ -199,7 +199,8 @@ def run_all(seconds: float = 20.0) -> dict:
     base = 200 + os.getpid() % 20
     machine = machine_floor(3.0 if seconds >= 10 else 1.0)
     relay = relay_benchmark(domain_id=base)
-    relay_one_cpu = relay_benchmark(domain_id=base, cpus={0})
+    one_cpu = {min(os.sched_getaffinity(0))} if hasattr(os, "sched_getaffinity") else None
+    relay_one_cpu = relay_benchmark(domain_id=base, cpus=one_cpu)
     timer_cpu = timer_node_cpu(domain_id=base + 3, seconds=5.0 if seconds >= 10 else 2.0)
     lockstep = graph_benchmark("lockstep", seconds, base + 1)
     realtime = graph_benchmark("realtime", seconds, base + 2)
