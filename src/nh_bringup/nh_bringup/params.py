@@ -10,9 +10,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import yaml
 from nh_adaptive_tracker.tracker import TrackerGains
 
+from nh_bringup.analysis.run_params import RunParameters
 from nh_bringup.closed_loop import ClosedLoopConfig
 
 
@@ -20,34 +20,12 @@ def node_parameters(params_file: Path, overrides: list[str] | None = None) -> di
     """Effective parameters per node name from a ros__parameters file and ``name:=value``s.
 
     Follows the node semantics used by the runtime: ``/**`` applies to every
-    node, then the node's own section, then the overrides (to every node, or
-    to one with ``node:name:=value``, as the graph runner passes them).
-    Nested mappings flatten to dotted names.
+    node, then the node's own section, then the overrides (to every node), then
+    the ``node:name:=value`` ones (to that node). Nested mappings flatten to
+    dotted names. The analysis reads a recorded run's parameters the same way
+    (:class:`~nh_bringup.analysis.run_params.RunParameters`), so both agree.
     """
-    doc = yaml.safe_load(Path(params_file).read_text()) or {}
-
-    def flat(d: dict, prefix: str = "") -> dict:
-        out = {}
-        for k, v in d.items():
-            if isinstance(v, dict):
-                out.update(flat(v, f"{prefix}{k}."))
-            else:
-                out[f"{prefix}{k}"] = v
-        return out
-
-    names = ("plant", "kinematic_stabilizer", "adaptive_tracker")
-    common = flat(doc.get("/**", {}).get("ros__parameters", {}))
-    extra: dict[str, dict] = {node: {} for node in names}
-    for ov in overrides or []:
-        name, _, value = ov.partition(":=")
-        target, sep, rest = name.partition(":")
-        for node in ([target] if sep and target in names else names):
-            extra[node][rest if sep and target in names else name] = yaml.safe_load(value)
-    nodes = {}
-    for node in names:
-        own = flat((doc.get(node) or doc.get(f"/{node}") or {}).get("ros__parameters", {}))
-        nodes[node] = {**common, **own, **extra[node]}
-    return nodes
+    return RunParameters.from_params_file(params_file, overrides or ()).per_node()
 
 
 def closed_loop_config(params_file: Path, overrides: list[str] | None = None,

@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 import yaml
@@ -77,6 +78,20 @@ class RunParameters:
     system: str | None = None
     software_version: str = ""
     scoped: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    @classmethod
+    def from_params_file(cls, path: str | Path, overrides: Iterable[str] = ()) -> RunParameters:
+        """What a graph run started with params file ``path`` and ``overrides`` gives its
+        nodes: read exactly as that run's recorded ``nh_run`` record would be."""
+        from nh_bringup.bag.bag_metadata import flatten_run_metadata
+
+        doc = yaml.safe_load(Path(path).read_text()) or {}
+        return cls.from_metadata(flatten_run_metadata(
+            {"parameters": doc, "overrides": list(overrides)}))
+
+    def per_node(self) -> dict[str, dict[str, Any]]:
+        """:meth:`node` for each of the graph's three nodes."""
+        return {name: self.node(name) for name in NODE_NAMES}
 
     @classmethod
     def from_metadata(cls, meta: Mapping[str, str]) -> RunParameters:
