@@ -69,7 +69,7 @@ def test_tracker_zero_effort_when_inputs_stop(domain_id: int, capfd) -> None:
         # A pair that is already too old when it arrives (newer than the last used
         # one, but stamped 0.3 s ago) is not used.
         calls = trk.old_pairs
-        old = trk.last_pair_stamp + 1000
+        old = trk.sampled.last_stamp + 1000
         assert time.time_ns() - old > 2 * MAX_AGE * 1e9
         fake.send_state(X0, [0.0, 0.0], old)
         fake.send_vd([0.2, 0.0], old)

@@ -95,6 +95,10 @@ def test_construction_defaults_and_constants() -> None:
     assert len(odom.pose.covariance) == 36 and all(c == 0.0 for c in odom.pose.covariance)
     rvs = import_message("nh_msgs/msg/ReducedVelocityStamped")
     assert (rvs.STATUS_OK, rvs.STATUS_SINGULAR, rvs.STATUS_INVALID_STATE) == (0, 1, 2)
+    from nh_kinematic_stabilizer import sampled  # the ROS-free core uses the same values
+
+    assert (sampled.STATUS_OK, sampled.STATUS_SINGULAR, sampled.STATUS_INVALID_STATE) == (
+        rvs.STATUS_OK, rvs.STATUS_SINGULAR, rvs.STATUS_INVALID_STATE)
     assert rvs().status == rvs.STATUS_OK
     nav = import_message("sensor_msgs/msg/NavSatStatus")
     assert nav.STATUS_NO_FIX == -1 and nav().status == -2  # .msg default

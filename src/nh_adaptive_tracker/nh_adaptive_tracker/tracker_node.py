@@ -54,6 +54,7 @@ from nh_kinematics.ros_messages import (
     stamp_ns,
 )
 
+from nh_adaptive_tracker.sampled import SampledTracker
 from nh_adaptive_tracker.tracker import TrackerGains, make_tracker
 from nh_kinematics import KINEMATIC_PARAMETERS, SYSTEM_NAMES, make_system
 
@@ -115,8 +116,8 @@ class TrackerNode(Node):
         if self.check_age:
             self.create_timer(1.0 / stale_rate, self.check_stale)
         self.last_input_ns: int | None = None  # ROS time of the last computed command
-        self.last_pair_stamp: int | None = None
-        self.saturated = False
+        self.sampled = SampledTracker(self.system, self.tracker, self.effort_limit,
+                                      self.anti_windup)
         self.stale = False
         self.commands = 0
         self.diagnostics_published = 0
@@ -185,7 +186,7 @@ class TrackerNode(Node):
                                   f"{self.state_input.layout.base_frame!r}")
             return
         stamp = stamp_ns(msg.header.stamp)
-        last = self.last_pair_stamp
+        last = self.sampled.last_stamp
         if last is not None and stamp <= last and last - stamp <= self.time_jump_ns:
             self._reject("stamp_not_increasing",
                          f"desired velocity stamp {stamp} ns is not after the last used pair "
@@ -197,18 +198,15 @@ class TrackerNode(Node):
         done = self.pairer.add(stream, stamp, item)
         if done is None:
             return
-        if self.last_pair_stamp is not None and stamp <= self.last_pair_stamp:
+        if not self.sampled.accept(stamp):
             self._reject("stamp_not_increasing",
                          f"state/v_d pair at {stamp} ns is not after the last used pair")
             return
-        self.last_pair_stamp = stamp
         self.compute(done["state"], done["v_d"])
 
     def _reset(self, why: str) -> None:
-        self.tracker.reset()
+        self.sampled.reset()
         self.pairer.clear()
-        self.last_pair_stamp = None
-        self.saturated = False
         self.time_jump_resets += 1
         self.get_logger().warn(f"{why}: adaptive elements reset")
 
@@ -222,35 +220,29 @@ class TrackerNode(Node):
                 # used; if nothing fresh follows, check_stale publishes zero effort.
                 self.old_pairs += 1
                 return
-        v_d = np.asarray(desired.v_d, dtype=float)
-        vdot_d = np.asarray(desired.vdot_d, dtype=float)
-        F = self.tracker.update(state.v, v_d, vdot_d,
-                                freeze=self.saturated and self.anti_windup)
-        T = self.system.efforts_from_force(state.x, F)
-        limit = self.effort_limit
-        saturated = any(abs(a) > limit for a in T.tolist())
-        if saturated:
+        was_saturated = self.sampled.saturated
+        cmd = self.sampled.step(state.stamp_ns, state.x, state.v,
+                                np.asarray(desired.v_d, dtype=float),
+                                np.asarray(desired.vdot_d, dtype=float))
+        if cmd.saturated:
             self.saturated_commands += 1
-            if not self.saturated:
+            if not was_saturated:
                 self.saturation_events += 1
                 self.get_logger().warn(
-                    f"efforts saturated at +-{limit}"
+                    f"efforts saturated at +-{self.effort_limit}"
                     f"{': adaptation frozen' if self.anti_windup else ''} "
                     f"(saturation event {self.saturation_events})",
                     throttle_duration_sec=1.0)
-            T = np.clip(T, -limit, limit)
-        self.saturated = saturated
-        if not all(map(math.isfinite, T.tolist())):  # last guard: never publish NaN
+        if cmd.reset:
             self.get_logger().error("non-finite effort computed: publishing zero and resetting")
-            self.tracker.reset()
-            T = np.zeros(self.system.p)
         if self.stale:
             self.get_logger().info("fresh state and desired velocity again: tracking")
         self.stale = False
         if self.check_age:  # what check_stale measures the input age from
             self.last_input_ns = self.get_clock().now().nanoseconds
-        self.publish(T)
-        self.publish_diagnostics(state.stamp_ns, v_d - state.v, F, T, saturated, stale=False)
+        self.publish(cmd.effort)
+        self.publish_diagnostics(cmd.stamp_ns, cmd.tracking_error, cmd.force, cmd.effort,
+                                 cmd.saturated, stale=False)
 
     def publish_diagnostics(self, stamp: int, e, F, T, saturated: bool, stale: bool) -> None:
         diag = self._diag  # refilled every time, like the command message

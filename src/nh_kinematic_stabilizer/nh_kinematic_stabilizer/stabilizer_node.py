@@ -20,7 +20,6 @@ restarted, bag replayed) restarts the law's time origin (``time_jumps``).
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 from nh_dds_runtime.node_tools import (
@@ -35,10 +34,15 @@ from nh_dds_runtime.node_tools import (
     run_node,
 )
 from nh_dds_runtime.seam import Node, import_message
-from nh_kinematics.errors import NhInputError, SingularStateError
+from nh_kinematics.errors import NhInputError
 from nh_kinematics.ros_messages import NS_PER_S, RejectLog, StateInput, set_stamp
 
 from nh_kinematic_stabilizer.laws import LAW_NAMES, default_law_name
+from nh_kinematic_stabilizer.sampled import (
+    STATUS_INVALID_STATE,
+    STATUS_SINGULAR,
+    SampledStabilizer,
+)
 from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
 from nh_kinematics import KINEMATIC_PARAMETERS, SYSTEM_NAMES, make_system
 
@@ -89,7 +93,7 @@ class StabilizerNode(Node):
         self._out.header.frame_id = self.input.layout.base_frame
         self.create_subscription(JointState, "/joint_states", self.on_joint_state, qos)
         self.create_subscription(Odometry, "/odom", self.on_odometry, qos)
-        self.t0_ns: int | None = None
+        self.sampled = SampledStabilizer(self.stabilizer)
         self.active_cpu = ActiveCpu()
         self.published = 0
         self.singular = 0
@@ -120,7 +124,7 @@ class StabilizerNode(Node):
             return
         if self.input.jumped:
             self.input.jumped = False
-            self.t0_ns = None
+            self.sampled.restart()
             self.get_logger().warn(
                 f"time jump in state stamps (jump {self.input.time_jumps}): restarting the "
                 "law's time origin")
@@ -144,49 +148,31 @@ class StabilizerNode(Node):
 
     def publish_for(self, state) -> None:
         self.active_cpu.mark()
-        if self.t0_ns is None:
-            self.t0_ns = state.stamp_ns
-        t = (state.stamp_ns - self.t0_ns) / NS_PER_S
-        try:
-            res = self.stabilizer.compute(t, state.x, state.v)
-        except SingularStateError as exc:
+        sample = self.sampled.step(state.stamp_ns, state.x, state.v)
+        if sample.status == STATUS_SINGULAR:
             self.singular += 1
             if not self._in_singular:
                 self.singular_events += 1
-                self.get_logger().error(f"singular state, commanding zero velocity: {exc}")
+                self.get_logger().error(
+                    f"singular state, commanding zero velocity: {sample.reason}")
             self._in_singular = True
-            self._publish_zero(state.stamp_ns, ReducedVelocityStamped.STATUS_SINGULAR)
-            return
-        v_d, vdot_d = res.v_d.tolist(), res.vdot_d.tolist()
-        if not (all(map(math.isfinite, v_d)) and all(map(math.isfinite, vdot_d))):
-            # Never publish NaN: the core guarantees finiteness, this is a last guard.
+        elif sample.status == STATUS_INVALID_STATE:
             self.invalid += 1
-            self.get_logger().error("non-finite v_d computed: commanding zero velocity",
+            self.get_logger().error(f"{sample.reason}: commanding zero velocity",
                                     throttle_duration_sec=1.0)
-            self._publish_zero(state.stamp_ns, ReducedVelocityStamped.STATUS_INVALID_STATE)
-            return
-        if self._in_singular:
-            self._in_singular = False
-            self.get_logger().info("state is inside the chart again: commanding motion")
-        self.last_rho = float(res.rho)
-        self._publish(state.stamp_ns, ReducedVelocityStamped.STATUS_OK, v_d, vdot_d,
-                      self.last_rho, bool(res.inside_ball), res.z.tolist())
-        self.published += 1
-
-    def _publish_zero(self, stamp_ns: int, status: int) -> None:
-        zero = [0.0] * self.system.r
-        self._publish(stamp_ns, status, zero, zero, -1.0, False, [])
-
-    def _publish(self, stamp_ns: int, status: int, v_d: list[float], vdot_d: list[float],
-                 rho: float, inside_ball: bool, z: list[float]) -> None:
+        else:
+            if self._in_singular:
+                self._in_singular = False
+                self.get_logger().info("state is inside the chart again: commanding motion")
+            self.last_rho = sample.rho
+            self.published += 1
         # One message object, refilled every time (publish serializes at once);
         # header.frame_id, system and law were set when it was made.
         out = self._out
-        set_stamp(out.header.stamp, stamp_ns)
-        out.status = status
-        out.v_d, out.vdot_d, out.rho = v_d, vdot_d, rho
-        out.inside_eps_ball = inside_ball
-        out.z = z
+        set_stamp(out.header.stamp, sample.stamp_ns)
+        out.status = sample.status
+        out.v_d, out.vdot_d = sample.v_d.tolist(), sample.vdot_d.tolist()
+        out.rho, out.inside_eps_ball, out.z = sample.rho, sample.inside, sample.z.tolist()
         self.pub.publish(out)
 
     def on_shutdown(self) -> None:

@@ -26,11 +26,11 @@ TRACKER_NODE_LAWS = ("adaptive", "proportional")  # the tracker node's choices
 DECLARED: dict[str, tuple[str, ...]] = {
     "kinematic_stabilizer": ("system", "kinematics.*", "goal", "law", "eps", "singular_margin",
                              "time_scale", "mode", "max_state_age", "time_jump", "summary_file",
-                             "qos_reliability", "qos_depth"),
+                             "qos_reliability", "qos_depth", "thread_priority", "cpu_affinity"),
     "adaptive_tracker": ("system", "kinematics.*", "law", "k", "sigma", "beta", "dt",
                          "effort_limit", "anti_windup", "mode", "max_input_age",
                          "stale_check_rate", "time_jump", "summary_file", "qos_reliability",
-                         "qos_depth"),
+                         "qos_depth", "thread_priority", "cpu_affinity"),
 }
 
 

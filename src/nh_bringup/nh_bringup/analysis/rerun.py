@@ -11,9 +11,10 @@ The stabilizer and tracker are built from the parameters stored in the bag
 every controller node that declares it; a bare ``law`` goes to the node whose
 laws it names).
 Each recorded state (decoded and ordered as the nodes saw it) goes through
-:class:`~nh_bringup.analysis.replica.StabilizerReplica` then
-:class:`~nh_bringup.analysis.replica.TrackerReplica`; the law's time origin is
-the first state's stamp, as in the stabilizer node.  The new v_d / vdot_d /
+the nodes' own per-sample logic, without middleware:
+:class:`~nh_kinematic_stabilizer.sampled.SampledStabilizer` then
+:class:`~nh_adaptive_tracker.sampled.SampledTracker` (the law's time origin is
+the first state's stamp, restarted after a stamp jump, as in the node).  The new v_d / vdot_d /
 rho / z are compared with ``/desired_velocity`` by stamp, the efforts, forces,
 tracking errors and adaptive norms with ``/adaptive_tracker/diagnostics`` by
 stamp, and the efforts with ``/effort_controller/commands`` in order.  With no
@@ -35,7 +36,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from nh_adaptive_tracker.sampled import CommandSample, SampledTracker
 from nh_kinematic_stabilizer.laws import LAW_NAMES
+from nh_kinematic_stabilizer.sampled import DesiredSample, SampledStabilizer
 from nh_kinematics.ros_interface import LAYOUTS
 
 from nh_bringup.bag.reader import BagError
@@ -47,7 +50,6 @@ from .node_config import (
     stabilizer_config,
     tracker_config,
 )
-from .replica import CommandSample, DesiredSample, StabilizerReplica, TrackerReplica
 from .run_data import STATUS_OK, RunData, load_run
 from .run_params import NODE_ALIASES, NODE_NAMES, RunParameters, canonical_node, parse_assignment
 
@@ -146,8 +148,9 @@ def apply_changes(params: RunParameters, law: str | None,
 def rerun_outputs(run: RunData, params: RunParameters
                   ) -> tuple[list[DesiredSample], list[CommandSample]]:
     """Feed the recorded states through stabilizer + tracker built from ``params``."""
-    stab = StabilizerReplica(stabilizer_config(params.node("kinematic_stabilizer")))
-    trk = TrackerReplica(tracker_config(params.node("adaptive_tracker")))
+    stab = SampledStabilizer(stabilizer_config(params.node("kinematic_stabilizer")).build())
+    tcfg = tracker_config(params.node("adaptive_tracker"))
+    trk = SampledTracker(tcfg.system, tcfg.build(), tcfg.effort_limit, tcfg.anti_windup)
     s = run.states
     desired: list[DesiredSample] = []
     commands: list[CommandSample] = []
@@ -158,9 +161,8 @@ def rerun_outputs(run: RunData, params: RunParameters
         stamp, x, v = int(s.stamp_ns[k]), s.x[k], s.v[k]
         d = stab.step(stamp, x, v)
         desired.append(d)
-        c = trk.step(stamp, x, v, d)
-        if c is not None:
-            commands.append(c)
+        if trk.accept(stamp):  # the node drops a pair whose stamp is not after the last
+            commands.append(trk.step(stamp, x, v, d.v_d, d.vdot_d))
     return desired, commands
 
 

@@ -23,6 +23,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from nh_kinematic_stabilizer.sampled import (  # noqa: F401 - re-exported for the analysis
+    STATUS_INVALID_STATE,
+    STATUS_OK,
+    STATUS_SINGULAR,
+)
 from nh_kinematics.errors import NhInputError
 from nh_kinematics.ros_interface import LAYOUTS
 from nh_kinematics.ros_messages import NS_PER_S, StateInput, stamp_ns
@@ -40,7 +45,6 @@ DESIRED_TOPIC = "/desired_velocity"
 COMMAND_TOPIC = "/effort_controller/commands"
 DIAGNOSTICS_TOPIC = "/adaptive_tracker/diagnostics"
 CLOCK_TOPIC = "/clock"
-STATUS_OK, STATUS_SINGULAR, STATUS_INVALID_STATE = 0, 1, 2  # ReducedVelocityStamped
 
 
 def _array(rows: list, width: int, dtype: Any = float) -> np.ndarray:

@@ -1,0 +1,77 @@
+"""The stabilizer node's per-sample logic without middleware.
+
+What the node does with each decoded state, as a plain class (the node is a
+thin ROS shell around it, as a ros2_control controller around its update;
+the offline re-run of a recorded run uses the same class):
+
+- the law's time t is measured from the first state's stamp, and restarts
+  at the next state after a stamp jump (:meth:`SampledStabilizer.restart`);
+- a state within ``singular_margin`` of the chart's singular set gives
+  ``STATUS_SINGULAR`` with v_d = vdot_d = 0 and rho = -1 (brake to rest);
+- a non-finite v_d or vdot_d (the core guarantees finiteness; this is the
+  last guard before a message) gives ``STATUS_INVALID_STATE``, also zero.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from nh_kinematics.errors import SingularStateError
+from nh_kinematics.ros_messages import NS_PER_S
+
+from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
+
+# The status constants of nh_msgs/ReducedVelocityStamped (a test checks they agree).
+STATUS_OK, STATUS_SINGULAR, STATUS_INVALID_STATE = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class DesiredSample:
+    """One ``/desired_velocity`` message's content; ``reason`` says why it is not OK."""
+
+    stamp_ns: int
+    status: int
+    v_d: np.ndarray
+    vdot_d: np.ndarray
+    rho: float
+    inside: bool
+    z: np.ndarray
+    reason: str = ""
+
+
+class SampledStabilizer:
+    """v_d and vdot_d for each measured state, with the node's time origin and guards."""
+
+    def __init__(self, stabilizer: KinematicStabilizer) -> None:
+        self.core = stabilizer
+        self.system = stabilizer.system
+        self.t0_ns: int | None = None
+
+    def restart(self) -> None:
+        """A stamp jump: the law's time origin restarts at the next state."""
+        self.t0_ns = None
+
+    def step(self, stamp_ns: int, x: np.ndarray, v: np.ndarray) -> DesiredSample:
+        if self.t0_ns is None:
+            self.t0_ns = stamp_ns
+        t = (stamp_ns - self.t0_ns) / NS_PER_S
+        try:
+            res = self.core.compute(t, x, v)
+        except SingularStateError as exc:
+            return self._zero(stamp_ns, STATUS_SINGULAR, str(exc))
+        v_d = np.asarray(res.v_d, dtype=float)
+        vdot_d = np.asarray(res.vdot_d, dtype=float)
+        if not all(map(math.isfinite, (*v_d.tolist(), *vdot_d.tolist()))):
+            return self._zero(stamp_ns, STATUS_INVALID_STATE, "non-finite v_d computed")
+        return DesiredSample(stamp_ns, STATUS_OK, v_d, vdot_d, float(res.rho),
+                             bool(res.inside_ball), np.asarray(res.z, dtype=float))
+
+    def _zero(self, stamp_ns: int, status: int, reason: str) -> DesiredSample:
+        zero = np.zeros(self.system.r)
+        return DesiredSample(stamp_ns, status, zero, zero, -1.0, False, np.zeros(0), reason)
+
+
+__all__ = ["STATUS_INVALID_STATE", "STATUS_OK", "STATUS_SINGULAR", "DesiredSample",
+           "SampledStabilizer"]
