@@ -156,13 +156,8 @@ class TrackerNode(Node):
         self._state(self.state_input.add_odometry, msg)
 
     def _state(self, add, msg) -> None:
-        try:
-            state = add(msg)
-        except NhInputError as exc:
-            self.reject_log(getattr(exc, "reason", "invalid"), str(exc))
-            return
-        if self.state_input.jumped:
-            self.state_input.jumped = False
+        state, jumped = self.state_input.feed(add, msg, self.reject_log)
+        if jumped:
             self._reset(f"time jump in state stamps (jump {self.state_input.time_jumps})")
         if state is not None:
             self._pair("state", state.stamp_ns, state)

@@ -117,13 +117,8 @@ class StabilizerNode(Node):
         self._handle(self.input.add_odometry, msg)
 
     def _handle(self, add, msg) -> None:
-        try:
-            state = add(msg)
-        except NhInputError as exc:
-            self.reject_log(getattr(exc, "reason", "invalid"), str(exc))
-            return
-        if self.input.jumped:
-            self.input.jumped = False
+        state, jumped = self.input.feed(add, msg, self.reject_log)
+        if jumped:
             self.sampled.restart()
             self.get_logger().warn(
                 f"time jump in state stamps (jump {self.input.time_jumps}): restarting the "

@@ -169,6 +169,22 @@ class StateInput:
         err.reason = reason  # type: ignore[attr-defined]
         return err
 
+    def feed(self, add: Callable[[Any], MeasuredState | None], msg: Any,
+             log: Callable[[str, str], Any]) -> tuple[MeasuredState | None, bool]:
+        """``add`` (:meth:`add_joint_state` or :meth:`add_odometry`) for a node callback.
+
+        A rejection goes to ``log(reason, detail)`` (a :class:`RejectLog`) instead of
+        being raised. Returns the completed state (or None) and whether a time jump
+        was confirmed with it (the node then restarts its controllers).
+        """
+        try:
+            state = add(msg)
+        except NhInputError as exc:
+            log(getattr(exc, "reason", "invalid"), str(exc))
+            return None, False
+        jumped, self.jumped = self.jumped, False
+        return state, jumped
+
     def add_joint_state(self, msg: Any) -> MeasuredState | None:
         """Validate a JointState; return the decoded state if its odometry is there."""
         names = msg.name
