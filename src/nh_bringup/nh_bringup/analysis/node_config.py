@@ -3,8 +3,10 @@
 Mirrors the ``declare`` calls of ``stabilizer_node.py`` and ``tracker_node.py``
 (names, defaults, checks, int-to-float coercion), so that an offline re-run
 builds exactly the cores the nodes built.  If a node gains a parameter that
-changes its numbers, add it here: ``tests/analysis/test_rerun.py`` fails
-otherwise (a re-run of an unchanged bag must reproduce it bit for bit).
+changes its numbers, add it here: ``tests/analysis/test_analysis_rerun.py``
+fails otherwise (a re-run of an unchanged bag must reproduce it bit for bit),
+and ``tests/reliability/test_declared_parameters.py`` fails when
+:data:`DECLARED` and the nodes' declarations differ.
 """
 
 from __future__ import annotations
