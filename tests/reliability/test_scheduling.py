@@ -82,6 +82,7 @@ def test_lockstep_node_is_pinned_but_keeps_normal_priority(tmp_path, domain_id: 
         _wait_for(log, "all threads pinned to CPUs [0]")
         time.sleep(0.5)
         assert "SCHED_FIFO" not in log.read_text()
+        assert "thread_priority 7 not applied: it is for realtime mode only" in log.read_text()
         for tid in _threads(proc.pid):
             assert os.sched_getscheduler(tid) == os.SCHED_OTHER, tid
             assert os.sched_getaffinity(tid) == {0}, tid

@@ -180,7 +180,9 @@ def declare_scheduling(node: Any, mode: str) -> tuple[int, list[int]]:
             log.warn(f"cpu_affinity {cpus} not applied: {problem}")
         else:
             log.info(f"all threads pinned to CPUs {cpus}")
-    if priority and mode == "realtime":
+    if priority and mode != "realtime":
+        log.info(f"thread_priority {priority} not applied: it is for realtime mode only")
+    elif priority:
         param = os.sched_param(priority) if hasattr(os, "sched_param") else None
         problem = _for_every_thread(
             lambda tid: os.sched_setscheduler(tid, os.SCHED_FIFO, param))
