@@ -22,10 +22,14 @@ SRC = ROOT / "src"
 PACKAGES = sorted(p.parent.name for p in SRC.glob("*/package.xml"))
 PYTHON_PACKAGES = [p for p in PACKAGES if (SRC / p / "setup.py").exists()]
 
-# Import name -> rosdep key for third-party Python modules the code may use.
-PYTHON_ROSDEP = {"numpy": "python3-numpy", "yaml": "python3-yaml"}
-# Third-party modules only the ROS-free runtime / tools use (pip-installed, documented in README).
-PIP_ONLY = {"cyclonedds", "rosbags", "mcap", "mcap_ros2", "matplotlib", "psutil", "zstandard"}
+# Import name -> rosdep key (rosdistro rosdep/python.yaml) for third-party Python modules.
+PYTHON_ROSDEP = {"numpy": "python3-numpy", "yaml": "python3-yaml",
+                 "matplotlib": "python3-matplotlib", "psutil": "python3-psutil",
+                 "rosbags": "python3-rosbags-pip"}
+# Import name -> pip package, for modules that have no rosdep key: package.xml names them
+# in a comment line "pip: <package>" (and requirements.lock pins them).
+PIP_NO_ROSDEP = {"cyclonedds": "cyclonedds", "mcap": "mcap", "mcap_ros2": "mcap-ros2-support",
+                 "zstandard": "zstandard", "lz4": "lz4", "foxglove": "foxglove-sdk"}
 ROS_MESSAGE_PACKAGES = {
     "std_msgs", "sensor_msgs", "nav_msgs", "geometry_msgs", "rosgraph_msgs",
     "builtin_interfaces", "nh_msgs",
@@ -34,6 +38,19 @@ ROS_MESSAGE_PACKAGES = {
 
 def _xml(pkg: str) -> ET.Element:
     return ET.parse(SRC / pkg / "package.xml").getroot()
+
+
+def _xml_comments(pkg: str) -> list[ET.Element]:
+    parser = ET.XMLParser(target=ET.TreeBuilder(insert_comments=True))
+    root = ET.parse(SRC / pkg / "package.xml", parser).getroot()
+    return [e for e in root.iter() if e.tag is ET.Comment]
+
+
+def test_pip_only_modules_are_pinned() -> None:
+    """Every pip package a package.xml names is pinned (exact version) in requirements.lock."""
+    lock = (ROOT / "requirements.lock").read_text().lower()
+    for pip_name in PIP_NO_ROSDEP.values():
+        assert re.search(rf"^{re.escape(pip_name)}==\S+$", lock, re.M), pip_name
 
 
 def _deps(root: ET.Element) -> set[str]:
@@ -89,10 +106,14 @@ def test_imported_dependencies_are_declared(pkg: str) -> None:
     declared = _deps(_xml(pkg))
     modules, message_pkgs = _imports(pkg)
     missing = []
+    comments = " ".join(c.text or "" for c in _xml_comments(pkg))
     for mod in sorted(modules):
-        if mod == pkg or mod in PIP_ONLY:
+        if mod == pkg:
             continue
-        if mod in PYTHON_ROSDEP:
+        if mod in PIP_NO_ROSDEP:
+            if not re.search(rf"pip: {re.escape(PIP_NO_ROSDEP[mod])}\b", comments):
+                missing.append(f"<!-- pip: {PIP_NO_ROSDEP[mod]} -->")
+        elif mod in PYTHON_ROSDEP:
             if PYTHON_ROSDEP[mod] not in declared:
                 missing.append(PYTHON_ROSDEP[mod])
         elif (SRC / mod / "package.xml").exists() or mod in ROS_MESSAGE_PACKAGES | {"rclpy"}:

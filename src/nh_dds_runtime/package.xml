@@ -9,12 +9,22 @@
 
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- the ROS-free backend: message definitions from rosbags' Jazzy typestore -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- runtime benchmark (bench.py) -->
+  <exec_depend>python3-psutil</exec_depend>
+  <!-- no rosdep key (the rosdep key "cyclonedds" is the C library, not its Python
+       binding); install with pip, version in requirements.lock:
+       pip: cyclonedds (the ROS-free backend; supported versions: README, Running without ROS)
+  -->
   <!-- the seam's rclpy backend -->
   <exec_depend>rclpy</exec_depend>
-  <!-- interfaces the runtime itself uses (clock, /clock, defaults, parameter values,
-       ros_discovery_info) -->
+  <!-- interfaces the runtime itself uses (clock, /clock, defaults, parameter values
+       and services, /rosout, ros_discovery_info, ~/get_type_description) -->
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>service_msgs</exec_depend>
+  <exec_depend>type_description_interfaces</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rmw_dds_common</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>

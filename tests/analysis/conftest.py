@@ -26,6 +26,6 @@ def graph_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
             env=node_env(did), capture_output=True, text=True, timeout=180)
     finally:
         os.close(fd)
-    bag = run_dir / "run.mcap"
+    bag = run_dir / "bag" / "bag_0.mcap"  # the file of the run's rosbag2 bag directory
     assert proc.returncode == 0 and bag.exists(), proc.stdout + proc.stderr
     return bag

@@ -158,7 +158,8 @@ def test_actuator_maps_match_paper() -> None:
     tw = make_system("two_wheel", p1=2.0, p2=3.0)
     np.testing.assert_allclose(tw.actuator_map(x[:3]) @ [1.0, 0.5], [2.0 * 1.5, 3.0 * 0.5])
     hop = make_system("hopping", mass_ratio=0.5)
-    np.testing.assert_allclose(hop.actuator_map([0.0, 0.0, 2.0]), np.diag([1 + 0.5 * 4, 1.0]))
+    # efforts (tau, f) are conjugate to the shape rates (psidot, rdot): F = T
+    np.testing.assert_allclose(hop.actuator_map([0.0, 0.0, 2.0]), np.eye(2))
     np.testing.assert_allclose(make_system("space").actuator_map([0.0, 0.0, 1.0]), np.eye(2))
 
 
@@ -194,9 +195,14 @@ def _symbolic_system(name: str):
         t1, t2, r, t1g, t2g, r0 = sp.symbols("th1 th2 r th1_g th2_g r0", real=True)
         mu = sp.Symbol("mu", positive=True)
         q, goal = [t1, t2, r], [t1g, t2g, r0]
-        R = sp.Matrix([[-mu * r**2, 0], [1, 0], [0, 1]])
+        # v = (psidot, rdot), psi = th2 - th1 (shape rates, paper Section 2): solve the
+        # zero-momentum constraint th1d + mu r^2 th2d = 0 with th2d = th1d + psid
+        psid, th1d = sp.symbols("psid th1d", real=True)
+        th1d_sol = sp.solve(sp.Eq(th1d + mu * r**2 * (th1d + psid), 0), th1d)[0]
+        a = sp.diff(th1d_sol, psid)
+        R = sp.Matrix([[a, 0], [1 + a, 0], [0, 1]])
         z = sp.Matrix([t2 - t2g, mu * (r0**2 - r**2), t1 - t1g + mu * r0**2 * (t2 - t2g)])
-        Tm = sp.Matrix([[1, 0], [0, -1 / (2 * mu * r)]])
+        Tm = sp.Matrix([[1 + mu * r**2, 0], [0, -1 / (2 * mu * r)]])
         return q, goal, {"mass_ratio": mu}, R, z, Tm
     if name == "space":
         phi, t1, t2, pg, t1g, t2g = sp.symbols("phi th1 th2 phi_g th1_g th2_g", real=True)
@@ -298,6 +304,16 @@ def test_symbolic_constraints_and_actuators() -> None:
         )
         == 0
     )
+    # hopping: R^T M = I with M from the virtual work tau (dth2 - dth1) + f dr
+    rr, mu = sp.symbols("r mu", positive=True)
+    Rh = sp.Matrix([[-mu * rr**2 / (1 + mu * rr**2), 0], [1 / (1 + mu * rr**2), 0], [0, 1]])
+    Mh = sp.Matrix([[-1, 0], [1, 0], [0, 1]])
+    assert sp.simplify(Rh.T * Mh - sp.eye(2)) == sp.zeros(2, 2)
+    assert sp.simplify((sp.Matrix([[1, mu * rr**2, 0]]) * Rh)) == sp.zeros(1, 2)
+    hop = make_system("hopping", mass_ratio=0.7)
+    xh = np.array([0.2, -0.4, 1.3])
+    np.testing.assert_allclose(hop.constraint_map(xh),
+                               np.array(Rh.subs({rr: 1.3, mu: 0.7}), dtype=float), atol=1e-15)
 
 
 # -------------------------------------------------------------- space robot P

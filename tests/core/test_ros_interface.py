@@ -55,6 +55,19 @@ def test_joint_velocities_are_power_conjugate(name: str) -> None:
     assert math.isclose(T @ msg.joint_velocity, F @ v, rel_tol=1e-12)
 
 
+def test_hopping_joints_carry_the_shape_coordinates_and_their_rates() -> None:
+    """hip_joint = psi = th2 - th1 and its rate is v[0]; leg_joint = r, rate v[1];
+    the odometry's angular rate is th1dot (issue #15: v is the shape rate)."""
+    system = make_system("hopping")
+    x, v = (np.array(a) for a in STATES["hopping"])
+    msg = encode_state(system, x, v)
+    xdot = system.constraint_map(x) @ v
+    np.testing.assert_allclose(msg.joint_position, [x[1] - x[0], x[2]], atol=1e-15)
+    np.testing.assert_allclose(msg.joint_velocity, [xdot[1] - xdot[0], xdot[2]], atol=1e-15)
+    np.testing.assert_allclose(msg.joint_velocity, v, atol=1e-15)
+    assert msg.angular_z == pytest.approx(xdot[0], abs=1e-15)
+
+
 def test_two_wheel_base_link_points_along_travel() -> None:
     system = make_system("two_wheel")
     msg = encode_state(system, np.array([0.0, 0.0, 0.0]), np.array([1.0, 0.0]))

@@ -26,8 +26,11 @@ RHO_LAWS = [
     ("rho_exponential_4", {}),
     ("rho_exponential_4", {"delta": 0.0}),  # the literal candidate of method.md
 ]
-ALL_LAWS = [*RHO_LAWS, ("smooth_time_varying", {})]
-LAW_IDS = ["rho3", "rho4", "rho4-delta0", "smooth9"]
+#: a gentler, slower member of the four-state family (issue #15's car law search)
+GENTLE_4 = ("rho_exponential_4", {"omega": 0.4, "k1": 0.5, "alpha": 1.0,
+                                  "k2": 3.0, "k3": 3.0, "k4": 1.0})
+ALL_LAWS = [*RHO_LAWS, ("smooth_time_varying", {}), GENTLE_4]
+LAW_IDS = ["rho3", "rho4", "rho4-delta0", "smooth9", "rho4-gentle-omega"]
 
 
 def _law(spec: tuple[str, dict[str, float]]) -> ChainedLaw:
@@ -486,3 +489,32 @@ def test_batch_and_time_broadcasting() -> None:
     many = stab.compute(np.array([0.0, 1.0, 2.0]), x[0, 0], v[0, 0])
     assert many.v_d.shape == (3, 2)
     np.testing.assert_allclose(many.v_d[1], stab.compute(1.0, x[0, 0], v[0, 0]).v_d, rtol=1e-14)
+
+
+def test_four_state_omega_is_the_time_scale() -> None:
+    """With delta = 0, omega with (k1, alpha) scaled by it is the stabilizer's time scale a:
+    ``w(t, z; a k1, a alpha, omega = a) = a w(a t, z; k1, alpha, 1)``, with Jacobians.
+    (With delta > 0 the regulariser delta rho of |w1|_d is not scaled: w2 differs.)"""
+    a = 0.3
+    base = make_law("rho_exponential_4", delta=0.0)
+    fast = make_law("rho_exponential_4", k1=a * base.k1, alpha=a * base.alpha, omega=a,
+                    delta=0.0)
+    soft = make_law("rho_exponential_4", k1=a * base.k1, alpha=a * base.alpha, omega=a)
+    rng = np.random.default_rng(SEED + 11)
+    z = _random_z(base, rng, 50)
+    t = rng.uniform(0, 30, size=len(z))
+    np.testing.assert_allclose(fast.evaluate(t, z), a * base.evaluate(a * t, z), rtol=1e-13,
+                               atol=1e-15)
+    # w1 differs only through delta^12 rho^12 inside rbar
+    np.testing.assert_allclose(soft.evaluate(t, z)[:, 0], fast.evaluate(t, z)[:, 0], rtol=1e-6)
+    assert np.abs(soft.evaluate(t, z)[:, 1] - fast.evaluate(t, z)[:, 1]).max() > 1e-3
+    (Jf, dtf), (Jb, dtb) = fast.jacobian(t, z), base.jacobian(a * t, z)
+    np.testing.assert_allclose(Jf, a * Jb, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(dtf, a * a * dtb, rtol=1e-12, atol=1e-14)
+    sysm = make_system("car")
+    x = np.array([0.8, -0.5, 0.3, 0.2])
+    v = np.array([0.2, -0.1])
+    via_scale = KinematicStabilizer(sysm, base, time_scale=a).compute(7.0, x, v)
+    via_omega = KinematicStabilizer(sysm, fast).compute(7.0, x, v)
+    np.testing.assert_allclose(via_omega.v_d, via_scale.v_d, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(via_omega.vdot_d, via_scale.vdot_d, rtol=1e-12, atol=1e-15)

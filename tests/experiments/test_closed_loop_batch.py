@@ -175,3 +175,14 @@ def test_proportional_equals_adaptive_with_zero_beta() -> None:
     prop = simulate_batch(ClosedLoopConfig(**{**cfg.__dict__, "tracker": "proportional"}), starts)
     zero = simulate_batch(cfg, starts, PerStart(beta=np.zeros(len(starts))))
     np.testing.assert_allclose(zero.x, prop.x, atol=1e-12)
+
+
+def test_max_undisturbed_control_force_is_the_peak_over_all_force_components() -> None:
+    """Issue #15: one definition everywhere -- peak |F_i| over samples and components."""
+    for system in ("two_wheel", "hopping"):
+        x0 = STARTS[system][0]
+        cfg = ClosedLoopConfig(system=system, x0=x0, t_final=1.0, record_every=1)
+        res = simulate(cfg)
+        peak = float(np.max(np.abs(res.force)))
+        assert cl.max_undisturbed_control_force(cfg) == pytest.approx(peak, rel=1e-12)
+        assert float(cl.disturbance_scale(res)) == pytest.approx(peak, rel=1e-12)

@@ -13,26 +13,27 @@ are at most 1/100 of their initial value at every recorded time (0.1 s) from
 T_c to the end of the horizon.
 
 Measured (10 starts; T* = the earliest time from which the 100x claim holds
-for all starts):
+for all starts), after issue #15 (hopping robot with v = shape rates):
 
-=========  =========  =======  ====================  =====  ============
-system     gains      horizon  T* (rho, distance)    T_c    final rho
-=========  =========  =======  ====================  =====  ============
-two_wheel  reference  50 s     37.1 s, 34.3 s        42 s   1.3e-3..2.5e-3
-car        reference  50 s     31.4 s, 31.7 s        40 s   5.4e-4..6.3e-4
-hopping    reference  50 s     30.7 s, 39.3 s        45 s   5.9e-4..7.0e-4
-space      reference  80 s     52.4 s, 65.9 s        72 s   6.0e-4..6.6e-4
-two_wheel  paper      50 s     27.2 s, 26.9 s        35 s   3.9e-4..1.1e-3
-space      paper      80 s     46.1 s, 56.3 s        65 s   4.9e-4..7.9e-4
-car        paper      50 s     never                 --     0.29..0.36
-hopping    paper      50 s     never                 --     0.73..0.75
-=========  =========  =======  ====================  =====  ============
+=========  =========  =======  ====================  =====
+system     gains      horizon  T* (rho, distance)    T_c
+=========  =========  =======  ====================  =====
+two_wheel  reference  50 s     37.1 s, 34.3 s        42 s
+car        reference  50 s     31.4 s, 31.7 s        40 s
+hopping    reference  50 s     see CONVERGES_BY      45 s
+space      reference  80 s     52.4 s, 65.9 s        72 s
+two_wheel  paper      50 s     27.2 s, 26.9 s        35 s
+hopping    paper      50 s     see CONVERGES_BY      38 s
+space      paper      80 s     46.1 s, 56.3 s        65 s
+car        paper      50 s     never                 --
+=========  =========  =======  ====================  =====
 
-The paper's gains (k = 10) do not stabilize the car and the hopping robot:
-their velocity loops' bandwidth k/H is far below the law's 1 rad/s and rho
-stalls at 0.3-0.75 (the car's efforts reach 1e5 on the way).  That is a
-documented finding, asserted here as a regression; the project's reference
-gains (k = 100, the rest unchanged, the same for all four systems) converge.
+The paper's gains (k = 10) stabilize three of the four systems; the car with
+the four-state law stalls (rho ~ 0.3-0.4 at 50 s, a limit cycle) -- asserted
+here as the documented finding (README, "The paper's gains"; the law search
+is ``experiments.car_law``).  The hopping robot used to stall too, with the
+absolute leg rate as reduced velocity; with the shape rates of the paper's
+Section 2 it converges with k = 10 (issue #15).
 """
 
 from __future__ import annotations
@@ -57,10 +58,11 @@ CONVERGES_BY = {
     ("hopping", "reference"): 45.0,
     ("space", "reference"): 72.0,
     ("two_wheel", "paper"): 35.0,
+    ("hopping", "paper"): 38.0,
     ("space", "paper"): 65.0,
 }
 #: systems the paper's gains do not stabilize within the horizon
-PAPER_GAINS_STALL = ("car", "hopping")
+PAPER_GAINS_STALL = ("car",)
 FACTOR = 100.0
 
 
@@ -104,8 +106,8 @@ def test_reference_gains_converge_100x(system: str) -> None:
     assert np.all(m["rho"][-1] < 3e-3)
 
 
-@pytest.mark.parametrize("system", ["two_wheel", "space"])
-def test_paper_gains_converge_for_two_wheel_and_space(system: str) -> None:
+@pytest.mark.parametrize("system", ["two_wheel", "hopping", "space"])
+def test_paper_gains_converge_for_two_wheel_hopping_and_space(system: str) -> None:
     t, m = _measures(system, "paper")
     print(_report(system, "paper", t, m))
     t_c = CONVERGES_BY[(system, "paper")]
@@ -115,8 +117,8 @@ def test_paper_gains_converge_for_two_wheel_and_space(system: str) -> None:
 
 
 @pytest.mark.parametrize("system", PAPER_GAINS_STALL)
-def test_paper_gains_do_not_converge_for_car_and_hopping(system: str) -> None:
-    """Regression of the documented finding: k = 10 leaves rho stalled at 0.3-0.75."""
+def test_paper_gains_do_not_converge_for_the_car(system: str) -> None:
+    """Regression of the documented finding: k = 10 leaves the car's rho stalled."""
     t, m = _measures(system, "paper")
     print(_report(system, "paper", t, m))
     horizon = HORIZON[system]

@@ -63,3 +63,27 @@ def test_eps_scaling_of_theorem1() -> None:
     assert protocol.REFERENCE_GAINS.k == 10 * protocol.PAPER_GAINS.k
     assert protocol.REFERENCE_GAINS.sigma == protocol.PAPER_GAINS.sigma
     assert protocol.REFERENCE_GAINS.beta == protocol.PAPER_GAINS.beta
+
+
+def test_car_law_search_batch_law_equals_the_scalar_laws() -> None:
+    """PerStartRhoExponential4 (one law per start) evaluates the shipped law's formulas."""
+    from nh_bringup.experiments import car_law
+    from nh_kinematic_stabilizer.laws import make_law
+
+    cands = car_law.family()
+    assert len(cands) == 72 and len({c.name for c in cands}) == 72
+    pick = [cands[0], cands[17], cands[-1]]
+    batch = car_law.PerStartRhoExponential4([c.law_params for c in pick])
+    rng = np.random.default_rng(3)
+    z = rng.normal(size=(3, 4)) * np.array([1.0, 0.5, 0.3, 0.2])
+    t = 2.7
+    full = batch.evaluate_full(t, z)
+    for i, c in enumerate(pick):
+        one = make_law("rho_exponential_4", **c.law_params).evaluate_full(t, z[i])
+        np.testing.assert_allclose(full.w[i], one.w, rtol=1e-13, atol=1e-15)
+        np.testing.assert_allclose(full.dw_dz[i], one.dw_dz, rtol=1e-13, atol=1e-15)
+        np.testing.assert_allclose(full.dw_dt[i], one.dw_dt, rtol=1e-13, atol=1e-15)
+    shipped = [c for c in cands if c.law_params == {"k1": 1.0, "alpha": 4.0, "omega": 1.0,
+                                                   "k2": 6.0, "k3": 11.0, "k4": 6.0}]
+    assert len(shipped) == 1  # the shipped law is in the family
+    assert shipped[0].inner_rate == pytest.approx(6.0 * (1.0 + 4.0))  # 30 /s

@@ -8,12 +8,13 @@ import os
 from nh_bringup import graph_bench
 
 
-def test_machine_floor_measures_a_500hz_loop_and_stalls() -> None:
+def test_machine_floor_measures_a_500hz_loop_and_splits_gaps() -> None:
     m = graph_bench.machine_floor(seconds=0.3)
-    assert 140 <= m["sleep_loop_periods"] <= 160  # 0.3 s at 500 Hz, whatever the misses
-    assert 0 <= m["sleep_loop_missed_fraction"] < 1
-    assert 0 < m["cpu_per_wake_us"] < 2000
-    assert m["stalls_over_1ms_per_s"] >= 0 and m["stall_max_ms"] >= 0
+    assert 150 <= m["sleep_loop_periods"] <= 160  # 0.3 s at 500 Hz, whatever the misses
+    assert 0 <= m["sleep_loop_late_fraction"] < 1 and 0 <= m["sleep_loop_missed_fraction"] < 1
+    assert 0 < m["cpu_per_wake_us"] < 5000
+    assert m["stalls_over_1ms_per_s"] == m["gaps_preempted_per_s"] + m["gaps_vcpu_stopped_per_s"]
+    assert m["stall_max_ms"] >= 0
 
 
 def test_relay_and_timer_node_run_as_processes(domain_id: int) -> None:
@@ -24,21 +25,35 @@ def test_relay_and_timer_node_run_as_processes(domain_id: int) -> None:
     assert 0 < cpu < 1
 
 
-def test_report_lists_every_figure() -> None:
-    graph = {"steps_per_s": 800.0, "real_time_factor": 1.6,
-             "cpu_fraction_per_node": {"plant": 0.3}, "cpu_fraction_total": 0.3}
-    realtime = {**graph, "latency_ms": {"p50": 1.0, "p99": 1.5},
-                "period_ms": {"mean": 2.0, "jitter_p99": 0.5}, "missed_deadlines": 5,
-                "missed_deadline_fraction": 0.001, "late_commands": 7,
-                "late_command_fraction": 0.0014}
-    result = {"machine": {"sleep_loop_missed_fraction": 0.05, "cpu_per_wake_us": 100.0,
-                          "stalls_over_1ms_per_s": 4.0, "stall_max_ms": 12.0},
+def test_one_composed_graph_configuration_runs(domain_id: int) -> None:
+    config = graph_bench.GraphConfig("dds", True, "realtime")
+    run = graph_bench.graph_benchmark(config, 1.0, domain_id)
+    assert run["exit_code"] == 0 and run["steps"] >= 400, run
+    assert list(run["cpu_fraction_per_process"]) == [
+        "container_plant+kinematic_stabilizer+adaptive_tracker"], run
+    assert run["latency_ms"]["p50"] > 0
+
+
+def test_report_lists_every_configuration_with_its_targets() -> None:
+    configs = graph_bench.configurations(with_rclpy=False)
+    assert {c.label for c in configs} >= {label for label, _ in graph_bench.TARGETS}
+    figures = {"steps_per_s": 800.0, "cpu_total": 0.3, "latency_p50_ms": 1.0,
+               "latency_p99_ms": 1.5, "missed_fraction": 0.001, "late_fraction": 0.002}
+    table = {c.label: {k: graph_bench.spread([v, 2 * v, 3 * v]) for k, v in figures.items()}
+             for c in configs}
+    result = {"machine": {"sleep_loop_late_fraction": 0.05, "cpu_per_wake_us": 100.0,
+                          "gaps_preempted_per_s": 3.0, "gaps_vcpu_stopped_per_s": 1.0,
+                          "stall_max_ms": 12.0},
               "relay_three_hop": {"loops_per_s": 2000.0}, "relay_one_cpu": {"loops_per_s": 4000.0},
-              "timer_node_100hz_cpu": 0.03, "lockstep": graph, "realtime": realtime,
+              "timer_node_100hz_cpu": 0.03, "rclpy": "no Jazzy", "table": table,
               "lockstep_vs_relay": 0.4}
     rows = dict(graph_bench.report_rows(result))
-    assert rows["machine: bare 500 Hz sleep loop"].startswith("5.00% missed deadlines")
-    assert rows["lockstep graph"].startswith("800 steps/s = 1.60x real time")
-    assert rows["missed deadlines"] == "5 (0.10%)"
-    assert "4000" in rows["raw DDS three-hop relay"]
+    assert rows["machine: 500 Hz absolute-deadline sleep loop"].startswith("5.00% of periods")
+    assert rows["lockstep, dds, composed: steps_per_s"] == (
+        "800 / 1600 / 2400 (target >= 3000 (6x real time))")
+    assert rows["realtime, dds, composed, SCHED_FIFO 50: missed_fraction"].startswith(
+        "0.10 / 0.20 / 0.30%")
+    assert rows["real rclpy"] == "not measured: no Jazzy"
     assert graph_bench.format_report(result).count("\n") == len(rows) - 1
+    assert graph_bench.spread([3.0, None, 1.0, 2.0]) == {"min": 1.0, "median": 2.0, "max": 3.0,
+                                                         "n": 3}

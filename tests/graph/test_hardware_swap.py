@@ -4,8 +4,8 @@ A separate process that is not nh_plant (tests/graph/hardware_standin.py:
 its own physics with different mass and inertia, its own joint order, a
 caster joint the controllers do not use, wall-clock stamps, no /clock)
 replaces the plant, as a ros2_control robot would. The stabilizer and
-tracker, started exactly as in a graph run with realtime semantics, drive it
-towards the goal.
+tracker, started exactly as in a graph run with realtime semantics (composed
+in one container, as the README recommends for hardware), drive it towards the goal.
 """
 
 from __future__ import annotations
@@ -27,10 +27,9 @@ def test_controllers_drive_a_plant_like_process(tmp_path, domain_id: int) -> Non
     run = GraphRun(system="two_wheel", run_dir=tmp_path, params_file=CONFIG_DIR /
                    "two_wheel.yaml", overrides=["system:=two_wheel", "mode:=realtime"],
                    record=False, quiet=True)
-    controllers = [
-        start_child(run, "kinematic_stabilizer", "nh_kinematic_stabilizer.stabilizer_node", env),
-        start_child(run, "adaptive_tracker", "nh_adaptive_tracker.tracker_node", env),
-    ]
+    # The controllers composed in one process beside a separate driver: the layout the
+    # README recommends for hardware.
+    controllers = [start_child(run, ["kinematic_stabilizer", "adaptive_tracker"], env)]
     x0 = (0.6, 0.5, 0.3)
     try:
         robot = subprocess.run(

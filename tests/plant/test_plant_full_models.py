@@ -88,6 +88,13 @@ def test_two_wheel_disturbed_matches_constrained_full_model() -> None:
     np.testing.assert_allclose(vs, _reduced_velocity(plant, qs, qds), atol=1e-9, rtol=0)
 
 
+#: The shape (invariant) velocities of the full model's coordinates (paper Section 2):
+#: hopping: hip angle th2 - th1 and r; space: the relative joint angles.
+SHAPE_VELOCITY: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+    "hopping": lambda qd: np.stack([qd[:, 1] - qd[:, 0], qd[:, 2]], axis=-1),
+    "space": lambda qd: qd[:, 1:],
+}
+
 SYMMETRIC_CASES = {
     "hopping": (np.array([0.3, -0.4, 1.6]),
                 lambda k: np.array([4.0 * np.sin(0.8 * k * DT), 3.0 * np.sin(1.7 * k * DT) - 0.6])),
@@ -115,4 +122,5 @@ def test_symmetric_reduced_matches_full_lagrangian(name: str) -> None:
     if name == "hopping":
         assert xs[:, 2].min() > 0.5  # the leg stays well away from r = 0
     np.testing.assert_allclose(xs, qs, atol=1e-10, rtol=0)
-    np.testing.assert_allclose(vs, qds[:, 1:], atol=1e-10, rtol=0)
+    # the plant's v is the rate of the shape coordinates of the full model
+    np.testing.assert_allclose(vs, SHAPE_VELOCITY[name](qds), atol=1e-10, rtol=0)

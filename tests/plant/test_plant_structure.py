@@ -179,3 +179,35 @@ def test_hopping_momentum_matches_paper_form(rng: np.random.Generator) -> None:
     for q, qd in zip(random_states("hopping", rng, 20), rng.standard_normal((20, 3)), strict=True):
         assert ref.momentum(q, qd) == pytest.approx(10.0 * qd[0] + 5.0 * q[2] ** 2 * qd[1],
                                                     abs=1e-12)
+
+
+def test_hopping_reduced_velocity_is_the_shape_rate(rng: np.random.Generator) -> None:
+    """Issue #15: v = (psidot, rdot), psi = th2 - th1 the hip angle (paper Section 2).
+
+    Independent of the plant: in shape coordinates (th1, psi, r) the zero-momentum
+    velocity is th1dot = -(m r^2/(J + m r^2)) psidot, the reduced inertia is the
+    restricted kinetic energy's Hessian h = J m r^2/(J + m r^2), m, and -- because
+    v are shape rates -- c is the Euler-Lagrange term of 1/2 v^T H(r) v:
+    c = (h' rdot psidot, -h'/2 psidot^2).  Efforts are conjugate to v (B = I).
+    """
+    J, m = 10.0, 5.0
+    plant = make_plant("hopping")
+    x, v = random_states("hopping", rng, 50), random_velocities(rng, 50, scale=1.0)
+    r, psid, rd = x[:, 2], v[:, 0], v[:, 1]
+    Jl = J + m * r * r
+    th1d = -(m * r * r / Jl) * psid
+    xdot = np.stack([th1d, th1d + psid, rd], axis=-1)
+    np.testing.assert_allclose(np.einsum("bij,bj->bi", plant.constraint_map(x), v), xdot,
+                               rtol=1e-13, atol=1e-14)
+    h = J * m * r * r / Jl
+    dh = 2.0 * J * J * m * r / Jl**2  # d h / d r
+    H, c, _ = plant.reduced_model(x, v)
+    np.testing.assert_allclose(H[:, 0, 0], h, rtol=1e-13)
+    np.testing.assert_allclose(H[:, 1, 1], m, rtol=1e-13)
+    np.testing.assert_allclose(H[:, 0, 1], 0.0, atol=1e-14)
+    np.testing.assert_allclose(c, np.stack([dh * rd * psid, -0.5 * dh * psid**2], -1),
+                               rtol=1e-12, atol=1e-13)
+    np.testing.assert_array_equal(plant.actuator_map(x), np.broadcast_to(np.eye(2), (50, 2, 2)))
+    # at the goal leg length the hip channel's inertia is 20/3, not 60 (the old th2dot choice)
+    assert float(plant.reduced_model(np.array([0.0, 0.0, 2.0]), np.zeros(2))[0][0, 0]) == \
+        pytest.approx(20.0 / 3.0, rel=1e-14)

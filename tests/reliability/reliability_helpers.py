@@ -4,7 +4,7 @@ In-process tests build the real node classes (PlantNode, StabilizerNode,
 TrackerNode) in this process with ``-p node:name:=value`` arguments and spin
 them together with a :class:`FakeRobot` that stands in for the hardware (or
 for the other nodes) and records what the nodes publish. Process tests start
-the real executables with the graph runner's ``start_child``.
+the real executables as the graph runner does.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from nh_bringup.graph import CONFIG_DIR, NODES, Child, GraphRun, start_child, stop_children
+from nh_bringup.graph import CONFIG_DIR, NODES, Child, GraphRun, stop_children
 from nh_dds_runtime.seam import Node, QoSProfile, ReliabilityPolicy, import_message, rclpy
 from nh_kinematics.ros_interface import encode_state
 from nh_kinematics.ros_messages import fill_joint_state, fill_odometry, set_stamp, stamp_ns
@@ -218,7 +218,7 @@ class ProcessGraph:
     def summary(self, name: str) -> dict:
         import json
 
-        path = self.children[name].summary_path
+        path = self.children[name].summary_paths[name]
         return json.loads(path.read_text()) if path.exists() else {}
 
     def log(self, name: str) -> str:
@@ -229,21 +229,20 @@ class ProcessGraph:
 
 def _start(run: GraphRun, name: str, module: str, env: dict[str, str], extra: list[str],
            gen: int, prefix: list[str]) -> Child:
-    """start_child with a per-generation log/summary and an optional command prefix."""
-    if not prefix and gen == 1:
-        return start_child(run, name, module, env, extra)
+    """Start one node as the graph runner does, with a per-generation log/summary
+    (``plant.log``, then ``plant.2.log`` after a restart) and an optional command prefix."""
     import sys
 
     from nh_bringup.graph import _die_with_parent
 
-    tag = f"{name}.{gen}"
+    tag = name if gen == 1 else f"{name}.{gen}"
     log_path = run.run_dir / f"{tag}.log"
     summary = run.run_dir / f"{tag}.summary.json"
     cmd = [*prefix, sys.executable, "-u", "-m", module, *run.node_args(name, summary), *extra]
     log = open(log_path, "w")  # noqa: SIM115
     proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
                             preexec_fn=_die_with_parent)
-    return Child(name, proc, log_path, summary)
+    return Child(name, proc, log_path, {name: summary})
 
 
 MARK = "\x01\x01"

@@ -20,9 +20,9 @@ import numpy as np
 import pytest
 from cyclonedds._clayer import ddspy_write
 from nh_adaptive_tracker.tracker_node import TrackerNode
-from nh_dds_runtime.node_tools import decode_errors
 from nh_kinematic_stabilizer.stabilizer_node import StabilizerNode
 from nh_kinematics.ros_messages import stamp_ns
+from nh_node_tools.node_tools import decode_errors
 from nh_plant.plant_node import PlantNode
 from reliability_helpers import (
     FakeRobot,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 import textwrap
 
 import pytest
@@ -119,8 +120,10 @@ def test_params_file_layouts_and_precedence(tmp_path) -> None:
     [
         ("talker:\n  ros__parameters:\n    bad: {a: [1, {b: 2}]}\n",
          ["node /talker", "parameter 'bad.a'", "containing a dict element"]),
-        ("talker:\n  ros__parameters:\n    nothing: null\n",
+        ("talker:\n  ros__parameters:\n    nothing:\n",
          ["node /talker", "parameter 'nothing'", "has no value"]),
+        ("talker:\n  ros__parameters:\n    a: 1\n    a: 2\n",
+         ["key 'a' is given twice (lines 3 and 4)"]),
         ("talker:\n  ros__parameters:\n    mixed: [1, 2.5]\n",
          ["parameter 'mixed'", "mixes element types"]),
         ("talker:\n  gain: 1\n", ["'/talker/gain' has a value before 'ros__parameters'"]),
@@ -204,3 +207,76 @@ def test_bad_arguments_at_init_leave_context_usable(ros) -> None:
     assert not ros.ok()
     ros.init(args=["prog"])
     assert ros.ok()
+
+
+
+# rcl_yaml_param_parser (parse.c, get_value): a quoted or !!str scalar is a string; else
+# bool (y/yes/true/on ... n/no/false/off), else int when strtoll(s, &end, 0) consumes it
+# all without ERANGE, else double when strtod does, else string. Empty -> "No value".
+TRICKY = [
+    ("1e-3", 0.001), (".5", 0.5), ("5.", 5.0), ("1_000", "1_000"), ("0x10", 16),
+    ("-0x10", -16), ("010", 8), ("09", 9.0), ("0b101", "0b101"), ("0o10", "0o10"),
+    ("yes", True), ("Y", True), ("on", True), ("Off", False), ("n", False),
+    ("yEs", "yEs"), ("~", "~"), ("null", "null"), ("'5'", "5"), ('"1e-3"', "1e-3"),
+    ("'yes'", "yes"), ("!!str 10", "10"), ("!!float 5", 5), ("1e400", "1e400"),
+    ("1e-400", "1e-400"), ("0x1p3", 8.0), ("+5", 5), ("9223372036854775808", 2.0**63),
+    ("2024-01-01", "2024-01-01"), ("1e", "1e"), ("0x", "0x"), (".inf", math.inf),
+    ("-.Inf", -math.inf), ("inf", math.inf), ("-Infinity", -math.inf),
+]
+
+
+@pytest.mark.parametrize(("text", "expected"), TRICKY, ids=[t for t, _ in TRICKY])
+def test_tricky_scalars_are_typed_like_rcl(text: str, expected) -> None:
+    from nh_dds_runtime.params_yaml import parse_param_value
+
+    value = parse_param_value(text, "x")
+    assert type(value) is type(expected) and value == expected, (text, value)
+    # ... and the same from a params file and from every reader of the project
+    from nh_bringup.analysis.run_params import parse_assignment
+
+    assert parse_assignment(f"eps:={text}")[1] == value
+
+
+@pytest.mark.parametrize("text", ["nan", ".NaN", "NaN(1)"])
+def test_nan_scalars(text: str) -> None:
+    from nh_dds_runtime.params_yaml import parse_param_value
+
+    assert math.isnan(parse_param_value(text, "x"))
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc strtoll/strtod oracle")
+@pytest.mark.parametrize("text", [t for t, _ in TRICKY if t[0] not in "'\"!"]
+                         + ["1.5e+3", "-.5e-2", "+.5", "0x1.8p1", "1e-310", "5e-324", "0.0e-999",
+                            "00", "-0", "0x7fffffffffffffff", "0x8000000000000000", "1__0"])
+def test_plain_scalars_match_libc(text: str) -> None:
+    """rcl's get_value on this machine's libc (strtoll, then strtod, checking errno and end)."""
+    import ctypes
+    import ctypes.util
+
+    from nh_dds_runtime.params_yaml import rcl_scalar
+
+    libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
+    libc.strtoll.restype = ctypes.c_longlong
+    libc.strtoll.argtypes = [ctypes.c_char_p, ctypes.POINTER(ctypes.c_char_p), ctypes.c_int]
+    libc.strtod.restype = ctypes.c_double
+    libc.strtod.argtypes = [ctypes.c_char_p, ctypes.POINTER(ctypes.c_char_p)]
+    buf = ctypes.create_string_buffer(text.encode())
+    end = ctypes.c_char_p()
+
+    def parsed(fn, *extra):
+        ctypes.set_errno(0)
+        value = fn(buf, ctypes.byref(end), *extra)
+        consumed = ctypes.cast(end, ctypes.c_void_p).value - ctypes.addressof(buf)
+        return value if ctypes.get_errno() == 0 and consumed == len(text) > 0 else None
+
+    got = rcl_scalar(text)
+    if isinstance(got, bool):
+        return  # the bool words come first in rcl (not numbers anyway)
+    oracle = parsed(libc.strtoll, 0)
+    if oracle is None and text.lstrip("+-") not in (".inf", ".Inf", ".INF", ".nan", ".NaN"):
+        oracle = parsed(libc.strtod)
+    if oracle is None:
+        assert isinstance(got, str) or text.lstrip("+-").startswith("."), (text, got)
+        return
+    assert type(got) is type(oracle), (text, got, oracle)
+    assert got == oracle or (math.isnan(got) and math.isnan(oracle)), (text, got, oracle)

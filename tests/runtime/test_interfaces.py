@@ -17,6 +17,7 @@ from nh_dds_runtime.interfaces import (
     type_hash,
     typestore,
 )
+from rosbags.interfaces import Nodetype
 
 ALL_TYPES = USED_TYPES + EXTRA_TYPES
 
@@ -168,13 +169,34 @@ def test_pickle_and_repr() -> None:
     assert js.get_fields_and_field_types()["position"] == "float64[]"
 
 
-def test_type_hash_matches_rosbags() -> None:
+def _uses_char(name: str, seen: set | None = None) -> bool:
+    seen = set() if seen is None else seen
+    seen.add(name)
+    for _, (kind, spec) in typestore().fielddefs[name][1]:
+        inner = spec[0] if kind in (Nodetype.ARRAY, Nodetype.SEQUENCE) else (kind, spec)
+        if inner[0] == Nodetype.BASE and inner[1][0] == "char":
+            return True
+        if inner[0] == Nodetype.NAME and inner[1] not in seen and _uses_char(inner[1], seen):
+            return True
+    return False
+
+
+def test_type_hash_matches_rosbags_except_char() -> None:
+    """rosbags hashes ``char`` as FIELD_TYPE_CHAR (13), rosidl as uint8 (3): that is the
+    only difference (Jazzy values, from rosidl's <Type>.json files, below)."""
     for name in ALL_TYPES:
-        assert type_hash(name) == typestore().hash_rihs01(name)
         assert type_hash(name).startswith("RIHS01_") and len(type_hash(name)) == 7 + 64
-    # a well-known Jazzy value (sensor_msgs/msg/JointState)
+        if not _uses_char(name):
+            assert type_hash(name) == typestore().hash_rihs01(name), name
+    assert _uses_char("rmw_dds_common/msg/ParticipantEntitiesInfo")
     assert type_hash("sensor_msgs/msg/JointState") == (
         "RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e"
+    )
+    assert type_hash("rmw_dds_common/msg/ParticipantEntitiesInfo") == (
+        "RIHS01_91a0593bacdcc50ea9bdcf849a938b128412cc1ea821245c663bcd26f83c295e"
+    )
+    assert type_hash("rmw_dds_common/msg/Gid") == (
+        "RIHS01_ab6f21cfbb0a6dbb837161e1110c2051a2850ed9f9c53944d7115d9bcebedf71"
     )
 
 

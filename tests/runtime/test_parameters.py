@@ -88,7 +88,8 @@ def test_static_typing_ranges_and_read_only(ros) -> None:
     node.declare_parameter("mode", Parameter.Type.STRING)
     with pytest.raises(ParameterUninitializedException):
         node.get_parameter("mode")
-    desc = ParameterDescriptor(floating_point_range=[FloatingPointRange(0.0, 1.0, 0.0)])
+    desc = ParameterDescriptor(
+        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0, step=0.0)])
     with pytest.raises(InvalidParameterValueException, match="out of range"):
         node.declare_parameter("ratio", 2.0, desc)
     ro = node.declare_parameter("fixed", 1, ParameterDescriptor(read_only=True))
@@ -109,7 +110,8 @@ def test_on_set_callback_can_reject(ros) -> None:
     node = _node(ros, [])
     node.declare_parameter("gain", 1.0)
     node.add_on_set_parameters_callback(
-        lambda params: SetParametersResult(all(p.value > 0 for p in params), "must be > 0"))
+        lambda params: SetParametersResult(successful=all(p.value > 0 for p in params),
+                                           reason="must be > 0"))
     assert node.set_parameters([Parameter("gain", value=2.0)])[0].successful
     result = node.set_parameters([Parameter("gain", value=-1.0)])[0]
     assert not result.successful and result.reason == "must be > 0"

@@ -20,29 +20,24 @@ is older than that (ROS time, 0 = no check), zero effort is published
 (checked at ``stale_check_rate``; each stale period is logged once and
 counted in ``stale_events``, and flagged ``stale_input`` in the diagnostics).
 A stamp jump larger than ``time_jump`` (plant restarted, bag replayed)
-resets f, A, B.
+resets f, A, B -- once the old time base has been quiet for
+``time_jump_confirm`` (fake stamps among live ones are rejected instead); in
+realtime, stamps further than ``max_clock_offset`` from the local clock are
+rejected. States and v_d outside ``state_envelope`` (and vdot_d beyond
+``max_desired_acceleration``) are rejected before the math. Every reset of the
+adaptation is counted (``time_jump_resets``, ``nonfinite_resets``) and logged
+at most once a second. More publishers than ``expected_publishers`` on an input
+are logged and counted (``extra_publisher_policy: refuse``: zero effort while
+they are there).
 """
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
-from nh_dds_runtime.node_tools import (
-    ActiveCpu,
-    ParameterError,
-    declare,
-    declare_positive_group,
-    declare_qos,
-    declare_scheduling,
-    decode_errors,
-    process_stats,
-    run_node,
-)
 from nh_dds_runtime.seam import Node, import_message
 from nh_kinematics.errors import NhInputError
 from nh_kinematics.ros_messages import (
@@ -53,19 +48,29 @@ from nh_kinematics.ros_messages import (
     set_stamp,
     stamp_ns,
 )
+from nh_node_tools.node_tools import (
+    ActiveCpu,
+    ParameterError,
+    PublisherWatch,
+    apply_scheduling,
+    declare_from_schema,
+    decode_errors,
+    process_stats,
+    qos_profile,
+    run_node,
+    write_node_summary,
+)
+from nh_node_tools.schema import group
 
 from nh_adaptive_tracker.sampled import SampledTracker
 from nh_adaptive_tracker.tracker import TrackerGains, make_tracker
-from nh_kinematics import KINEMATIC_PARAMETERS, SYSTEM_NAMES, make_system
+from nh_kinematics import make_system
 
 JointState = import_message("sensor_msgs/msg/JointState")
 Odometry = import_message("nav_msgs/msg/Odometry")
 Float64MultiArray = import_message("std_msgs/msg/Float64MultiArray")
 ReducedVelocityStamped = import_message("nh_msgs/msg/ReducedVelocityStamped")
 TrackerDiagnostics = import_message("nh_msgs/msg/TrackerDiagnostics")
-
-NODE_LAWS = ("adaptive", "proportional")  # computed torque needs a model: in-process only
-
 
 class TrackerNode(Node):
     """Wraps the model-free tracker in ROS topics."""
@@ -74,45 +79,53 @@ class TrackerNode(Node):
         super().__init__("adaptive_tracker")
         self.done = False
         self.exit_code = 0
-        name = declare(self, "system", "two_wheel", choices=SYSTEM_NAMES)
-        kin = declare_positive_group(self, "kinematics", KINEMATIC_PARAMETERS[name])
-        self.system = make_system(name, **kin)
-        self.law = declare(self, "law", "adaptive", choices=NODE_LAWS)
-        k = declare(self, "k", 10.0, lambda a: a > 0, "> 0")
-        sigma = declare(self, "sigma", 0.1, lambda a: a > 0, "> 0")
-        beta = declare(self, "beta", 10.0, lambda a: a > 0, "> 0")
-        self.dt = declare(self, "dt", 0.002, lambda a: a > 0, "> 0")
-        self.effort_limit = declare(self, "effort_limit", 1000.0, lambda a: a > 0, "> 0")
-        self.anti_windup = declare(self, "anti_windup", True)
-        self.mode = declare(self, "mode", "lockstep", choices=("lockstep", "realtime"))
-        declare_scheduling(self, self.mode)
-        self.max_input_age = declare(self, "max_input_age", 0.2, lambda a: a >= 0,
-                                     ">= 0 (0: no check; realtime mode only)")
-        stale_rate = declare(self, "stale_check_rate", 100.0, lambda a: a > 0, "> 0")
-        time_jump = declare(self, "time_jump", 1.0, lambda a: a > 0, "> 0")
-        self.summary_file = declare(self, "summary_file", "")
+        # Names, defaults and checks: tracker_parameters.yaml (nh_node_tools.schema).
+        p = declare_from_schema(self, "adaptive_tracker")
+        name = p["system"]
+        self.system = make_system(name, **group(p, "kinematics"))
+        self.law = p["law"]
+        k, sigma, beta = p["k"], p["sigma"], p["beta"]
+        self.dt = p["dt"]
+        self.effort_limit = p["effort_limit"]
+        self.anti_windup = p["anti_windup"]
+        self.mode = p["mode"]
+        apply_scheduling(self, p)
+        self.max_input_age = p["max_input_age"]
+        stale_rate = p["stale_check_rate"]
+        time_jump = p["time_jump"]
+        self.summary_file = p["summary_file"]
         try:
             self.tracker = make_tracker(self.law, self.system.r,
                                         TrackerGains(k=k, sigma=sigma, beta=beta), self.dt)
         except NhInputError as exc:
             raise ParameterError(str(exc)) from None
-        self.state_input = StateInput(self.system, time_jump_s=time_jump,
-                                      notice=self.get_logger().info)
+        self.state_input = StateInput(
+            self.system, time_jump_s=time_jump, notice=self.get_logger().info,
+            clock=self._now_ns, max_clock_offset_s=p["max_clock_offset"] if (
+                self.mode == "realtime") else 0.0,
+            time_jump_confirm_s=p["time_jump_confirm"],
+            envelope=(p["state_envelope.position"], p["state_envelope.velocity"]))
+        self.max_clock_offset_ns = (int(p["max_clock_offset"] * NS_PER_S)
+                                    if self.mode == "realtime" else 0)
+        self.velocity_envelope = [float(a) for a in p["state_envelope.velocity"]]
+        self.max_desired_acceleration = p["max_desired_acceleration"]
         self.pairer = StampPairer(("state", "v_d"))
         self.time_jump_ns = int(time_jump * NS_PER_S)
         self.reject_log = RejectLog(self.get_logger().warn)
         self.check_age = self.mode == "realtime" and self.max_input_age > 0
         self.max_input_age_ns = int(self.max_input_age * NS_PER_S)
-        qos = declare_qos(self)
+        qos = qos_profile(p)
         self.effort_pub = self.create_publisher(
-            Float64MultiArray, "/effort_controller/commands", qos)
+            Float64MultiArray, "effort_controller/commands", qos)
         self.diag_pub = self.create_publisher(TrackerDiagnostics, "~/diagnostics", qos)
         self._command = Float64MultiArray()
         self._diag = TrackerDiagnostics(law=self.law)
-        self.create_subscription(JointState, "/joint_states", self.on_joint_state, qos)
-        self.create_subscription(Odometry, "/odom", self.on_odometry, qos)
-        self.create_subscription(ReducedVelocityStamped, "/desired_velocity",
-                                 self.on_desired_velocity, qos)
+        inputs = [
+            self.create_subscription(JointState, "joint_states", self.on_joint_state, qos),
+            self.create_subscription(Odometry, "odom", self.on_odometry, qos),
+            self.create_subscription(ReducedVelocityStamped, "desired_velocity",
+                                     self.on_desired_velocity, qos)]
+        self.publisher_watch = PublisherWatch(self, inputs, p)
         if self.check_age:
             self.create_timer(1.0 / stale_rate, self.check_stale)
         self.last_input_ns: int | None = None  # ROS time of the last computed command
@@ -130,6 +143,8 @@ class TrackerNode(Node):
         self.saturation_events = 0
         self.saturated_commands = 0
         self.time_jump_resets = 0
+        self.nonfinite_resets = 0
+        self.refused_commands = 0  # zero published: extra publishers (policy refuse)
         self.peak_effort = 0.0
         self.active_cpu = ActiveCpu()
         self.get_logger().info(
@@ -137,6 +152,9 @@ class TrackerNode(Node):
             f"effort_limit={self.effort_limit} anti_windup={self.anti_windup} mode={self.mode} "
             f"max_input_age={self.max_input_age if self.check_age else 'off'}"
         )
+
+    def _now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
 
     @property
     def rejected(self) -> int:
@@ -180,7 +198,23 @@ class TrackerNode(Node):
             self._reject("frame", f"desired velocity in frame {msg.header.frame_id!r}, expected "
                                   f"{self.state_input.layout.base_frame!r}")
             return
+        if not (all(abs(a) <= lim for a, lim in zip(msg.v_d, self.velocity_envelope, strict=True))
+                and all(abs(a) <= self.max_desired_acceleration for a in msg.vdot_d)):
+            self._reject("outside_envelope",
+                         f"desired velocity v_d={list(msg.v_d)} vdot_d={list(msg.vdot_d)} is "
+                         f"outside the envelope (state_envelope.velocity "
+                         f"{self.velocity_envelope}, max_desired_acceleration "
+                         f"{self.max_desired_acceleration:g})")
+            return
         stamp = stamp_ns(msg.header.stamp)
+        if self.max_clock_offset_ns:
+            offset = stamp - self._now_ns()
+            if abs(offset) > self.max_clock_offset_ns:
+                self._reject("stamp_off_clock",
+                             f"desired velocity stamp {stamp} ns is {offset / NS_PER_S:+.6g} s "
+                             f"from the local clock (max_clock_offset "
+                             f"{self.max_clock_offset_ns / NS_PER_S:g} s)")
+                return
         last = self.sampled.last_stamp
         if last is not None and stamp <= last and last - stamp <= self.time_jump_ns:
             self._reject("stamp_not_increasing",
@@ -203,7 +237,7 @@ class TrackerNode(Node):
         self.sampled.reset()
         self.pairer.clear()
         self.time_jump_resets += 1
-        self.get_logger().warn(f"{why}: adaptive elements reset")
+        self.get_logger().warn(f"{why}: adaptive elements reset", throttle_duration_sec=1.0)
 
     # ---------------------------------------------------------------- control
     def compute(self, state, desired) -> None:
@@ -215,6 +249,15 @@ class TrackerNode(Node):
                 # used; if nothing fresh follows, check_stale publishes zero effort.
                 self.old_pairs += 1
                 return
+        if self.publisher_watch.refusing:
+            # More publishers than expected on an input (policy refuse): nothing from the
+            # contested inputs is acted on; zero effort, flagged like stale input.
+            self.refused_commands += 1
+            zero = np.zeros(self.system.p)
+            self.publish(zero)
+            self.publish_diagnostics(state.stamp_ns, np.zeros(self.system.r),
+                                     np.zeros(self.system.r), zero, False, stale=True)
+            return
         was_saturated = self.sampled.saturated
         cmd = self.sampled.step(state.stamp_ns, state.x, state.v,
                                 np.asarray(desired.v_d, dtype=float),
@@ -229,7 +272,10 @@ class TrackerNode(Node):
                     f"(saturation event {self.saturation_events})",
                     throttle_duration_sec=1.0)
         if cmd.reset:
-            self.get_logger().error("non-finite effort computed: publishing zero and resetting")
+            self.nonfinite_resets += 1
+            self.get_logger().error(
+                f"non-finite effort computed: publishing zero and resetting the adaptive "
+                f"elements (reset {self.nonfinite_resets})", throttle_duration_sec=1.0)
         if self.stale:
             self.get_logger().info("fresh state and desired velocity again: tracking")
         self.stale = False
@@ -305,6 +351,9 @@ class TrackerNode(Node):
             "time_jumps": self.state_input.time_jumps,
             "ignored_joints": sorted(self.state_input.ignored_joints),
             "time_jump_resets": self.time_jump_resets,
+            "nonfinite_resets": self.nonfinite_resets,
+            "refused_commands": self.refused_commands,
+            **self.publisher_watch.summary(),
             "stale_events": self.stale_events,
             "stale_commands": self.stale_commands,
             "old_pairs": self.old_pairs,
@@ -315,8 +364,7 @@ class TrackerNode(Node):
             "adaptive_norms": {"f": f, "A": a, "B": b},
             **process_stats(self.active_cpu),
         }
-        if self.summary_file:
-            Path(self.summary_file).write_text(json.dumps(summary, indent=2))
+        write_node_summary(self, self.summary_file, summary)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -1,6 +1,7 @@
 # Parameters of the three nodes for the car system (ros__parameters layout).
-# Reference gains, the same for all four systems: k = 100, sigma = 0.1, beta = 10,
-# eps = 0.001 (the paper: k = 10; pass -p k:=10.0 to run with it).
+# Reference gain k = 100 with the paper's sigma = 0.1, beta = 10, eps = 0.001: the
+# car is the one system where the paper's k = 10 does not work (no four-state law of
+# the family searched in issue #15 converges with it; README, "The paper's gains").
 # Kinematic parameters (kinematics.*) are what the controllers know; the plant's
 # dynamics.* are the true model, private to the plant.
 #
@@ -41,7 +42,7 @@ kinematic_stabilizer:
 adaptive_tracker:
   ros__parameters:
     law: adaptive
-    k: 100.0   # reference gain (paper: 10, too slow for car and hopping; see README)
+    k: 100.0   # reference gain (the paper's 10 stalls the car; see README)
     sigma: 0.1
     beta: 10.0
     dt: 0.002

@@ -1,6 +1,7 @@
 # Parameters of the three nodes for the hopping system (ros__parameters layout).
-# Reference gains, the same for all four systems: k = 100, sigma = 0.1, beta = 10,
-# eps = 0.001 (the paper: k = 10; pass -p k:=10.0 to run with it).
+# The paper's gains: k = 10, sigma = 0.1, beta = 10, eps = 0.001 (Section 4, "not
+# tuned"); the project's reference gain k = 100 is one -p k:=100.0 away (README,
+# "The paper's gains").
 # Kinematic parameters (kinematics.*) are what the controllers know; the plant's
 # dynamics.* are the true model, private to the plant.
 #
@@ -41,7 +42,7 @@ kinematic_stabilizer:
 adaptive_tracker:
   ros__parameters:
     law: adaptive
-    k: 100.0   # reference gain (paper: 10, too slow for car and hopping; see README)
+    k: 10.0    # the paper's gain
     sigma: 0.1
     beta: 10.0
     dt: 0.002

@@ -1,6 +1,6 @@
 """``./nh bench``: experiments and benchmarks, written to ``results/``.
 
-    ./nh bench                      every section (about 15 min on 2 cores)
+    ./nh bench                      every section (about 40 min on 2 cores)
     ./nh bench --quick              reduced version (a few starts, short horizons)
     ./nh bench --only perf,theorem1 selected sections
     ./nh bench --list               the registered sections
@@ -42,8 +42,9 @@ from typing import Any
 
 import numpy as np
 
+from nh_bringup.closed_loop import paper_disturbance_per_start
 from nh_bringup.experiments import baselines as bl
-from nh_bringup.experiments import perf, protocol
+from nh_bringup.experiments import car_law, perf, protocol
 from nh_bringup.experiments import reproduction as rp
 from nh_bringup.experiments.plots import plot_comparison, plot_reproduction
 from nh_bringup.experiments.report import machine_info, num, pair, table, write_json
@@ -54,13 +55,12 @@ from nh_bringup.experiments.sweep import BETAS, theorem1_sweep
 SYSTEMS = ("two_wheel", "car", "hopping", "space")
 #: Modules imported at start-up that may :func:`register` more sections.
 EXTRA_SECTION_MODULES: tuple[str, ...] = ("nh_bringup.graph_bench",)
-#: Betas beyond the sweep that show where 2 ms sampling breaks it.
-BETAS_EXTENDED: tuple[float, ...] = (3e3, 1e4, 3e4, 1e5)
-#: Sample periods and horizon (s) of the "where does the sampling break it" runs.
-BREAKDOWN_DTS: tuple[float, ...] = (0.002, 0.001, 0.0005, 0.00025)
-BREAKDOWN_HORIZON = 5.0
-#: Momentum system of the Theorem 1 sweep.
-SWEEP_MOMENTUM_SYSTEM = "hopping"
+#: Betas of the Theorem 1 sweep (eps^2 ~ 1/beta), one sweep per gain set and sample period.
+THEOREM1_BETAS: tuple[float, ...] = (*BETAS, 3e3, 1e4)
+#: Sample periods of the Theorem 1 sweep.
+THEOREM1_DTS: tuple[float, ...] = (0.002, 0.001)
+#: System of the Theorem 1 sweep (the paper defines its disturbance for it).
+THEOREM1_SYSTEM = "two_wheel"
 
 
 # ----------------------------------------------------------------- framework
@@ -117,6 +117,11 @@ class BenchContext:
         return self.memo(("baselines", system, disturbed), lambda: bl.run_baselines(
             self.method(system, disturbed), self.starts(system), self.horizon(system)))
 
+    def heavy(self, system: str) -> bl.BaselineRuns:
+        """The heavy + bias condition of ``system`` (baselines module docstring)."""
+        return self.memo(("heavy", system), lambda: bl.run_heavy(
+            self.method(system), self.starts(system), self.horizon(system)))
+
 
 @dataclass
 class SectionOutput:
@@ -155,15 +160,16 @@ def _coords(system: str, d: dict[str, list[float]]) -> str:
 
 
 def _summary_table(rows: list[dict], nav2: bool = False) -> str:
-    headers = ["controller", "dist.", "failed", "t(rho<1e-1) s", "t(rho<1e-2) s",
-               "t(rho<1e-3) s", "final rho", "final distance", "final abs(x - goal) per coord",
-               "peak abs T", "RMS T"]
+    headers = ["controller", "condition", "failed", "converged", "t(rho<1e-1) s",
+               "t(rho<1e-2) s", "t(rho<1e-3) s", "final rho", "final distance",
+               "final abs(x - goal) per coord", "peak abs T", "RMS T"]
     if nav2:
         headers += ["final pos. err. m", "final heading err. rad", "t in Nav2 tol. s"]
     body = []
     for r in rows:
         f = r["failed"] > 0
         cells = [r["controller"], r["disturbance"], f"{r['failed']}/{r['n']}",
+                 f"{r['converged']}/{r['n']}",
                  pair(r["settle_0.1"], 3, f), pair(r["settle_0.01"], 3, f),
                  pair(r["settle_0.001"], 3, f), pair(r["rho_final"], 3, f),
                  pair(r["distance_final"], 3, f), _coords(r["system"], r["offset_final"]),
@@ -176,40 +182,37 @@ def _summary_table(rows: list[dict], nav2: bool = False) -> str:
 
 
 _LEGEND = ("Cells are `median / worst` over the starts; `never`: not below the threshold "
-           "at the end; `fail`: a start left the chart or diverged.  t(rho<c): time after "
-           "which rho stays below c.  distance: max-abs per coordinate of x - goal (heading "
-           "wrapped).  Efforts over every 2 ms sample, max over actuators.")
+           "at the end; `fail`: a start failed.  failed: starts that came within 0.05 of "
+           "their chart's singular set (car: |theta| or |phi| = pi/2; hopping: r = 0; space: "
+           "th2 = 0, pi) or diverged; they are stopped there and count as never settled.  "
+           "converged: starts that did not fail and whose rho stays below 1e-2 from some "
+           "time before the end.  t(rho<c): time after which rho stays below c.  distance: "
+           "max-abs per coordinate of x - goal (heading wrapped).  Efforts over every 2 ms "
+           "sample, max over actuators.")
 
 
 # ----------------------------------------------------------------- sections
 def _reproduction(ctx: BenchContext) -> SectionOutput:
     parts, data = [_LEGEND, ""], {}
+    names = (rp.PAPER, rp.REFERENCE, rp.PROPORTIONAL_PAPER, rp.PROPORTIONAL)
     for system in SYSTEMS:
-        rows = rp.reproduction_rows(ctx.method(system))
+        rows = rp.reproduction_rows(ctx.method(system), names)
         if system == "two_wheel":
-            rows += rp.reproduction_rows(ctx.method(system, disturbed=True))
+            rows += rp.reproduction_rows(ctx.method(system, disturbed=True), names)
         data[system] = {"box": BOXES[system].describe(), "horizon_s": ctx.horizon(system),
+                        "shipped_gains": protocol.SHIPPED[system],
                         "starts": ctx.starts(system).tolist(), "rows": rows}
         parts += [f"### {system} ({ctx.n_starts} starts, {ctx.horizon(system):g} s; box: "
-                  f"{BOXES[system].describe()})", "", _summary_table(rows), ""]
+                  f"{BOXES[system].describe()}; shipped gains: {protocol.SHIPPED[system]})", "",
+                  _summary_table(rows), ""]
         if system == "two_wheel":
-            fm = [r["f_max"] for r in rows if "f_max" in r]
-            parts += ["Disturbed rows: paper's disturbance, F_max = peak |F_1| of the same "
-                      "controller's undisturbed run; F_max median/worst "
-                      + "; ".join(f"{r['controller']}: {pair(f)} N"
-                                  for r, f in zip(rows[2:], fm, strict=True)), ""]
-    return SectionOutput("\n".join(parts), data)
-
-
-def _sweep_block(ctx: BenchContext, system: str, gains_name: str, disturbed: bool,
-                 betas: tuple[float, ...], dt: float = protocol.DT,
-                 horizon: float | None = None):
-    gains = protocol.GAIN_SETS[gains_name]
-    horizon = horizon or ctx.sweep_horizon
-    cfg = base_config(system, horizon, dt=dt, record_every=int(round(0.1 / dt)))
-    starts = ctx.starts(system, ctx.n_sweep_starts)
-    return theorem1_sweep(cfg, starts, gains, betas=betas, disturbed=disturbed,
-                          window=min(ctx.sweep_window, horizon / 2))
+            fm = [(r["controller"], r["f_max"]) for r in rows if "f_max" in r]
+            parts += ["Disturbed rows: the paper's disturbance, F_max = peak |F_i| over both "
+                      "force components of the same-k adaptive controller's undisturbed run; "
+                      "F_max median/worst " + "; ".join(f"{c}: {pair(f)}" for c, f in fm), ""]
+    fig = _reproduction_figure(ctx)
+    parts += [f"![{fig.stem}]({fig.name})", ""]
+    return SectionOutput("\n".join(parts), data, [fig.name])
 
 
 def _bound(x: float) -> str:
@@ -217,104 +220,139 @@ def _bound(x: float) -> str:
     return "diverged" if math.isinf(x) else num(x)
 
 
-def _sweep_table(res) -> str:
-    rows = []
-    for r in res.trend():
-        rows.append([num(r["beta"]), num(r["eps"]),
-                     f"{_bound(r['rho_median'])} / {_bound(r['rho_worst'])}",
-                     f"{_bound(r['distance_median'])} / {_bound(r['distance_worst'])}",
-                     f"{r['failed']}/{res.rho_bound.shape[1]}"])
-    return table(["beta", "eps", "rho bound (median / worst)", "distance bound (median / worst)",
-                  "diverged"], rows)
+def _break_point(res) -> float | None:
+    """The smallest beta at which some start's loop diverged (None: none did)."""
+    bad = [b for b, r in zip(res.betas, res.trend(), strict=True) if r["failed"] > 0]
+    return bad[0] if bad else None
 
 
-def _verdict(res, main: tuple[float, ...]) -> dict[str, Any]:
-    rows = {r["beta"]: r for r in res.trend()}
-    med = [rows[b]["rho_median"] for b in main]
-    worst = [rows[b]["rho_worst"] for b in main]
-    diverged = [b for b in res.betas if rows[b]["failed"] > 0]
-    return {
-        "median_decreasing": bool(np.all(np.diff(med) < 0)),
-        "worst_decreasing": bool(np.all(np.diff(worst) < 0)),
-        "ratio_first_last_median": med[0] / med[-1] if med[-1] > 0 else math.inf,
-        "first_beta_with_divergence": diverged[0] if diverged else None,
-    }
-
-
-def _breakdown(ctx: BenchContext, dt: float, betas: tuple[float, ...],
-               horizon: float) -> list[int]:
-    """Number of starts that diverge per beta at sample period dt (undisturbed)."""
-    res = _sweep_block(ctx, "two_wheel", "reference", False, betas, dt=dt, horizon=horizon)
-    return [int(c) for c in res.failed.sum(axis=1)]
+def _decreasing_below(res, limit: float | None) -> dict[str, Any]:
+    """Is the median (worst) bound decreasing over the betas below the break point?"""
+    rows = [r for r in res.trend() if limit is None or r["beta"] < limit]
+    med = [r["rho_median"] for r in rows]
+    worst = [r["rho_worst"] for r in rows]
+    return {"betas": [r["beta"] for r in rows],
+            "median_decreasing": bool(len(med) > 1 and np.all(np.diff(med) < 0)),
+            "worst_decreasing": bool(len(worst) > 1 and np.all(np.diff(worst) < 0)),
+            "ratio_first_last_median": med[0] / med[-1] if med and med[-1] > 0 else math.inf}
 
 
 def _theorem1(ctx: BenchContext) -> SectionOutput:
-    main = (10.0, 1000.0) if ctx.quick else BETAS
-    ext = () if ctx.quick else BETAS_EXTENDED
-    parts = [f"Final error bound = max over the last {ctx.sweep_window:g} s of a "
-             f"{ctx.sweep_horizon:g} s run ({ctx.n_sweep_starts} starts per beta), "
-             "eps = 1e-3 sqrt(10/beta).  "
-             "Disturbance scale F_max per start from the undisturbed beta = 10 run of the same "
-             "gains (two-wheel: peak |F_1|, the paper's rule; hopping: peak |T| on the "
-             "efforts), held for every beta; bias F_max/2, std F_max/10.", ""]
-    data: dict[str, Any] = {"betas": main + ext, "extended": ext}
-    cases = [("two_wheel", "reference", True), ("two_wheel", "reference", False),
-             ("two_wheel", "paper", True), (SWEEP_MOMENTUM_SYSTEM, "reference", True),
-             (SWEEP_MOMENTUM_SYSTEM, "reference", False)]
-    for system, gname, dist in cases:
-        betas = main + ext if gname == "reference" else main
-        res = ctx.memo(("sweep", system, gname, dist),
-                       lambda s=system, g=gname, d=dist, b=betas: _sweep_block(ctx, s, g, d, b))
-        v = _verdict(res, main)
-        key = f"{system}/{gname}/{'disturbed' if dist else 'undisturbed'}"
-        data[key] = {"trend": res.trend(), "verdict": v,
-                     "f_max": None if res.f_max is None else res.f_max.tolist(),
-                     "rho_bound": res.rho_bound.tolist()}
-        parts += [f"### {key} (k = {protocol.GAIN_SETS[gname].k:g})", "", _sweep_table(res), "",
-                  f"Median bound decreasing over beta {num(main[0])}..{num(main[-1])}: "
-                  f"{'yes' if v['median_decreasing'] else 'no'} (ratio "
-                  f"{num(v['ratio_first_last_median'])}); worst decreasing: "
-                  f"{'yes' if v['worst_decreasing'] else 'no'}; first beta with a diverged "
-                  f"start at 2 ms: {num(v['first_beta_with_divergence'] or math.inf)}.", ""]
-    # where the sampling breaks it: diverged starts vs (dt, beta), short undisturbed runs
-    dts = (0.002, 0.001) if ctx.quick else BREAKDOWN_DTS
-    hi = (1e4,) if ctx.quick else BETAS_EXTENDED
-    horizon = 1.0 if ctx.quick else BREAKDOWN_HORIZON
-    grid = {dt: ctx.memo(("breakdown", dt), lambda dt=dt: _breakdown(ctx, dt, hi, horizon))
-            for dt in dts}
-    n = ctx.n_sweep_starts
-    data["breakdown"] = {"horizon_s": horizon, "betas": hi,
-                         "diverged": {str(dt): grid[dt] for dt in dts}}
-    parts += [f"### Where the sampling breaks it (two_wheel, reference gains, undisturbed, "
-              f"{horizon:g} s runs, {n} starts: number of starts whose loop diverged)", "",
-              table(["dt"] + [f"beta {num(b)}" for b in hi],
-                    [[f"{dt * 1e3:g} ms"] + [f"{c}/{n}" for c in grid[dt]] for dt in dts]), "",
-              "Reading: in continuous time Lemma 3 bounds the loop for every beta; the "
-              "divergences are a sampled-data effect.  They happen in the first 0.05 s, "
-              "from the start whose initial v_d is largest (theta near the box's 3pi/4 "
-              "edge): the adaptation's effective gain is beta times the squared regressor "
-              "(vdot_d, [v v_d]), so the sampling limit is reached at a lower beta for "
-              "large initial velocities; halving dt moves the limit up (it scales like "
-              "1/dt).  Undisturbed, the last-10-s bound does not shrink with beta within "
-              "60 s: the rho-exponential law converges at about 0.12/s, so from rho ~ 1 "
-              "the smaller balls (eps = 1e-4 at beta = 1000) are reached only after "
-              "~75 s and the window still sees the transient; the Theorem 1 trend is the "
-              "disturbed case.", ""]
+    betas = (10.0, 1e4) if ctx.quick else THEOREM1_BETAS
+    dts = THEOREM1_DTS
+    system = THEOREM1_SYSTEM
+    starts = ctx.starts(system, ctx.n_sweep_starts)
+    horizon, window = ctx.sweep_horizon, ctx.sweep_window
+    parts = [f"{system}, the paper's disturbance, {len(starts)} starts (the same for every "
+             f"cell), {horizon:g} s runs.  Final error bound = max of rho over the last "
+             f"{window:g} s; eps = 1e-3 sqrt(10/beta).  Disturbance scale F_max per start = "
+             "the maximum undisturbed control force: the peak of |F_i| over all samples and "
+             "all components of the reduced force F = B T of the undisturbed beta = 10 run "
+             "with the same gains at 2 ms, held for every beta and both sample periods; "
+             "bias F_max/2 and noise std F_max/10 on both world axes, resampled every "
+             "control period (the same stream for every cell).  Break point: the smallest "
+             "beta at which some start's loop diverged.", ""]
+    data: dict[str, Any] = {"system": system, "betas": betas, "dts": dts,
+                            "starts": starts.tolist(), "horizon_s": horizon, "window_s": window}
+    for gname in ("paper", "reference"):
+        gains = protocol.GAIN_SETS[gname]
+        base = base_config(system, horizon, gains=gains)
+        _, f_max = ctx.memo(("fmax", system, gname),
+                            lambda b=base: paper_disturbance_per_start(b, starts))
+        sweeps = {}
+        for dt in dts:
+            cfg = base_config(system, horizon, dt=dt, record_every=int(round(0.1 / dt)))
+            sweeps[dt] = ctx.memo(("sweep", system, gname, dt), lambda c=cfg, g=gains, f=f_max: (
+                theorem1_sweep(c, starts, g, betas=betas, disturbed=True, f_max=f,
+                               window=min(window, horizon / 2))))
+        head = ["beta", "eps"]
+        for dt in dts:
+            head += [f"rho bound, {dt * 1e3:g} ms (median / worst)", f"diverged, {dt * 1e3:g} ms"]
+        rows = []
+        for i, beta in enumerate(betas):
+            cells = [num(beta), num(protocol.eps_for_beta(beta))]
+            for dt in dts:
+                r = sweeps[dt].trend()[i]
+                cells += [f"{_bound(r['rho_median'])} / {_bound(r['rho_worst'])}",
+                          f"{r['failed']}/{len(starts)}"]
+            rows.append(cells)
+        verdicts = {}
+        lines = []
+        for dt in dts:
+            bp = _break_point(sweeps[dt])
+            trend = _decreasing_below(sweeps[dt], bp)
+            verdicts[str(dt)] = {"break_point": bp, **trend}
+            lines.append(
+                f"{dt * 1e3:g} ms: break point beta = "
+                f"{num(bp) if bp is not None else 'none up to ' + num(betas[-1])}; median bound "
+                f"{'decreasing' if trend['median_decreasing'] else 'not monotone'} over beta "
+                f"{num(trend['betas'][0])}..{num(trend['betas'][-1])} (ratio "
+                f"{num(trend['ratio_first_last_median'])}), worst "
+                f"{'decreasing' if trend['worst_decreasing'] else 'not monotone'}.")
+        data[gname] = {"k": gains.k, "f_max": f_max.tolist(), "verdict": verdicts,
+                       "trend": {str(dt): sweeps[dt].trend() for dt in dts},
+                       "rho_bound": {str(dt): sweeps[dt].rho_bound.tolist() for dt in dts}}
+        parts += [f"### {gname} gains (k = {gains.k:g})", "", "F_max per start: "
+                  + ", ".join(num(float(f)) for f in f_max), "", table(head, rows), "",
+                  *[f"- {ln}" for ln in lines], ""]
+    parts += ["Reading: in continuous time Lemma 3 bounds the loop for every beta; a "
+              "divergence is a sampled-data effect (the adaptation's effective gain is beta "
+              "times the squared regressor (vdot_d, [v v_d]), so it is reached first from the "
+              "start with the largest initial v_d, and halving dt moves it up).", ""]
     return SectionOutput("\n".join(parts), data)
 
 
 def _baselines(ctx: BenchContext) -> SectionOutput:
     parts = [_LEGEND + "  Nav2 tolerance: 0.25 m and 0.25 rad (SimpleGoalChecker defaults); "
-             "t in Nav2 tol.: time after which both errors stay inside it.", ""]
+             "t in Nav2 tol.: time after which both errors stay inside it.  Conditions: "
+             f"nominal (the paper's parameters, undisturbed); paper's disturbance (two-wheel); "
+             f"heavy + bias: true masses and inertias {bl.HEAVY_FACTOR:g}x the nominal ones "
+             "(which the computed-torque rows are told) and a constant bias of "
+             f"{bl.HEAVY_BIAS:g} F_max on every disturbance component (F_max: the maximum "
+             "undisturbed control force of the shipped controller's nominal run of the same "
+             "start).", ""]
     data: dict[str, Any] = {}
     for system in SYSTEMS:
-        for dist in ((False, True) if system == "two_wheel" else (False,)):
-            rows = bl.baseline_rows(ctx.baselines(system, dist))
-            key = f"{system}/{'disturbed' if dist else 'undisturbed'}"
+        runs = [ctx.baselines(system)]
+        if system == "two_wheel":
+            runs.append(ctx.baselines(system, True))
+        runs.append(ctx.heavy(system))
+        for br in runs:
+            rows = bl.baseline_rows(br)
+            key = f"{system}/{br.condition}"
             data[key] = rows
             parts += [f"### {key} ({ctx.n_starts} starts, {ctx.horizon(system):g} s)", "",
                       _summary_table(rows, nav2=system in ("two_wheel", "car")), ""]
-    return SectionOutput("\n".join(parts), data)
+    figs = _comparison_figures(ctx)
+    parts += [f"![{f.stem}]({f.name})" for f in figs] + [""]
+    return SectionOutput("\n".join(parts), data, [f.name for f in figs])
+
+
+def _car_law(ctx: BenchContext) -> SectionOutput:
+    """The car law search (experiments.car_law): the family at the paper's gains."""
+    cands = car_law.family()[:2] if ctx.quick else car_law.family()
+    horizon = 2.0 if ctx.quick else car_law.SEARCH_HORIZON
+    res = car_law.search(ctx.starts("car"), horizon, cands)
+    rows = [r.row() for r in res]
+    head = ["law", "inner rate bound 1/s", "failed", "converged", "t(rho<1e-2) s",
+            "final rho", "late rate 1/s", "max abs phi", "peak abs T (median / worst)"]
+    body = [[r["law"], num(r["inner_rate_bound"]), f"{r['failed']}/{r['n']}",
+             f"{r['converged']}/{r['n']}", pair(r["settle_0.01"], 3, r["failed"] > 0),
+             pair(r["rho_final"], 3, r["failed"] > 0),
+             f"{num(r['late_rate']['median'])} / {num(r['late_rate']['slowest_live'])}",
+             num(r["phi_max"]), pair(r["effort_peak"])] for r in rows]
+    md = ["Family: w1 = -k1 z1 + alpha rbar sin(omega t), w2 = -k2 |w1|_d z2/rho - k3 w1 z3/rho^2 "
+          "- k4 |w1|_d z4/rho^3 (degree one for the dilation (1, 1, 2, 3); "
+          "`nh_bringup.experiments.car_law`), a grid over the time scale omega, (k1, alpha)/"
+          "omega and the inner polynomial s^3 + k2 s^2 + k3 s + k4.  Inner rate bound: "
+          "k2 (k1 + alpha), the largest rate of the steering loop k2 |w1|/rho.  late rate: "
+          "-d ln(rho)/dt fitted over the last 40 % of the run (median / slowest live start; "
+          "<= 0: not converging).  Failed: within 0.05 rad of |theta| or |phi| = pi/2, or "
+          "diverged.", "",
+          f"{len(cands)} laws x {ctx.n_starts} starts, {horizon:g} s, paper gains (k = 10), "
+          "best first (fewest failed, most converged, fastest worst settling).", "",
+          table(head, body), ""]
+    return SectionOutput("\n".join(md), {"horizon_s": horizon, "rows": rows})
 
 
 def _perf(ctx: BenchContext) -> SectionOutput:
@@ -365,16 +403,31 @@ def _perf(ctx: BenchContext) -> SectionOutput:
     return SectionOutput("\n".join(md), data)
 
 
-def _plots(ctx: BenchContext) -> SectionOutput:
+#: Baseline rows drawn in the comparison figures (the others are in the tables).
+COMPARISON_ROWS = (rp.PAPER, rp.PROPORTIONAL_PAPER, bl.ct_name(bl.CT_EXACT, 10.0), rp.REFERENCE,
+                   bl.SMOOTH, bl.KINEMATIC, bl.POLAR)
+
+
+def _reproduction_figure(ctx: BenchContext) -> Path:
+    runs = {s: {"paper gains (k = 10)": ctx.method(s).results[rp.PAPER],
+                "reference gains (k = 100)": ctx.method(s).results[rp.REFERENCE]}
+            for s in SYSTEMS}
+    return plot_reproduction(runs, ctx.out / "reproduction_rho.png")
+
+
+def _comparison_figures(ctx: BenchContext) -> list[Path]:
     files = []
-    runs = {s: {"paper gains": ctx.method(s).results[rp.PAPER],
-                "reference gains": ctx.method(s).results[rp.REFERENCE]} for s in SYSTEMS}
-    files.append(plot_reproduction(runs, ctx.out / "reproduction_rho.png"))
     for dist in (False, True):
         res = ctx.baselines("two_wheel", dist).results
+        res = {k: res[k] for k in COMPARISON_ROWS if k in res}
         name = f"comparison_two_wheel{'_disturbed' if dist else ''}.png"
         files.append(plot_comparison(res, ctx.out / name,
                                      "two-wheel" + (", paper's disturbance" if dist else "")))
+    return files
+
+
+def _plots(ctx: BenchContext) -> SectionOutput:
+    files = [_reproduction_figure(ctx), *_comparison_figures(ctx)]
     md = "\n".join(f"![{f.stem}]({f.name})" for f in files) + "\n"
     return SectionOutput(md, {"files": [f.name for f in files]}, [f.name for f in files])
 
@@ -382,6 +435,7 @@ def _plots(ctx: BenchContext) -> SectionOutput:
 register(Section("reproduction", "Paper reproduction: paper vs reference gains", _reproduction))
 register(Section("theorem1", "Theorem 1 sweep: final error vs beta", _theorem1))
 register(Section("baselines", "Baselines on the same starts and plant", _baselines))
+register(Section("car_law", "Car law search at the paper's gains", _car_law))
 register(Section("perf", "Core performance", _perf))
 register(Section("plots", "Comparison plots", _plots))
 
@@ -396,8 +450,9 @@ def _header(info: dict[str, Any], quick: bool) -> str:
         f"- python {info['python']}, numpy {info['numpy']}, {info['platform']}",
         f"- git commit {info['git_commit']}{' (dirty tree)' if info['git_dirty'] else ''}, "
         f"{info['utc']}",
-        "- gains: paper k=10, sigma=0.1, beta=10, eps=1e-3; reference k=100 (rest unchanged), "
-        "the same for all four systems; 2 ms sampling, RK4 x4 plant substeps", "",
+        "- gains: paper k=10, sigma=0.1, beta=10, eps=1e-3; reference k=100 (rest unchanged); "
+        "shipped: " + ", ".join(f"{s} {g}" for s, g in protocol.SHIPPED.items())
+        + "; 2 ms sampling, RK4 x4 plant substeps", "",
     ])
 
 

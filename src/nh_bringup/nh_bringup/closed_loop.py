@@ -527,19 +527,24 @@ class _FreezeGuard:
         return np.where(m, xn, x), np.where(m, vn, v)
 
 
-def max_undisturbed_control_force(config: ClosedLoopConfig) -> float:
-    """The paper's disturbance scale for the two-wheel robot.
+def disturbance_scale(result: SimResult) -> np.ndarray:
+    """The "maximum undisturbed control force" F_max of each start of an undisturbed run.
 
-    "Maximum undisturbed control force": the peak magnitude of the translational
-    reduced force F_1 = p1 (T1 + T2) (newtons, the force that pushes the robot
-    along its wheels' direction) over all samples of an undisturbed run from
-    the same start with the same gains and horizon. The disturbance is then,
-    on each world axis, a bias of half that plus Gaussian noise of one tenth
-    of it (resampled every 2 ms).
+    The one definition used everywhere (issue #15): the peak of |F_i| over all
+    samples and over all components i of the reduced force F = B(x) T of the
+    run (two-wheel: F = (p1 (T1 + T2), p2 (T1 - T2)); car: B = diag(1 + sin^2
+    phi, 1); hopping and space robot: F = T).  The paper's disturbance is then
+    a bias of F_max/2 plus Gaussian noise of std F_max/10 on every disturbance
+    component, resampled every period.
     """
+    return np.max(np.asarray(result.force_peak), axis=-1)
+
+
+def max_undisturbed_control_force(config: ClosedLoopConfig) -> float:
+    """:func:`disturbance_scale` of the undisturbed run of ``config`` (one start)."""
     clean = replace(config, disturbance_bias=0.0, disturbance_std=0.0,
                     record_every=config.steps)
-    return float(simulate(clean).force_peak[0])
+    return float(disturbance_scale(simulate(clean)))
 
 
 def with_paper_disturbance(config: ClosedLoopConfig) -> ClosedLoopConfig:
@@ -548,19 +553,6 @@ def with_paper_disturbance(config: ClosedLoopConfig) -> ClosedLoopConfig:
         raise NhInputError("the paper's disturbance model is defined for the two-wheel robot")
     f_max = max_undisturbed_control_force(config)
     return replace(config, disturbance_bias=0.5 * f_max, disturbance_std=0.1 * f_max)
-
-
-def disturbance_scale(result: SimResult) -> np.ndarray:
-    """The "maximum undisturbed control force" of each start of an undisturbed run.
-
-    Two-wheel (the paper's definition) and car (the same world-force
-    disturbance on the axle): peak |F_1|, the translational reduced force (N).
-    Hopping and space robot, whose plant takes the disturbance on the efforts
-    (the paper defines none for them): the peak |T_j| over both actuators.
-    """
-    if result.config.system in ("two_wheel", "car"):
-        return np.asarray(result.force_peak[..., 0])
-    return np.max(result.effort_peak, axis=-1)
 
 
 def paper_disturbance_per_start(

@@ -2,7 +2,7 @@
 
 Starts plant, stabilizer, tracker and recorder as separate processes over
 DDS (lockstep, the shipped params of the chosen system), records every topic
-to ``run.mcap``, prints the run summary and the analysis metrics, and writes
+to the rosbag2 bag directory ``bag/``, prints the run summary and the analysis metrics, and writes
 figures next to the bag. Options are those of ``./nh graph`` (``--system``,
 ``--t-final``, ``-p name:=value`` ...); the default is the paper's first
 system, the two-wheel robot, for 60 simulated seconds.
@@ -25,8 +25,8 @@ def main(argv: list[str] | None = None) -> None:
     code, summary = run_graph(run)
     print("\n== run summary ==")
     print(format_summary(summary), flush=True)
-    bag = run.run_dir / "run.mcap"
-    if code == 0 and bag.exists():
+    bag = run.bag_dir
+    if code == 0 and bag.is_dir():
         from nh_bringup.analysis.__main__ import main as analyze
 
         print("\n== analysis ==", flush=True)

@@ -11,6 +11,8 @@ Figures, not pass/fail tests (the machine is shared and noisy). Three runs:
 - ``realtime``: the graph on the wall clock at 500 Hz: state -> command
   latency p50/p99, plant period jitter p99, missed deadlines, late
   commands and CPU per node.
+- ``live view``: the realtime graph with ``--live`` and one Foxglove WebSocket
+  viewer on every topic: the bridge's CPU (``nh_bringup.live_view_bench``).
 
 Plus what the machine itself allows, measured in the same run (the figures
 above are only meaningful next to it):
@@ -29,22 +31,30 @@ Usage: ``./nh python -m nh_bringup.graph_bench [--seconds 20] [--json FILE]``.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
-from nh_bringup.graph import CONFIG_DIR, GraphRun, run_graph
+from nh_bringup.graph import CONFIG_DIR, NODES, GraphRun, run_graph
 
 RING = ("relay_a", "relay_b", "relay_c")
 
 
 def _relay_role(role: str, loops: int) -> None:
     """One process of the ring (run as ``python -m nh_bringup.graph_bench --relay ROLE``)."""
-    from nh_dds_runtime.seam import Node, QoSProfile, import_message, rclpy
+    from nh_dds_runtime.seam import (
+        ExternalShutdownException,
+        Node,
+        QoSProfile,
+        import_message,
+        rclpy,
+    )
 
     joint_state = import_message("sensor_msgs/msg/JointState")
     rclpy.init(args=[])
@@ -78,19 +88,22 @@ def _relay_role(role: str, loops: int) -> None:
         elapsed = time.perf_counter() - state["t0"]
         print(json.dumps({"loops": loops, "seconds": elapsed, "loops_per_s": loops / elapsed}))
     else:
-        while rclpy.ok():
-            rclpy.spin_once(node, timeout_sec=0.5)
-            if time.monotonic() > deadline + 120:
-                break
+        # Relays run until the benchmark terminates them (rclpy turns SIGTERM into a
+        # shutdown of the context, seen here as an exception: the normal end).
+        with contextlib.suppress(ExternalShutdownException, KeyboardInterrupt):
+            while rclpy.ok():
+                rclpy.spin_once(node, timeout_sec=0.5)
+                if time.monotonic() > deadline + 120:
+                    break
     node.destroy_node()
     rclpy.try_shutdown()
 
 
 def relay_benchmark(loops: int = 5000, domain_id: int = 210,
-                    cpus: set[int] | None = None) -> dict:
+                    cpus: set[int] | None = None, backend: str = "dds") -> dict:
     """Round trips per second of the three-hop ring (the lockstep transport limit),
     optionally with all three processes pinned to ``cpus``."""
-    env = {**os.environ, "ROS_DOMAIN_ID": str(domain_id)}
+    env = {**os.environ, "ROS_DOMAIN_ID": str(domain_id), "NH_ROS_BACKEND": backend}
     cmd = [sys.executable, "-m", "nh_bringup.graph_bench", "--relay"]
 
     def pin() -> None:
@@ -109,35 +122,83 @@ def relay_benchmark(loops: int = 5000, domain_id: int = 210,
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+_libc = None
+
+
+def _sleep_until(deadline_ns: int) -> None:
+    """Sleep to an absolute CLOCK_MONOTONIC deadline (clock_nanosleep TIMER_ABSTIME),
+    as a real-time loop does: no drift from the time the call itself takes."""
+    global _libc
+    import ctypes
+
+    if _libc is None:
+        _libc = ctypes.CDLL("libc.so.6", use_errno=True)
+
+    class Timespec(ctypes.Structure):
+        _fields_ = [("tv_sec", ctypes.c_long), ("tv_nsec", ctypes.c_long)]
+
+    ts = Timespec(deadline_ns // 1_000_000_000, deadline_ns % 1_000_000_000)
+    _libc.clock_nanosleep(time.CLOCK_MONOTONIC, 1, ctypes.byref(ts), None)  # 1: TIMER_ABSTIME
+
+
 def machine_floor(seconds: float = 3.0, hz: float = 500.0) -> dict:
-    """What any 500 Hz program gets from this machine (module docstring, ``machine``)."""
-    dt = 1.0 / hz
-    # 1. Sleep to each deadline; count periods skipped the way the plant does
-    #    (a wake-up more than half a period late skips the periods in between).
-    start = time.monotonic()
-    cpu0 = time.process_time()
-    k = missed = wakes = 0
-    while k * dt < seconds:
-        time.sleep(max(0.0, start + (k + 1) * dt - time.monotonic()))
-        wakes += 1
-        due = int((time.monotonic() - start) / dt + 0.5)
+    """What any 500 Hz program gets from this machine (module docstring, ``machine``).
+
+    1. A loop sleeping to absolute 500 Hz deadlines: periods woken more than 1 ms
+       late, missed periods counted as the plant counts them, and CPU per wake-up
+       from getrusage (user + system, so the kernel's share of a wake-up counts).
+    2. A busy loop recording every gap over 1 ms, split by cause: the guest kernel
+       ran another task (this thread's involuntary context switches went up across
+       the gap: SCHED_FIFO removes those) or nothing of the guest ran (the
+       hypervisor stopped the virtual CPU: nothing in the guest can help).
+    """
+    import resource
+
+    def rusage_s() -> float:
+        ru = resource.getrusage(resource.RUSAGE_THREAD)
+        return ru.ru_utime + ru.ru_stime
+
+    period_ns = int(1e9 / hz)
+    start = time.monotonic_ns()
+    cpu0 = rusage_s()
+    k = missed = late = 0
+    periods = int(seconds * hz)
+    while k < periods:
+        deadline = start + (k + 1) * period_ns
+        _sleep_until(deadline)
+        woke = time.monotonic_ns()
+        if woke - deadline > 1_000_000:
+            late += 1
+        due = (woke - start + period_ns // 2) // period_ns
         if due > k + 1:
             missed += due - k - 1
         k = max(k + 1, due)
-    cpu_per_wake = (time.process_time() - cpu0) / wakes
-    # 2. Gaps in a busy loop: time the virtual CPU was not running this process.
-    gaps = []
+    cpu_per_wake = (rusage_s() - cpu0) / max(k, 1)
+    preempted = stalled = 0
+    longest = 0.0
     t_end = time.monotonic() + seconds
     last = time.monotonic()
+    switches = resource.getrusage(resource.RUSAGE_THREAD).ru_nivcsw
     while last < t_end:
         now = time.monotonic()
         if now - last > 1e-3:
-            gaps.append(now - last)
+            after = resource.getrusage(resource.RUSAGE_THREAD).ru_nivcsw
+            if after > switches:
+                preempted += 1
+            else:
+                stalled += 1
+            switches = after
+            longest = max(longest, now - last)
+            now = time.monotonic()
         last = now
-    return {"sleep_loop_missed_deadlines": missed, "sleep_loop_periods": k,
-            "sleep_loop_missed_fraction": missed / k, "cpu_per_wake_us": cpu_per_wake * 1e6,
-            "stalls_over_1ms_per_s": len(gaps) / seconds,
-            "stall_max_ms": max(gaps, default=0.0) * 1e3}
+    return {"sleep_loop_periods": k, "sleep_loop_late_over_1ms": late,
+            "sleep_loop_late_fraction": late / max(k, 1),
+            "sleep_loop_missed_deadlines": missed, "sleep_loop_missed_fraction": missed / max(k, 1),
+            "cpu_per_wake_us": cpu_per_wake * 1e6,
+            "gaps_preempted_per_s": preempted / seconds,
+            "gaps_vcpu_stopped_per_s": stalled / seconds,
+            "stalls_over_1ms_per_s": (preempted + stalled) / seconds,
+            "stall_max_ms": longest * 1e3}
 
 
 def _timer_node(hz: float, seconds: float) -> None:
@@ -158,86 +219,201 @@ def _timer_node(hz: float, seconds: float) -> None:
     rclpy.try_shutdown()
 
 
-def timer_node_cpu(hz: float = 100.0, seconds: float = 5.0, domain_id: int = 211) -> float:
+def timer_node_cpu(hz: float = 100.0, seconds: float = 5.0, domain_id: int = 211,
+                   backend: str = "dds") -> float:
     """CPU fraction of a node that only runs an empty ``hz`` timer."""
-    env = {**os.environ, "ROS_DOMAIN_ID": str(domain_id)}
+    env = {**os.environ, "ROS_DOMAIN_ID": str(domain_id), "NH_ROS_BACKEND": backend}
     out = subprocess.run([sys.executable, "-m", "nh_bringup.graph_bench", "--timer-node",
                           str(hz), str(seconds)], env=env, capture_output=True, text=True,
                          timeout=120, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])["cpu_fraction"]
 
 
-def graph_benchmark(mode: str, seconds: float, domain_id: int) -> dict:
+@dataclass(frozen=True)
+class GraphConfig:
+    """One way to run the graph: backend, process layout, time mode, scheduling."""
+
+    backend: str  # "dds" (this runtime) or "rclpy" (real ROS 2)
+    composed: bool  # the three nodes in one process (container) or three processes
+    mode: str  # "lockstep" or "realtime"
+    priority: int = 0  # thread_priority (SCHED_FIFO) of every node, realtime only
+
+    @property
+    def label(self) -> str:
+        layout = "composed" if self.composed else "3 processes"
+        fifo = f", SCHED_FIFO {self.priority}" if self.priority else ""
+        return f"{self.mode}, {self.backend}, {layout}{fifo}"
+
+
+def graph_benchmark(config: GraphConfig, seconds: float, domain_id: int) -> dict:
     """One graph run (two-wheel robot, no recorder) and the figures of its summary."""
+    names = [name for name, _ in NODES]
+    overrides = ["system:=two_wheel", f"mode:={config.mode}", f"t_final:={seconds}"]
+    if config.priority:
+        overrides.append(f"thread_priority:={config.priority}")
     with tempfile.TemporaryDirectory() as tmp:
         run = GraphRun(system="two_wheel", run_dir=Path(tmp), params_file=CONFIG_DIR /
-                       "two_wheel.yaml", overrides=["system:=two_wheel", f"mode:={mode}",
-                                                    f"t_final:={seconds}"],
-                       record=False, quiet=True, timeout=600.0, domain_id=domain_id)
+                       "two_wheel.yaml", overrides=overrides, record=False, quiet=True,
+                       timeout=600.0, domain_id=domain_id,
+                       backends=dict.fromkeys(names, config.backend),
+                       compose=[names] if config.composed else [])
         code, summary = run_graph(run)
     plant = summary["nodes"]["plant"]
     # Steady state: from each node's first step, without start-up (imports, discovery).
-    cpu = {name: round(node.get("active_cpu_fraction") or node.get("cpu_fraction", 0.0), 4)
-           for name, node in summary["nodes"].items()}
-    out = {"exit_code": code, "steps": plant.get("steps"), "wall_s": plant.get("wall_time_s"),
-           "steps_per_s": plant.get("steps_per_s"),
+    # Composed nodes share one process: its CPU is counted once.
+    cpu: dict[str, float] = {}
+    for name, node in summary["nodes"].items():
+        process = node.get("process", name)
+        cpu[process] = round(node.get("active_cpu_fraction") or node.get("cpu_fraction", 0.0), 4)
+    steps = max(plant.get("steps", 0), 1)
+    out = {"config": config.label, "exit_code": code, "steps": plant.get("steps"),
+           "wall_s": plant.get("wall_time_s"), "steps_per_s": plant.get("steps_per_s"),
            "real_time_factor": plant.get("real_time_factor"),
-           "cpu_fraction_per_node": cpu, "cpu_fraction_total": round(sum(cpu.values()), 4)}
-    if mode == "realtime":
+           "cpu_fraction_per_process": cpu, "cpu_fraction_total": round(sum(cpu.values()), 4)}
+    if config.mode == "realtime":
         out.update({
             "latency_ms": plant.get("latency_ms"),
             "period_ms": plant.get("period_ms"),
             "missed_deadlines": plant.get("missed_deadlines"),
             "missed_deadline_fraction": plant.get("missed_deadline_fraction"),
             "late_commands": plant.get("late_commands"),
-            "late_command_fraction": plant.get("late_commands", 0) / max(plant.get("steps", 1), 1),
+            "late_command_fraction": plant.get("late_commands", 0) / steps,
         })
     return out
 
 
-def run_all(seconds: float = 20.0) -> dict:
+def rclpy_available() -> str:
+    """"" when real rclpy can be used (a sourced or installable Jazzy), else why not."""
+    from nh_bringup.graph import jazzy_environment
+
+    try:
+        env = jazzy_environment(dict(os.environ))
+    except SystemExit as exc:
+        return str(exc)
+    os.environ.update(env)  # the runner and its children inherit the sourced Jazzy
+    return ""
+
+
+def configurations(with_rclpy: bool) -> list[GraphConfig]:
+    """The graph runs of the bench: both backends, both layouts, both modes, and the
+    composed real-time graph under SCHED_FIFO where the process may use it."""
+    backends = ("dds", "rclpy") if with_rclpy else ("dds",)
+    out = [GraphConfig(b, composed, mode) for mode in ("lockstep", "realtime")
+           for b in backends for composed in (False, True)]
+    out += [GraphConfig(b, True, "realtime", priority=FIFO_PRIORITY) for b in backends]
+    return out
+
+
+FIFO_PRIORITY = 50
+
+
+def spread(values: list[float]) -> dict[str, float]:
+    """min / median / max of repeated runs."""
+    a = sorted(v for v in values if v is not None)
+    if not a:
+        return {"min": float("nan"), "median": float("nan"), "max": float("nan"), "n": 0}
+    mid = a[len(a) // 2] if len(a) % 2 else 0.5 * (a[len(a) // 2 - 1] + a[len(a) // 2])
+    return {"min": a[0], "median": mid, "max": a[-1], "n": len(a)}
+
+
+def _figures(run: dict) -> dict[str, float | None]:
+    lat = run.get("latency_ms") or {}
+    return {"steps_per_s": run.get("steps_per_s"), "cpu_total": run.get("cpu_fraction_total"),
+            "latency_p50_ms": lat.get("p50"), "latency_p99_ms": lat.get("p99"),
+            "missed_fraction": run.get("missed_deadline_fraction"),
+            "late_fraction": run.get("late_command_fraction")}
+
+
+def run_all(seconds: float = 20.0, repeats: int = 3, with_rclpy: bool = True) -> dict:
+    """The machine floor, the relays and every graph configuration, ``repeats`` times
+    interleaved (config A, B, C, A, B, C, ...: a slow minute hits them all alike)."""
     base = 200 + os.getpid() % 20
+    why_not = rclpy_available() if with_rclpy else "not requested"
     machine = machine_floor(3.0 if seconds >= 10 else 1.0)
     relay = relay_benchmark(domain_id=base)
     one_cpu = {min(os.sched_getaffinity(0))} if hasattr(os, "sched_getaffinity") else None
     relay_one_cpu = relay_benchmark(domain_id=base, cpus=one_cpu)
+    relay_rclpy = (relay_benchmark(domain_id=base, backend="rclpy") if not why_not else None)
     timer_cpu = timer_node_cpu(domain_id=base + 3, seconds=5.0 if seconds >= 10 else 2.0)
-    lockstep = graph_benchmark("lockstep", seconds, base + 1)
-    realtime = graph_benchmark("realtime", seconds, base + 2)
-    ratio = lockstep["steps_per_s"] / relay["loops_per_s"] if relay["loops_per_s"] else 0.0
+    timer_cpu_rclpy = (timer_node_cpu(domain_id=base + 3, seconds=5.0 if seconds >= 10 else 2.0,
+                                      backend="rclpy") if not why_not else None)
+    configs = configurations(not why_not)
+    runs: dict[str, list[dict]] = {c.label: [] for c in configs}
+    for _ in range(repeats):
+        for i, config in enumerate(configs):
+            runs[config.label].append(graph_benchmark(config, seconds, base + 4 + i % 8))
+    table = {label: {key: spread([_figures(r)[key] for r in rs])
+                     for key in _figures(rs[0])} for label, rs in runs.items()}
+    from nh_bringup.live_view_bench import live_view_benchmark
+
+    live = [live_view_benchmark(seconds, base + 13) for _ in range(repeats)]
+    lock3 = table.get(GraphConfig("dds", False, "lockstep").label, {})
+    ratio = (lock3["steps_per_s"]["median"] / relay["loops_per_s"]
+             if lock3 and relay["loops_per_s"] else 0.0)
     return {"machine": machine, "relay_three_hop": relay, "relay_one_cpu": relay_one_cpu,
-            "timer_node_100hz_cpu": timer_cpu, "lockstep": lockstep, "realtime": realtime,
-            "lockstep_vs_relay": ratio}
+            "relay_three_hop_rclpy": relay_rclpy, "timer_node_100hz_cpu": timer_cpu,
+            "timer_node_100hz_cpu_rclpy": timer_cpu_rclpy, "rclpy": why_not or "used",
+            "seconds": seconds, "repeats": repeats, "runs": runs, "table": table,
+            "lockstep_vs_relay": ratio, "live_view": live}
+
+
+#: The issue's targets, next to the figures they judge.
+TARGETS = {
+    ("lockstep, dds, composed", "steps_per_s"): ">= 3000 (6x real time)",
+    ("realtime, dds, composed, SCHED_FIFO 50", "missed_fraction"): "< 0.1 %",
+    ("realtime, dds, composed, SCHED_FIFO 50", "latency_p99_ms"): "< 1 ms",
+    ("realtime, dds, composed, SCHED_FIFO 50", "cpu_total"): "< 0.3 cores",
+    ("realtime, dds, 3 processes", "cpu_total"): "< 0.5 cores",
+}
+
+
+def _fmt(key: str, s: dict[str, float]) -> str:
+    if not s.get("n"):
+        return "-"
+    scale, unit, digits = {"steps_per_s": (1, "", 0), "cpu_total": (1, "", 2),
+                           "latency_p50_ms": (1, "", 2), "latency_p99_ms": (1, "", 2),
+                           "missed_fraction": (100, "%", 2),
+                           "late_fraction": (100, "%", 2)}[key]
+    vals = [s["min"] * scale, s["median"] * scale, s["max"] * scale]
+    return " / ".join(f"{v:.{digits}f}" for v in vals) + unit
 
 
 def report_rows(r: dict) -> list[tuple[str, str]]:
-    """(figure, value) rows of :func:`run_all`'s result."""
-    lock, rt, relay = r["lockstep"], r["realtime"], r["relay_three_hop"]
-    lat, per = rt.get("latency_ms") or {}, rt.get("period_ms") or {}
-    m = r["machine"]
+    """(figure, value) rows of :func:`run_all`'s result: the floor, then min / median /
+    max of every graph configuration with its target where the issue sets one."""
+    m, relay = r["machine"], r["relay_three_hop"]
     rows = [
-        ("machine: bare 500 Hz sleep loop", f"{100 * m['sleep_loop_missed_fraction']:.2f}% "
-                                             f"missed deadlines, {m['cpu_per_wake_us']:.0f} us "
-                                             "CPU per wake-up"),
-        ("machine: vCPU stalls > 1 ms", f"{m['stalls_over_1ms_per_s']:.1f} per s, longest "
-                                        f"{m['stall_max_ms']:.1f} ms"),
-        ("runtime: node with a 100 Hz timer", f"{100 * r['timer_node_100hz_cpu']:.1f}% of a core"),
-        ("raw DDS three-hop relay", f"{relay['loops_per_s']:.0f} loops/s (on one CPU: "
-                                    f"{r['relay_one_cpu']['loops_per_s']:.0f})"),
-        ("lockstep graph", f"{lock['steps_per_s']:.0f} steps/s = {lock['real_time_factor']:.2f}x "
-                           f"real time ({100 * r['lockstep_vs_relay']:.0f}% of the relay)"),
-        ("lockstep CPU per node", json.dumps(lock["cpu_fraction_per_node"])),
-        ("real-time latency state->command", f"p50 {lat.get('p50', float('nan')):.3f} ms, "
-                                             f"p99 {lat.get('p99', float('nan')):.3f} ms"),
-        ("real-time plant period", f"mean {per.get('mean', float('nan')):.3f} ms, jitter p99 "
-                                   f"{per.get('jitter_p99', float('nan')):.3f} ms"),
-        ("missed deadlines", f"{rt.get('missed_deadlines')} "
-                             f"({100 * (rt.get('missed_deadline_fraction') or 0):.2f}%)"),
-        ("late commands", f"{rt.get('late_commands')} "
-                          f"({100 * rt.get('late_command_fraction', 0):.2f}%)"),
-        ("real-time CPU per node", json.dumps(rt["cpu_fraction_per_node"])),
-        ("real-time CPU, whole graph", f"{rt['cpu_fraction_total']:.2f} cores"),
+        ("machine: 500 Hz absolute-deadline sleep loop",
+         f"{100 * m['sleep_loop_late_fraction']:.2f}% of periods > 1 ms late, "
+         f"{m['cpu_per_wake_us']:.0f} us CPU per wake-up"),
+        ("machine: busy-loop gaps > 1 ms", f"{m['gaps_preempted_per_s']:.1f}/s another task ran, "
+                                           f"{m['gaps_vcpu_stopped_per_s']:.1f}/s vCPU stopped; "
+                                           f"longest {m['stall_max_ms']:.1f} ms"),
+        ("node with a 100 Hz timer", f"{100 * r['timer_node_100hz_cpu']:.1f}% of a core (dds)"
+         + (f", {100 * r['timer_node_100hz_cpu_rclpy']:.1f}% (rclpy)"
+            if r.get("timer_node_100hz_cpu_rclpy") is not None else "")),
+        ("raw three-hop relay", f"{relay['loops_per_s']:.0f} loops/s dds (one CPU: "
+                                f"{r['relay_one_cpu']['loops_per_s']:.0f})"
+         + (f", {r['relay_three_hop_rclpy']['loops_per_s']:.0f} rclpy"
+            if r.get("relay_three_hop_rclpy") else "")),
+        ("3-process dds lockstep vs relay", f"{100 * r['lockstep_vs_relay']:.0f}% (target >= 70%)"),
     ]
+    if r.get("rclpy") not in ("used", None):
+        rows.append(("real rclpy", f"not measured: {r['rclpy']}"))
+    if r.get("live_view"):
+        cpu = spread([run["bridge_cpu_fraction"] for run in r["live_view"]])
+        fps = spread([run["viewer"].get("frames_per_s") for run in r["live_view"]])
+        rows.append(("live view (foxglove_bridge, one viewer on every topic, realtime dds)",
+                     f"{_fmt('cpu_total', cpu)} cores, {fps['median']:.0f} frames/s "
+                     "(target < 0.10 cores)"))
+    for label, figs in r["table"].items():
+        keys = (["steps_per_s", "cpu_total"] if label.startswith("lockstep") else
+                ["latency_p50_ms", "latency_p99_ms", "missed_fraction", "late_fraction",
+                 "cpu_total"])
+        for key in keys:
+            target = TARGETS.get((label, key))
+            rows.append((f"{label}: {key}",
+                         _fmt(key, figs[key]) + (f" (target {target})" if target else "")))
     return rows
 
 
@@ -250,6 +426,8 @@ def format_report(r: dict) -> str:
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per run")
+    ap.add_argument("--repeats", type=int, default=3, help="interleaved runs per configuration")
+    ap.add_argument("--no-rclpy", action="store_true", help="the runtime only")
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--relay", nargs=2, metavar=("ROLE", "LOOPS"), help=argparse.SUPPRESS)
     ap.add_argument("--timer-node", nargs=2, metavar=("HZ", "SECONDS"), help=argparse.SUPPRESS)
@@ -260,7 +438,7 @@ def main(argv: list[str] | None = None) -> None:
     if ns.timer_node:
         _timer_node(float(ns.timer_node[0]), float(ns.timer_node[1]))
         return
-    result = run_all(ns.seconds)
+    result = run_all(ns.seconds, ns.repeats, not ns.no_rclpy)
     print(format_report(result))
     if ns.json:
         ns.json.parent.mkdir(parents=True, exist_ok=True)
@@ -275,7 +453,7 @@ def _bench_section(ctx):  # noqa: ANN001 - BenchContext, imported lazily (no cyc
     """``./nh bench`` section: the three runs above (shorter with --quick)."""
     from nh_bringup.bench import SectionOutput
 
-    result = run_all(3.0 if ctx.quick else 20.0)
+    result = run_all(3.0 if ctx.quick else 20.0, 1 if ctx.quick else 3)
     body = "| figure | value |\n|---|---|\n" + "\n".join(
         f"| {a} | {b} |" for a, b in report_rows(result))
     return SectionOutput(markdown=body, data=result)

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 from nh_adaptive_tracker.tracker import TrackerGains
+from nh_node_tools.schema import group, load_schema
 
 from nh_bringup.analysis.run_params import RunParameters
 from nh_bringup.closed_loop import ClosedLoopConfig
@@ -30,30 +31,33 @@ def node_parameters(params_file: Path, overrides: list[str] | None = None) -> di
 
 def closed_loop_config(params_file: Path, overrides: list[str] | None = None,
                        **fields) -> ClosedLoopConfig:
-    """The in-process equivalent of a graph run with these parameters."""
+    """The in-process equivalent of a graph run with these parameters.
+
+    Each node's parameters are resolved by that node's schema (defaults for what is
+    not given, int-to-float coercion, the nodes' checks: a value a node would refuse
+    raises ValueError naming the parameter)."""
     p = node_parameters(params_file, overrides)
-    plant, stab, trk = p["plant"], p["kinematic_stabilizer"], p["adaptive_tracker"]
-    dyn = {k.split(".", 1)[1]: float(v) for k, v in plant.items() if k.startswith("dynamics.")}
-    if trk.get("effort_limit", 1000.0) != plant.get("effort_limit", 1000.0):
+    plant, stab, trk = (load_schema(node).resolve(p[node])
+                        for node in ("plant", "kinematic_stabilizer", "adaptive_tracker"))
+    if trk["effort_limit"] != plant["effort_limit"]:
         raise ValueError("tracker and plant effort limits differ: no in-process equivalent")
     cfg = dict(
         system=plant["system"],
         x0=np.array(plant["initial_state"], dtype=float),
-        t_final=float(plant.get("t_final", 60.0)),
-        dt=float(plant.get("dt", 0.002)),
-        substeps=int(plant.get("substeps", 4)),
-        gains=TrackerGains(k=float(trk.get("k", 10.0)), sigma=float(trk.get("sigma", 0.1)),
-                           beta=float(trk.get("beta", 10.0))),
-        eps=float(stab.get("eps", 1e-3)),
-        law=stab.get("law") or None,
-        time_scale=float(stab.get("time_scale", 1.0)),
-        tracker=trk.get("law", "adaptive"),
-        goal=None if "goal" not in stab else np.array(stab["goal"], dtype=float),
-        plant_params=dyn or None,
-        effort_limit=float(plant.get("effort_limit", 1000.0)),
-        disturbance_bias=float(plant.get("disturbance_bias", 0.0)),
-        disturbance_std=float(plant.get("disturbance_std", 0.0)),
-        seed=int(plant.get("seed", 0)),
+        t_final=plant["t_final"],
+        dt=plant["dt"],
+        substeps=plant["substeps"],
+        gains=TrackerGains(k=trk["k"], sigma=trk["sigma"], beta=trk["beta"]),
+        eps=stab["eps"],
+        law=stab["law"],
+        time_scale=stab["time_scale"],
+        tracker=trk["law"],
+        goal=np.array(stab["goal"], dtype=float),
+        plant_params=group(plant, "dynamics"),
+        effort_limit=plant["effort_limit"],
+        disturbance_bias=plant["disturbance_bias"],
+        disturbance_std=plant["disturbance_std"],
+        seed=plant["seed"],
     )
     cfg.update(fields)
     return ClosedLoopConfig(**cfg)

@@ -1,39 +1,73 @@
-"""Recorder node: every graph topic into one rosbag2-format MCAP file.
+"""Recorder node: every graph topic into one rosbag2 bag directory, as ``ros2 bag record``.
 
-Subscribes to the graph's topics as serialized CDR (``raw=True``, nothing is
-deserialized) with reliable, keep-all QoS, so a slow disk pushes back on the
-publishers instead of losing samples, and writes them with
-:class:`nh_bringup.bag.BagWriter` (chunked, zstd, summary, indexes, the
-``rosbag2`` metadata record). ``log_time`` is the receive time, as in
-rosbag2. The run's parameters (``metadata_file``, YAML) are stored in the
-file. Chunks are closed at least every ``flush_every`` seconds, so a killed
-run leaves a file readable up to the last chunk.
+What it does the way rosbag2's recorder does (rosbag2_transport ``recorder.cpp``,
+rosbag2_storage ``qos.cpp``, Jazzy):
+
+- **Discovery first.** A topic is subscribed once a publisher of it is discovered (polled
+  every 50 ms), with the QoS *adapted to the offers*: reliable only if every
+  publisher offers reliable, transient_local only if every one offers it
+  (``Rosbag2QoS::adapt_request_to_offers``). So a best_effort graph is recorded, and
+  a reliable one loses nothing (keep-all: a slow disk pushes back on the publishers).
+- **The offers are stored**: each topic's ``offered_qos_profiles`` (channel metadata,
+  ``metadata.yaml``) are the profiles its publishers offered, as discovered.
+- **Times**: ``log_time`` is the reception time, ``publish_time`` the publisher's source
+  timestamp (DDS SampleInfo, rclpy ``MessageInfo['source_timestamp']``).
+- **Type hash** from the discovered endpoint (``topic_type_hash``); **schemas** from the
+  installed ``.msg`` files (ament index ``share/<pkg>/msg``) on real rclpy, as rosbag2's
+  LocalMessageDefinitionSource reads them; on the project's runtime from its interfaces.
+
+Beyond rosbag2: a publisher that joins later and that the subscription cannot match
+(it offers best_effort while the recorder requested reliable, or volatile against
+transient_local) makes the recorder subscribe again with the QoS adapted to all offers
+(rosbag2 warns and loses that publisher); both subscriptions overlap for a second and a
+message seen on both is written once. The plant's state topics are subscribed last,
+once the controllers' topics are (at most ``HOLD_S`` later), so that a lockstep graph,
+whose plant starts when its state topics have their subscribers, is recorded from its
+first message.
+
+Names are the graph's relative ones (``graph_topics``): ``__ns:=/robot1`` records
+``/robot1/joint_states`` etc. The bag (``bag_path``, a directory unless it ends in
+``.mcap``) is written by :class:`nh_bringup.bag.BagWriter`; chunks are closed at least
+every ``flush_every`` seconds, so a killed run leaves a bag readable up to the last chunk.
 """
 
 from __future__ import annotations
 
 import json
+import re
 import time
 from pathlib import Path
 
 import yaml
-from nh_dds_runtime.interfaces import definition_text, typestore
-from nh_dds_runtime.node_tools import ParameterError, declare, process_stats, run_node
-from nh_dds_runtime.seam import HistoryPolicy, Node, QoSProfile, import_message
+from nh_dds_runtime.seam import (
+    BACKEND,
+    DurabilityPolicy,
+    HistoryPolicy,
+    Node,
+    QoSProfile,
+    ReliabilityPolicy,
+    import_message,
+)
+from nh_node_tools.node_tools import ParameterError, declare_from_schema, process_stats, run_node
 
-from nh_bringup.bag.message_definition import message_definition_text
-from nh_bringup.bag.qos import qos_profiles_yaml
+from nh_bringup.bag.qos import INFINITE, QosProfile, offered_qos_profiles_yaml
 from nh_bringup.bag.writer import BagWriter
+from nh_bringup.graph_topics import GRAPH_TOPICS
+from nh_bringup.topic_schemas import definition_source
 
-# Topic -> type of every topic the graph publishes.
-GRAPH_TOPICS = {
-    "/clock": "rosgraph_msgs/msg/Clock",
-    "/joint_states": "sensor_msgs/msg/JointState",
-    "/odom": "nav_msgs/msg/Odometry",
-    "/desired_velocity": "nh_msgs/msg/ReducedVelocityStamped",
-    "/effort_controller/commands": "std_msgs/msg/Float64MultiArray",
-    "/adaptive_tracker/diagnostics": "nh_msgs/msg/TrackerDiagnostics",
-}
+__all__ = ["GRAPH_TOPICS", "RecorderNode", "adapt_request_to_offers", "main"]
+
+DISCOVERY_PERIOD_S = 0.05
+#: After HOLD_S the graph is up: new publishers are looked for this often (rosbag2: 0.1 s).
+SLOW_DISCOVERY_PERIOD_S = 0.5
+#: The plant's state topics wait at most this long for the controllers' topics.
+HOLD_S = 10.0
+STATE_TOPICS = ("joint_states", "odom")
+CONTROLLER_TOPICS = ("desired_velocity", "effort_controller/commands")
+#: Seconds an old and a new subscription of one topic overlap (duplicates dropped).
+OVERLAP_S = 1.0
+_HASH = re.compile(r"^RIHS01_[0-9a-f]{64}$")
+_INFINITE_NS = INFINITE[0] * 1_000_000_000 + INFINITE[1]
 
 
 def software_version() -> str:
@@ -50,55 +84,188 @@ def software_version() -> str:
     return f"{version}+{commit}" if commit else version
 
 
+def _policy(value: object) -> str:
+    """An rclpy / runtime QoS enum as rmw's string (``ReliabilityPolicy.BEST_EFFORT`` ->
+    ``best_effort``)."""
+    return getattr(value, "name", str(value)).lower()
+
+
+def _duration(value: object) -> tuple[int, int]:
+    ns = int(getattr(value, "nanoseconds", 0))
+    ns = min(max(ns, 0), _INFINITE_NS)
+    return divmod(ns, 1_000_000_000)  # type: ignore[return-value]
+
+
+def offered_profile(qos: object) -> QosProfile:
+    """An endpoint's QoS (rclpy's or the runtime's QoSProfile) as rosbag2 stores it."""
+    return QosProfile(
+        reliability=_policy(qos.reliability),  # type: ignore[attr-defined]
+        durability=_policy(qos.durability),  # type: ignore[attr-defined]
+        history=_policy(qos.history),  # type: ignore[attr-defined]
+        depth=int(qos.depth),  # type: ignore[attr-defined]
+        deadline=_duration(qos.deadline),  # type: ignore[attr-defined]
+        lifespan=_duration(qos.lifespan),  # type: ignore[attr-defined]
+        liveliness=_policy(qos.liveliness),  # type: ignore[attr-defined]
+        liveliness_lease_duration=_duration(qos.liveliness_lease_duration),  # type: ignore[attr-defined]
+        avoid_ros_namespace_conventions=bool(qos.avoid_ros_namespace_conventions),  # type: ignore[attr-defined]
+    )
+
+
+def adapt_request_to_offers(offers: list[QosProfile]) -> tuple[str, str]:
+    """rosbag2's rule: (reliability, durability) a subscription requests so that it
+    matches every offer: reliable / transient_local only if all offer it."""
+    reliable = bool(offers) and all(p.reliability == "reliable" for p in offers)
+    latched = bool(offers) and all(p.durability == "transient_local" for p in offers)
+    return ("reliable" if reliable else "best_effort",
+            "transient_local" if latched else "volatile")
+
+
+class _Topic:
+    """One recorded topic: its subscription(s), the offers seen, the overlap filter."""
+
+    def __init__(self, name: str, fqn: str, type_name: str) -> None:
+        self.name, self.fqn, self.type_name = name, fqn, type_name
+        self.subscription = None
+        self.request: tuple[str, str] | None = None
+        self.offers: dict[bytes, QosProfile] = {}  # publisher gid -> offered profile
+        self.retiring: list[tuple[object, float]] = []  # (old subscription, drop at)
+        self.seen: set[tuple[int, bytes]] | None = None  # overlap: messages written
+        self.count = 0
+        self.duplicates = 0
+        self.resubscribed = 0
+
+
 class RecorderNode(Node):
     def __init__(self) -> None:
         super().__init__("recorder")
         self.done = False
         self.exit_code = 0
-        bag_path = declare(self, "bag_path", "run.mcap", lambda a: a.endswith(".mcap"),
-                           "a path ending in .mcap")
-        flush_every = declare(self, "flush_every", 1.0, lambda a: a > 0, "> 0")
-        metadata_file = declare(self, "metadata_file", "")
-        self.summary_file = declare(self, "summary_file", "")
+        p = declare_from_schema(self, "recorder")  # recorder_parameters.yaml
+        bag_path, flush_every = p["bag_path"], p["flush_every"]
+        metadata_file = p["metadata_file"]
+        self.summary_file = p["summary_file"]
         metadata: dict = {"software_version": software_version()}
         if metadata_file:
             try:
                 metadata.update(yaml.safe_load(Path(metadata_file).read_text()) or {})
             except (OSError, yaml.YAMLError) as exc:
                 raise ParameterError(f"parameter 'metadata_file': {exc}") from None
-        self.writer = BagWriter(bag_path, metadata=metadata, flush_every_s=flush_every)
-        for type_name in GRAPH_TOPICS.values():
-            import_message(type_name)  # registers project types in the typestore
-        store = typestore()
-        # Keep-all + reliable: a reader that cannot keep up slows the writer down
-        # rather than dropping samples (the depth bounds nothing under KEEP_ALL).
-        qos = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_ALL)
-        offered = qos_profiles_yaml("reliable", "volatile", "keep_last", 100)
-        self.counts: dict[str, int] = {}
-        for topic, type_name in GRAPH_TOPICS.items():
-            schema = message_definition_text(type_name, store, definition_text)
-            self.writer.add_topic(topic, type_name, schema, offered, store.hash_rihs01(type_name))
-            self.counts[topic] = 0
-            msg_type = import_message(type_name)
-            self.create_subscription(msg_type, topic, self._callback(topic), qos, raw=True)
-        self.bag_path = bag_path
-        self.get_logger().info(f"recorder: {len(GRAPH_TOPICS)} topics -> {bag_path}")
+        try:
+            self.writer = BagWriter(bag_path, metadata=metadata, flush_every_s=flush_every)
+        except FileExistsError as exc:
+            raise ParameterError(f"parameter 'bag_path': {exc}") from None
+        self.bag_path = str(self.writer.bag_dir or self.writer.path)
+        self._definitions = definition_source(BACKEND)
+        self.topics = {name: _Topic(name, self.resolve_topic_name(name), type_name)
+                       for name, type_name in GRAPH_TOPICS.items()}
+        self._started = time.monotonic()
+        self._timer = self.create_timer(DISCOVERY_PERIOD_S, self._discover)
+        self.get_logger().info(f"recorder: {len(self.topics)} topics -> {self.bag_path}")
 
-    def _callback(self, topic: str):
+    # ------------------------------------------------------------------ discovery
+    def _discover(self) -> None:
+        now = time.monotonic()
+        if self._timer.timer_period_ns < SLOW_DISCOVERY_PERIOD_S * 1e9 and (
+                now - self._started > HOLD_S):
+            self.destroy_timer(self._timer)
+            self._timer = self.create_timer(SLOW_DISCOVERY_PERIOD_S, self._discover)
+        controllers_in = all(self.topics[t].subscription is not None for t in CONTROLLER_TOPICS)
+        hold = not controllers_in and now - self._started < HOLD_S
+        for topic in self.topics.values():
+            for sub, drop_at in list(topic.retiring):
+                if now >= drop_at:
+                    self.destroy_subscription(sub)
+                    topic.retiring.remove((sub, drop_at))
+                    if not topic.retiring:
+                        topic.seen = None
+            if topic.subscription is None and hold and topic.name in STATE_TOPICS:
+                continue
+            infos = self.get_publishers_info_by_topic(topic.fqn)
+            new = {bytes(i.endpoint_gid): i for i in infos
+                   if bytes(i.endpoint_gid) not in topic.offers}
+            if not new:
+                continue
+            for gid, info in new.items():
+                topic.offers[gid] = offered_profile(info.qos_profile)
+            offers = list(topic.offers.values())
+            if topic.subscription is None:
+                hash_ = str(next(iter(new.values())).topic_type_hash)
+                self._add_topic(topic, hash_)
+            else:
+                self.writer.set_offered_qos_profiles(topic.fqn, offered_qos_profiles_yaml(offers))
+                self._adapt(topic)
+
+    def _add_topic(self, topic: _Topic, type_hash: str) -> None:
+        text, own_hash = self._definitions(topic.type_name)
+        offered = offered_qos_profiles_yaml(list(topic.offers.values()))
+        self.writer.add_topic(topic.fqn, topic.type_name, text, offered,
+                              type_hash if _HASH.match(type_hash) else own_hash)
+        self._subscribe(topic)
+
+    def _adapt(self, topic: _Topic) -> None:
+        """Subscribe again if the current request cannot match every offer."""
+        wanted = adapt_request_to_offers(list(topic.offers.values()))
+        if wanted == topic.request:
+            return
+        rel_ok = topic.request[0] == "best_effort" or wanted[0] == "reliable"
+        dur_ok = topic.request[1] == "volatile" or wanted[1] == "transient_local"
+        if rel_ok and dur_ok:
+            return  # still matches everyone (rosbag2 keeps it too)
+        self.get_logger().warn(
+            f"recorder: a new publisher on {topic.fqn} offers {wanted[0]}/{wanted[1]} where "
+            f"{topic.request[0]}/{topic.request[1]} was requested: subscribing again with "
+            f"{wanted[0]}/{wanted[1]}")
+        topic.retiring.append((topic.subscription, time.monotonic() + OVERLAP_S))
+        topic.seen = set()
+        topic.resubscribed += 1
+        self._subscribe(topic)
+
+    def _subscribe(self, topic: _Topic) -> None:
+        reliability, durability = adapt_request_to_offers(list(topic.offers.values()))
+        topic.request = (reliability, durability)
+        # Keep-all: a reader that cannot keep up slows a reliable writer down rather than
+        # dropping samples (the depth bounds nothing under KEEP_ALL).
+        qos = QoSProfile(
+            depth=1000, history=HistoryPolicy.KEEP_ALL,
+            reliability=(ReliabilityPolicy.RELIABLE if reliability == "reliable"
+                         else ReliabilityPolicy.BEST_EFFORT),
+            durability=(DurabilityPolicy.TRANSIENT_LOCAL if durability == "transient_local"
+                        else DurabilityPolicy.VOLATILE))
+        topic.subscription = self.create_subscription(
+            import_message(topic.type_name), topic.name, self._callback(topic), qos, raw=True)
+
+    def _callback(self, topic: _Topic):
         write = self.writer.write
-        counts = self.counts
+        fqn = topic.fqn
 
-        def on_message(data: bytes) -> None:
-            write(topic, bytes(data), time.time_ns())
-            counts[topic] += 1
+        def on_message(data: bytes, info) -> None:
+            received = int(info.get("received_timestamp") or 0) or time.time_ns()
+            source = int(info.get("source_timestamp") or 0) or received
+            data = bytes(data)
+            if topic.seen is not None:  # two subscriptions overlap: write each message once
+                key = (source, data)
+                if key in topic.seen:
+                    topic.duplicates += 1
+                    return
+                topic.seen.add(key)
+            write(fqn, data, received, source)
+            topic.count += 1
 
         return on_message
 
     def on_shutdown(self) -> None:
         self.writer.close()
-        total = sum(self.counts.values())
-        summary = {"node": "recorder", "bag": self.bag_path, "recorded": total,
-                   "per_topic": dict(self.counts), **process_stats()}
+        per_topic = {t.fqn: t.count for t in self.topics.values()}
+        total = sum(per_topic.values())
+        summary = {
+            "node": "recorder", "bag": self.bag_path, "recorded": total, "per_topic": per_topic,
+            "requested_qos": {t.fqn: "/".join(t.request) for t in self.topics.values()
+                              if t.request is not None},
+            "publishers_seen": {t.fqn: len(t.offers) for t in self.topics.values()},
+            "resubscribed": {t.fqn: t.resubscribed for t in self.topics.values()
+                             if t.resubscribed},
+            "duplicates_dropped": sum(t.duplicates for t in self.topics.values()),
+            **process_stats()}
         if self.summary_file:
             Path(self.summary_file).write_text(json.dumps(summary, indent=2))
         self.get_logger().info(f"recorder: {total} messages -> {self.bag_path}")

@@ -1,6 +1,6 @@
 """Replay node: republishes a recorded bag onto the graph, so a node can be re-run on it.
 
-    python -m nh_bringup.replay_node --ros-args -p bag:=run.mcap [-p rate:=1.0]
+    python -m nh_bringup.replay_node --ros-args -p bag:=runs/<run>/bag [-p rate:=1.0]
         [-p topics:="[/clock, /joint_states, /odom]"] [-p flow_topic:=/desired_velocity]
 
 The recorded CDR bytes are published as they are (``publisher.publish(raw)``),
@@ -10,8 +10,8 @@ with the bag's parameters and it computes on the recorded states.
 
 Parameters:
 
-- ``bag``: the ``.mcap`` file (a damaged one is replayed as far as readable;
-  the damage is logged).
+- ``bag``: a rosbag2 bag directory, a run directory or an ``.mcap`` file (a damaged
+  one is replayed as far as readable; the damage is logged).
 - ``rate``: 1.0 = recorded speed, 2.0 = twice as fast, 0.0 = as fast as possible
   (write a float: rclpy refuses an integer for a double parameter).
 - ``topics``: topics to replay (their types come from the bag).
@@ -47,16 +47,20 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from nh_dds_runtime.node_tools import EXIT_RUNTIME_FAILURE, ParameterError, declare, run_node
 from nh_dds_runtime.seam import Duration, Node, QoSProfile, import_message
 from nh_kinematics.ros_messages import NS_PER_S, set_stamp
+from nh_node_tools.node_tools import (
+    EXIT_RUNTIME_FAILURE,
+    ParameterError,
+    declare_from_schema,
+    run_node,
+)
 
 from nh_bringup.analysis.timeline import message_stamp, publication_order, topic_ranks
 from nh_bringup.bag.reader import BagDamage, BagError, open_bag
 
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
-PLANT_TOPICS = ["/clock", "/joint_states", "/odom"]
 TICK_S = 0.001  # pacing timer
 BATCH = 2000  # messages per timer callback at most (keeps the executor responsive)
 
@@ -113,22 +117,15 @@ class ReplayNode(Node):
         super().__init__("replay")
         self.done = False
         self.exit_code = 0
-        path = declare(self, "bag", "", lambda a: a.endswith(".mcap"), "a path ending in .mcap")
-        self.rate = declare(self, "rate", 1.0, lambda a: a >= 0, ">= 0 (0: as fast as possible)")
-        topics = declare(self, "topics", list(PLANT_TOPICS), lambda a: len(a) > 0,
-                         "a non-empty list of topic names")
-        order = declare(self, "order", "stamp", choices=("stamp", "log"))
-        publish_clock = declare(self, "publish_clock", True)
-        clock_hz = declare(self, "clock_frequency", 100.0, lambda a: a > 0, "> 0")
-        self.wait_subs = declare(self, "wait_for_subscribers", 0, lambda a: a >= 0, ">= 0")
-        self.wait_timeout = declare(self, "wait_timeout", 30.0, lambda a: a > 0, "> 0")
-        self.startup_delay = declare(self, "startup_delay", 0.5, lambda a: a >= 0, ">= 0")
-        self.flow_topic = declare(self, "flow_topic", "")
-        self.flow_after = declare(self, "flow_after", "/odom")
-        self.flow_window = declare(self, "flow_window", 1, lambda a: a >= 1, ">= 1")
-        self.flow_timeout = declare(self, "flow_timeout", 5.0, lambda a: a > 0, "> 0")
-        depth = declare(self, "depth", 1000, lambda a: a >= 1, ">= 1")
-        self.summary_file = declare(self, "summary_file", "")
+        p = declare_from_schema(self, "replay")  # replay_parameters.yaml
+        path, self.rate, topics, order = p["bag"], p["rate"], p["topics"], p["order"]
+        publish_clock, clock_hz = p["publish_clock"], p["clock_frequency"]
+        self.wait_subs, self.wait_timeout = p["wait_for_subscribers"], p["wait_timeout"]
+        self.startup_delay = p["startup_delay"]
+        self.flow_topic, self.flow_after = p["flow_topic"], p["flow_after"]
+        self.flow_window, self.flow_timeout = p["flow_window"], p["flow_timeout"]
+        depth = p["depth"]
+        self.summary_file = p["summary_file"]
         if self.flow_topic and self.flow_topic in topics:
             raise ParameterError(f"parameter 'flow_topic'={self.flow_topic!r} is also replayed: "
                                  "the replay would count its own messages as answers")

@@ -33,7 +33,6 @@ import psutil
 
 from nh_bringup.graph import (
     CONFIG_DIR,
-    NODES,
     GraphRun,
     collect_summary,
     start_child,
@@ -142,19 +141,14 @@ def run_soak(minutes: float, system: str, run_dir: Path, sample: float,
     cpu: dict[str, float] = {}
     try:
         if record:
-            from nh_bringup.graph import RECORDER, write_run_metadata
+            from nh_bringup.graph import write_run_metadata
 
-            meta = write_run_metadata(run)
-            children.append(start_child(run, *RECORDER, env, [
-                "-p", f"recorder:bag_path:={run_dir / 'run.mcap'}",
-                "-p", f"recorder:metadata_file:={meta}"]))
-        for name, module in NODES:
-            extra = ["-p", f"plant:expected_subscribers:={3 if record else 2}"]
-            children.append(start_child(run, name, module, env,
-                                        extra if name == "plant" else None))
+            write_run_metadata(run)
+        for nodes in run.processes():
+            children.append(start_child(run, nodes, env))
         procs = {c.name: psutil.Process(c.proc.pid) for c in children}
         samples = {name: [] for name in procs}
-        plant = next(c for c in children if c.name == "plant")
+        plant = next(c for c in children if "plant" in c.nodes)
         next_sample = time.monotonic()
         next_print = time.monotonic() + 60.0
         deadline = started + t_final + 120.0

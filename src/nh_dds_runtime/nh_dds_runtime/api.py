@@ -18,6 +18,8 @@ from . import logger as _logger
 from . import names as _names
 from . import parameters as _parameters
 from . import qos as _qos
+from . import services as _services
+from . import task as _task
 from .arguments import RosArgsError, remove_ros_args
 from .interfaces import import_message
 from .node import Node
@@ -166,7 +168,11 @@ rclpy = _module(
     parameter=_module(
         "parameter", "rclpy.parameter", Parameter=_parameters.Parameter,
         PARAMETER_SEPARATOR_STRING=_parameters.PARAMETER_SEPARATOR_STRING,
+        parameter_value_to_python=_parameters.parameter_value_to_python,
     ),
+    task=_module("task", "rclpy.task", Future=_task.Future),
+    service=_module("service", "rclpy.service", Service=_services.Service),
+    client=_module("client", "rclpy.client", Client=_services.Client),
     logging=_module(
         "logging",
         "rclpy.logging",

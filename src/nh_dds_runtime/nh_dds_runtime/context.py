@@ -7,10 +7,12 @@ announced together on ``ros_discovery_info``.
 
 from __future__ import annotations
 
+import contextlib
+import itertools
 import sys
 import threading
 import weakref
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from cyclonedds.core import DDSException
@@ -92,6 +94,7 @@ class DdsSession:
             self.subscriber = DdsSubscriber(self.participant)
             self._topics: dict[str, tuple[Topic, type]] = {}
             self._lock = threading.Lock()
+            self._endpoint_ids = itertools.count(1)
             pei = import_message(DISCOVERY_TYPE)
             self.graph = GraphInfo(
                 self.participant, self.publisher, self.topic(DISCOVERY_TOPIC, pei)
@@ -114,6 +117,13 @@ class DdsSession:
             self._topics[dds_name] = (topic, msg_type)
             return topic
 
+    def next_endpoint_id(self) -> bytes:
+        """A new client/service id, as rmw_cyclonedds makes them: the participant's GUID
+        prefix (12 bytes) and a per-participant counter (big-endian)."""
+        with self._lock:
+            count = next(self._endpoint_ids)
+        return self.participant.guid.bytes[:12] + count.to_bytes(4, "big")
+
     def close(self) -> None:
         self._topics.clear()
         delete_entity(self.participant)
@@ -133,6 +143,8 @@ class Context:
         self._nodes: list[weakref.ref] = []
         self._callbacks: list[Callable[[], None]] = []
         self._generation = 0  # bumped by init: a late shutdown never tears down a new session
+        self._graph_hold = 0  # > 0: announcements deferred (graph_batch)
+        self._graph_pending = False
 
     def init(self, args: Sequence[str] | None = None, *, domain_id: int | None = None) -> None:
         """Parse ``args`` (``sys.argv`` if None), pick the domain and network."""
@@ -192,10 +204,28 @@ class Context:
             self._nodes = [r for r in self._nodes if r() is not None and r() is not node]
         self.graph_changed()
 
+    @contextlib.contextmanager
+    def graph_batch(self) -> Iterator[None]:
+        """Announce the changes made inside the block once, at its end (a node's start-up
+        creates some twenty endpoints)."""
+        with self._lock:
+            self._graph_hold += 1
+        try:
+            yield
+        finally:
+            with self._lock:
+                self._graph_hold -= 1
+                due = self._graph_hold == 0 and self._graph_pending
+            if due:
+                self.graph_changed()
+
     def graph_changed(self) -> None:
         """Re-announce all nodes of this participant on ros_discovery_info."""
         with self._lock:
             if not self._ok or self._session is None:
+                return
+            self._graph_pending = self._graph_hold > 0
+            if self._graph_pending:
                 return
             entries: list[NodeEntities] = []
             for ref in self._nodes:

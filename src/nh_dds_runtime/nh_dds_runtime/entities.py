@@ -13,20 +13,16 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from cyclonedds._clayer import ddspy_take, ddspy_write
-from cyclonedds.core import DDSException, InstanceState, ReadCondition, SampleState, ViewState
+from cyclonedds.core import ReadCondition
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 
 from .clock import Clock, ClockType, ROSClock
 from .context import delete_entity
 from .qos import QoSProfile
+from .raw_io import ANY_STATE, take_all, write
 
 __all__ = ["GuardCondition", "MessageInfo", "Publisher", "Subscription", "Timer"]
-
-ANY_STATE = SampleState.Any | ViewState.Any | InstanceState.Any
-TAKE_BATCH = 256
-_PAD = (b"", b"\0\0\0", b"\0\0", b"\0")
 
 
 class Publisher:
@@ -60,10 +56,7 @@ class Publisher:
             data = msg.serialize()
         else:
             raise TypeError(f"Expected {self.msg_type._TYPE_NAME}, got {type(msg)}")
-        data += _PAD[len(data) & 3]
-        ret = ddspy_write(self._ref, data)
-        if ret < 0:
-            raise DDSException(ret, f"Occurred while publishing on {self.topic_name}")
+        write(self._ref, data, self.topic_name)
 
     def get_subscription_count(self) -> int:
         return self._writer.get_publication_matched_status().current_count
@@ -135,16 +128,7 @@ class Subscription:
 
     def take_all(self) -> list[tuple[bytes, Any]]:
         """All valid samples currently in the reader (serialized bytes, sample info)."""
-        out: list[tuple[bytes, Any]] = []
-        while True:
-            batch = ddspy_take(self._ref, ANY_STATE, TAKE_BATCH)
-            if isinstance(batch, int):
-                if batch < 0 and not self._destroyed:
-                    raise DDSException(batch, f"Occurred while taking from {self.topic_name}")
-                return out
-            out.extend(item for item in batch if item[1].valid_data)
-            if len(batch) < TAKE_BATCH:
-                return out
+        return take_all(self._ref, self.topic_name, quiet=self._destroyed)
 
     def dispatch(self, data: bytes, info: Any) -> None:
         """Run the callback for one sample (deserializing it unless raw)."""

@@ -1,6 +1,7 @@
 """Executors: block in one Cyclone WaitSet, then run every ready callback in this thread.
 
-The wait set holds a ReadCondition per subscription and one GuardCondition used to
+The wait set holds a ReadCondition per subscription, service and client (a service
+takes requests, a client responses, the same way) and one GuardCondition used to
 wake the executor (new entities, timer resets, guard triggers, shutdown from another
 thread or a signal); the wait timeout is the nearest timer deadline. After a wake-up
 all due timers and all samples of all readers are taken at once and queued, so a burst
@@ -196,6 +197,8 @@ class Executor:
             subs, timers, guards = [], [], []
             for node in self._nodes:
                 subs.extend(node._subscriptions)
+                subs.extend(node._services)
+                subs.extend(node._clients)
                 timers.extend(node._timers)
                 guards.extend(node._guards)
             wanted = {id(s.read_condition): s.read_condition for s in subs}

@@ -13,6 +13,7 @@ include endpoints of every vendor on the domain.
 
 from __future__ import annotations
 
+import re
 import threading
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -25,11 +26,12 @@ from cyclonedds.builtin import (
 )
 from cyclonedds.core import InstanceState
 from cyclonedds.pub import DataWriter
+from cyclonedds.qos import Policy
 
 from .interfaces import import_message, type_hash
-from .qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, dds_qos
+from .qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, dds_qos, profile_from_dds
 
-__all__ = ["DISCOVERY_TOPIC", "GraphInfo", "NodeEntities", "gid_of"]
+__all__ = ["DISCOVERY_TOPIC", "GraphInfo", "NodeEntities", "TopicEndpointInfo", "gid_of"]
 
 DISCOVERY_TOPIC = "ros_discovery_info"
 DISCOVERY_TYPE = "rmw_dds_common/msg/ParticipantEntitiesInfo"
@@ -38,6 +40,19 @@ DISCOVERY_TYPE = "rmw_dds_common/msg/ParticipantEntitiesInfo"
 def gid_of(entity: Any) -> bytes:
     """The rmw GID of a Cyclone entity: its 16-byte GUID."""
     return entity.guid.bytes
+
+
+@dataclass
+class TopicEndpointInfo:
+    """rclpy.topic_endpoint_info.TopicEndpointInfo (attributes only)."""
+
+    node_name: str
+    node_namespace: str
+    topic_type: str
+    topic_type_hash: str  # "RIHS01_<hex>" (rclpy: a TypeHash whose str() is that)
+    endpoint_type: str
+    endpoint_gid: bytes
+    qos_profile: QoSProfile
 
 
 @dataclass
@@ -95,7 +110,7 @@ class GraphInfo:
     def publish(self, nodes: Iterable[NodeEntities]) -> None:
         self._writer.write(self.message(nodes))
 
-    def _endpoints(self, kind: str) -> dict[bytes, tuple[str, str]]:
+    def _endpoints(self, kind: str) -> dict[bytes, tuple[str, str, Any]]:
         """Alive endpoints of one kind, updated incrementally from the built-in topic."""
         with self._lock:
             entry = self._readers.get(kind)
@@ -109,7 +124,7 @@ class GraphInfo:
                 for s in batch:
                     info = s.sample_info
                     if info.valid_data and info.instance_state == InstanceState.Alive:
-                        alive[s.key.bytes] = (s.topic_name, s.type_name)
+                        alive[s.key.bytes] = (s.topic_name, s.type_name, s.qos)
                     else:
                         alive.pop(s.key.bytes, None)
                 if len(batch) < 256:
@@ -117,12 +132,34 @@ class GraphInfo:
 
     def count(self, dds_topic: str, kind: str) -> int:
         """Alive DDS writers (``pub``) or readers (``sub``) on ``dds_topic``, any vendor."""
-        return sum(1 for topic, _ in self._endpoints(kind).values() if topic == dds_topic)
+        return sum(1 for e in self._endpoints(kind).values() if e[0] == dds_topic)
+
+    def endpoints_info(self, dds_topic: str, kind: str) -> list[TopicEndpointInfo]:
+        """rclpy's ``get_publishers_info_by_topic`` / ``..._subscriptions_...`` for one DDS
+        topic: type, type hash (from USER_DATA) and the QoS each endpoint offers or requests.
+        Node names are not resolved (``_NODE_NAME_UNKNOWN_``, as rmw reports an endpoint
+        whose node it has not seen)."""
+        out = []
+        for gid, (topic, type_name, qos) in sorted(self._endpoints(kind).items()):
+            if topic != dds_topic:
+                continue
+            try:
+                user_data = bytes(qos[Policy.Userdata].data).decode(errors="replace")
+            except (KeyError, TypeError):
+                user_data = ""
+            match = re.search(r"typehash=(RIHS01_[0-9a-f]{64});", user_data)
+            out.append(TopicEndpointInfo(
+                node_name="_NODE_NAME_UNKNOWN_", node_namespace="_NODE_NAMESPACE_UNKNOWN_",
+                topic_type=type_name.replace("::msg::dds_::", "/msg/").rstrip("_"),
+                topic_type_hash=match[1] if match else "",
+                endpoint_type="PUBLISHER" if kind == "pub" else "SUBSCRIPTION",
+                endpoint_gid=gid, qos_profile=profile_from_dds(qos)))
+        return out
 
     def topic_names_and_types(self) -> dict[str, set[str]]:
         """DDS topic name -> DDS type names seen on the domain."""
         out: dict[str, set[str]] = {}
         for kind in ("pub", "sub"):
-            for topic, type_name in list(self._endpoints(kind).values()):
+            for topic, type_name, _ in list(self._endpoints(kind).values()):
                 out.setdefault(topic, set()).add(type_name)
         return out

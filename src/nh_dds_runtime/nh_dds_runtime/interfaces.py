@@ -1,26 +1,28 @@
 """ROS 2 message classes generated at runtime from interface definitions.
 
-No interface is written twice: standard packages come from rosbags' ROS 2 Jazzy
-typestore, project packages (nh_msgs, ...) from their ``.msg`` files found on
-``NH_INTERFACE_PATH`` plus the repository's ``src/`` directory.  Each message becomes a
-final, keyless cyclonedds ``IdlStruct`` whose DDS type name is the one a Jazzy rmw uses
-(``pkg::msg::dds_::Type_``), so the XCDR1 bytes it produces are the ROS 2 wire format.
+No interface is written twice: the definitions come from ``definitions`` (rosbags'
+Jazzy typestore for standard packages, definition files for the rest). Each message,
+and each half of a service, becomes a final, keyless cyclonedds ``IdlStruct`` whose DDS
+type name is the one a Jazzy rmw uses (``pkg::msg::dds_::Type_``,
+``pkg::srv::dds_::Type_Request_``), so the XCDR1 bytes it produces are the ROS 2 wire
+format. ``import_service('pkg/srv/Type')`` gives a class with ``Request``,
+``Response`` and ``Event``, like rclpy's generated service classes.
 
 The classes behave like rclpy's generated messages: keyword construction with
 defaults, typed attribute assignment (typos raise), constants as class attributes.
 Array fields are stored as Python lists; lists, tuples, numpy arrays, ``array.array``
 and ``bytes`` are accepted on assignment.
+
+Private cyclonedds API: ``cyclonedds.idl._main.IdlMeta`` (building an ``IdlStruct``
+class from a computed namespace) and ``cyclonedds.idl._support.Endianness``.
 """
 
 from __future__ import annotations
 
-import os
-import re
 import struct
 import threading
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -29,46 +31,31 @@ from cyclonedds.idl import types as idl
 from cyclonedds.idl._main import IdlMeta
 from cyclonedds.idl._support import Endianness
 from rosbags.interfaces import Nodetype
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-from rosbags.typesys.store import Typestore
 
 from .codec import build_codec
+from .definitions import (
+    InterfaceError,
+    defaults,
+    fielddefs,
+    interface_dirs,
+    normalize_type_name,
+    service_parts,
+    source_text,
+    typestore,
+)
 
 __all__ = [
     "InterfaceError",
     "Message",
     "import_message",
+    "import_service",
     "interface_dirs",
+    "service_wire_type",
     "definition_text",
     "normalize_type_name",
     "type_hash",
     "typestore",
 ]
-
-
-class InterfaceError(ImportError):
-    """An interface cannot be found or its definition is inconsistent."""
-
-
-# Definitions the runtime itself needs (rmw_dds_common, Jazzy); defined once, here.
-_RUNTIME_INTERFACES: dict[str, str] = {
-    "rmw_dds_common/msg/Gid": "char[16] data\n",
-    "rmw_dds_common/msg/NodeEntitiesInfo": (
-        "string<=256 node_namespace\n"
-        "string<=256 node_name\n"
-        "Gid[] reader_gid_seq\n"
-        "Gid[] writer_gid_seq\n"
-    ),
-    "rmw_dds_common/msg/ParticipantEntitiesInfo": (
-        "Gid gid\nNodeEntitiesInfo[] node_entities_info_seq\n"
-    ),
-}
-
-# Field defaults of Jazzy standard interfaces; the rosbags typestore drops them.
-_STANDARD_DEFAULTS: dict[str, dict[str, Any]] = {
-    "geometry_msgs/msg/Quaternion": {"w": 1.0},
-    "sensor_msgs/msg/NavSatStatus": {"status": -2},
-}
 
 _INT_RANGES: dict[str, tuple[int, int]] = {
     "int8": (-(2**7), 2**7 - 1),
@@ -102,127 +89,9 @@ _IDL_PRIMITIVES: dict[str, Any] = {
 _NUMPY_KINDS = {"bool": "b", "float": "fiub", "int": "iub"}
 
 _lock = threading.RLock()
-_store = None
 _classes: dict[str, type] = {}
-_project_defs: dict[str, _ProjectDef] = {}
-
-
-@dataclass(frozen=True)
-class _ProjectDef:
-    """A project interface parsed from its .msg file."""
-
-    name: str
-    path: Path
-    text: str
-    fielddefs: tuple
-
-
-def interface_dirs() -> list[Path]:
-    """Directories holding ``<pkg>/msg/*.msg``, searched in order.
-
-    ``NH_INTERFACE_PATH`` entries, then the repository's ``src/`` (this file's
-    ``../..``), then ``<prefix>/share`` for each ``AMENT_PREFIX_PATH`` prefix, which is
-    where a colcon install puts ``nh_msgs/msg/*.msg``.
-    """
-    env = os.environ
-    dirs = [Path(p) for p in env.get("NH_INTERFACE_PATH", "").split(os.pathsep) if p]
-    dirs.append(Path(__file__).resolve().parents[2])
-    dirs.extend(Path(p) / "share" for p in env.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p)
-    unique: list[Path] = []
-    for d in dirs:
-        if d not in unique:
-            unique.append(d)
-    return unique
-
-
-def normalize_type_name(name: str) -> str:
-    """Accept ``pkg/msg/Type``, ``pkg/Type`` or ``pkg.msg.Type``; return ``pkg/msg/Type``."""
-    parts = re.split(r"[/.]", name.strip())
-    if len(parts) == 2:
-        parts = [parts[0], "msg", parts[1]]
-    if len(parts) != 3 or parts[1] != "msg" or not all(parts):
-        raise InterfaceError(f"'{name}' is not a message type name (expected pkg/msg/Type)")
-    return "/".join(parts)
-
-
-def typestore() -> Typestore:
-    """The shared rosbags typestore: Jazzy standard types plus loaded project types."""
-    global _store
-    with _lock:
-        if _store is None:
-            store = get_typestore(Stores.ROS2_JAZZY)
-            for name, text in _RUNTIME_INTERFACES.items():
-                store.register(get_types_from_msg(text, name))
-            _store = store
-        return _store
-
-
-def _find_msg_file(name: str) -> Path | None:
-    pkg, _, typ = name.split("/")
-    for d in interface_dirs():
-        candidate = d / pkg / "msg" / f"{typ}.msg"
-        if candidate.is_file():
-            return candidate
-    return None
-
-
-def _load_project_closure(name: str, needed_by: str | None = None) -> None:
-    """Parse ``name`` and its dependencies from .msg files and register them."""
-    store = typestore()
-    if name in store.fielddefs or name in _project_defs:
-        return
-    path = _find_msg_file(name)
-    if path is None:
-        where = f" (needed by {needed_by})" if needed_by else ""
-        raise InterfaceError(
-            f"unknown message type '{name}'{where}: not a ROS 2 Jazzy standard interface and no "
-            f"{name.split('/')[0]}/msg/{name.split('/')[2]}.msg under "
-            f"{[str(d) for d in interface_dirs()]} (set NH_INTERFACE_PATH)"
-        )
-    text = path.read_text(encoding="utf-8")
-    try:
-        parsed = get_types_from_msg(text, name)
-    except Exception as exc:  # rosbags raises its own parse errors
-        raise InterfaceError(f"{path}: cannot parse {name}: {exc}") from exc
-    fielddefs = parsed[name]
-    _project_defs[name] = _ProjectDef(name, path, text, fielddefs)
-    try:
-        for field_name, desc in fielddefs[1]:
-            for ref in _referenced_types(desc):
-                if ref.rsplit("/", 1)[-1] == "wstring":
-                    raise InterfaceError(
-                        f"{path}: field '{field_name}' of {name} uses wstring, which this "
-                        "runtime does not support"
-                    )
-                if ref in store.fielddefs or ref in _project_defs:
-                    continue
-                if _find_msg_file(ref) is None:
-                    raise InterfaceError(
-                        f"{path}: field '{field_name}' of {name} has unknown type "
-                        f"'{ref.replace('/msg/', '/')}': it is not a ROS 2 Jazzy standard "
-                        f"interface and no {ref.split('/')[0]}/msg/{ref.split('/')[2]}.msg was "
-                        f"found under {[str(d) for d in interface_dirs()]} (set NH_INTERFACE_PATH)"
-                    )
-                _load_project_closure(ref, needed_by=name)
-    except InterfaceError:
-        _project_defs.pop(name, None)
-        raise
-    store.register({name: fielddefs})
-
-
-def _referenced_types(desc: tuple) -> Iterable[str]:
-    kind, spec = desc
-    if kind == Nodetype.NAME:
-        yield spec
-    elif kind in (Nodetype.ARRAY, Nodetype.SEQUENCE):
-        yield from _referenced_types(spec[0])
-
-
-def _fielddefs(name: str) -> tuple:
-    store = typestore()
-    if name not in store.fielddefs:
-        _load_project_closure(name)
-    return store.fielddefs[name]
+_services: dict[str, type] = {}
+_wire_types: dict[str, type] = {}
 
 
 # --------------------------------------------------------------------------- converters
@@ -467,25 +336,6 @@ def _rebuild(typename: str, fields: dict[str, Any]) -> Message:
     return import_message(typename)(**fields)
 
 
-def _parse_default_values(text: str) -> dict[str, Any]:
-    """Default values written in a .msg (``float64 w 1``); rosbags' parser drops them."""
-    import yaml
-
-    out: dict[str, Any] = {}
-    for raw in text.splitlines():
-        line = raw.split("#", 1)[0].strip()
-        if re.match(r"^\S+\s+\w+\s*=", line):
-            continue  # constant
-        parts = line.split(None, 2)
-        if len(parts) == 3:
-            value = parts[2].strip()
-            if parts[0].startswith("string") and not value.startswith(("'", '"')):
-                out[parts[1]] = value
-            else:
-                out[parts[1]] = yaml.safe_load(value)
-    return out
-
-
 def _fast_factory(cls: type, byte_fields: tuple[str, ...]) -> Callable[..., Any]:
     """Constructor for the deserializer: values are already well typed, skip checks."""
     new = object.__new__
@@ -507,22 +357,19 @@ def _class_for(name: str) -> type:
         cls = _classes.get(name)
         if cls is not None:
             return cls
-        consts, fields = _fielddefs(name)
-        pkg, _, typ = name.split("/")
-        if name in _project_defs:
-            defaults = _parse_default_values(_project_defs[name].text)
-        else:
-            defaults = _STANDARD_DEFAULTS.get(name, {})
-        built = [_build_field(name, fname, desc, defaults.get(fname)) for fname, desc in fields]
+        consts, fields = fielddefs(name)
+        pkg, kind, typ = name.split("/")
+        given = defaults(name)
+        built = [_build_field(name, fname, desc, given.get(fname)) for fname, desc in fields]
         bases = (IdlStruct, Message)  # XTypes builder requires __base__ is IdlStruct
-        namespace = IdlMeta.__prepare__(typ, bases, typename=f"{pkg}::msg::dds_::{typ}_")
+        namespace = IdlMeta.__prepare__(typ, bases, typename=f"{pkg}::{kind}::dds_::{typ}_")
         for f in built:
             namespace["__annotations__"][f.name] = f.annotation
         # final + XCDR1 only: what both Jazzy DDS rmws put on the wire.
         namespace["__idl_annotations__"]["extensibility"] = "final"
         namespace["__idl_annotations__"]["xcdrv2"] = False
         namespace["__slots__"] = tuple(f.name for f in built)
-        namespace["__module__"] = f"{pkg}.msg"
+        namespace["__module__"] = f"{pkg}.{kind}"
         namespace["__qualname__"] = typ
         namespace["__doc__"] = f"ROS 2 message {name} (generated by nh_dds_runtime)."
         namespace["_TYPE_NAME"] = name
@@ -547,7 +394,7 @@ def _class_for(name: str) -> type:
 
 def _install_codec(cls: type, name: str) -> None:
     """Generated XCDR1 encode/decode as serialize/deserialize; cyclonedds' as fallback."""
-    encode, decode, _ = build_codec(name, _fielddefs, _class_for)
+    encode, decode, _ = build_codec(name, fielddefs, _class_for)
     machine_serialize = IdlStruct.serialize
     machine_deserialize = IdlStruct.deserialize.__func__
 
@@ -575,35 +422,82 @@ def _install_codec(cls: type, name: str) -> None:
 
 
 def import_message(name: str | type) -> type:
-    """The message class for ``pkg/msg/Type`` (generated once, then cached)."""
+    """The message class for ``pkg/msg/Type`` (or a service half such as
+    ``pkg/srv/Type_Request``), generated once, then cached."""
     if isinstance(name, type) and issubclass(name, Message):
         return name
     return _class_for(normalize_type_name(str(name)))
 
 
+def import_service(name: str | type) -> type:
+    """The service class for ``pkg/srv/Type``: ``.Request``, ``.Response``, ``.Event``
+    message classes, as rclpy's generated ``pkg.srv.Type``."""
+    if isinstance(name, type) and hasattr(name, "Request") and hasattr(name, "Response"):
+        return name
+    request, response, event = service_parts(str(name))
+    base = request[: -len("_Request")]
+    with _lock:
+        cls = _services.get(base)
+        if cls is None:
+            pkg, _, typ = base.split("/")
+            cls = _services[base] = type(typ, (), {
+                "__module__": f"{pkg}.srv", "__qualname__": typ,
+                "__doc__": f"ROS 2 service {base} (generated by nh_dds_runtime).",
+                "_TYPE_NAME": base, "Request": _class_for(request),
+                "Response": _class_for(response), "Event": _class_for(event)})
+        return cls
+
+
+def service_wire_type(msg_type: type) -> type:
+    """The DDS topic type of a service request or response: rmw_cyclonedds' request
+    header (``uint64`` client id, ``int64`` sequence number) followed by the message's
+    fields, under the message's DDS type name. Cyclone validates every written and
+    received sample against its topic type, so the type must describe the header too;
+    samples are written and taken as bytes, never built from this class."""
+    with _lock:
+        wire = _wire_types.get(msg_type._TYPE_NAME)
+        if wire is None:
+            typename = msg_type.__idl_typename__
+            namespace = IdlMeta.__prepare__(msg_type.__name__, (IdlStruct,), typename=typename)
+            namespace["__annotations__"].update(client_id=idl.uint64, sequence_number=idl.int64)
+            for f in msg_type._FIELDS:
+                namespace["__annotations__"][f.name] = f.annotation
+            namespace["__idl_annotations__"]["extensibility"] = "final"
+            namespace["__idl_annotations__"]["xcdrv2"] = False
+            wire = IdlMeta(msg_type.__name__, (IdlStruct,), namespace)
+            wire.__idl__.populate()
+            _wire_types[msg_type._TYPE_NAME] = wire
+        return wire
+
+
 def type_hash(name: str | type) -> str:
-    """REP-2011 type hash ``RIHS01_<hex>`` as Jazzy puts it in endpoint USER_DATA."""
-    cls = import_message(name)
-    return typestore().hash_rihs01(cls._TYPE_NAME)
+    """REP-2011 type hash ``RIHS01_<hex>`` of a message or service, as rosidl computes it
+    (Jazzy puts it in endpoint USER_DATA)."""
+    from .type_description import type_hash as rihs01
+
+    if isinstance(name, type):
+        name = name._TYPE_NAME
+    return rihs01(str(name))
 
 
 def definition_text(name: str | type) -> str:
-    """The .msg text of one type: the project's file verbatim, else regenerated from the
-    typestore (with the default values rosbags drops restored).
+    """The .msg text of one type: its definition file verbatim (one half of the .srv for
+    a service structure), else regenerated from the typestore (with the default values
+    rosbags drops restored).
 
     Recording assembles rosbag2's concatenated schema from these texts
     (nh_bringup.bag.message_definition); the runtime itself needs no schema.
     """
     name = import_message(name)._TYPE_NAME
-    if name in _project_defs:
-        return _project_defs[name].text
+    text = source_text(name)
+    if text is not None:
+        return text
     consts, fields = typestore().fielddefs[name]
-    defaults = _STANDARD_DEFAULTS.get(name, {})
+    given = defaults(name)
     lines = [f"{ctype} {cname}={cvalue}" for cname, ctype, cvalue in consts]
     for fname, desc in fields:
         line = f"{_ros_type_string(desc)} {fname}"
-        if fname in defaults:
-            line += f" {defaults[fname]}"
+        if fname in given:
+            line += f" {given[fname]}"
         lines.append(line)
     return "\n".join(lines) + "\n"
-

@@ -4,8 +4,9 @@
 switches to stdout), ``RCUTILS_CONSOLE_OUTPUT_FORMAT`` and ``RCUTILS_COLORIZED_OUTPUT``
 honoured. ``once=``, ``skip_first=`` and ``throttle_duration_sec=`` are tracked per call
 site, as in rclpy. Levels come from ``--log-level [name:=]level``; a logger without its
-own level inherits the nearest dotted ancestor's, then the default (INFO). Nothing is
-published on /rosout.
+own level inherits the nearest dotted ancestor's, then the default (INFO). Every
+emitted line also goes to the registered sinks (``add_sink``): each node's ``/rosout``
+publisher (``nh_dds_runtime.rosout``).
 """
 
 from __future__ import annotations
@@ -14,11 +15,12 @@ import os
 import sys
 import threading
 import time
+from collections.abc import Callable
 from enum import IntEnum
 from typing import Any
 
-__all__ = ["LoggingSeverity", "RcutilsLogger", "get_logger", "set_logger_level",
-           "get_logger_effective_level", "configure"]
+__all__ = ["LoggingSeverity", "RcutilsLogger", "add_sink", "get_logger", "set_logger_level",
+           "get_logger_effective_level", "configure", "remove_sink"]
 
 
 class LoggingSeverity(IntEnum):
@@ -38,6 +40,22 @@ _lock = threading.Lock()
 _levels: dict[str, int] = {}
 _default_level = int(LoggingSeverity.INFO)
 _call_sites: dict[tuple, dict[str, Any]] = {}
+#: sink(severity, logger name, message, caller frame, time in ns) for each emitted line
+Sink = Callable[[int, str, str, Any, int], None]
+_sinks: list[Sink] = []
+
+
+def add_sink(sink: Sink) -> None:
+    """Also hand every emitted line to ``sink`` (after the console)."""
+    with _lock:
+        if sink not in _sinks:
+            _sinks.append(sink)
+
+
+def remove_sink(sink: Sink) -> None:
+    with _lock:
+        if sink in _sinks:
+            _sinks.remove(sink)
 
 
 def configure(
@@ -108,6 +126,8 @@ def _emit(severity: int, name: str, message: str, frame: Any) -> None:
         stream.flush()
     except (OSError, ValueError):
         pass  # closed stream at interpreter shutdown
+    for sink in list(_sinks):
+        sink(severity, name, message, frame, now)
 
 
 class RcutilsLogger:

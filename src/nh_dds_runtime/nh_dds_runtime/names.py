@@ -3,7 +3,8 @@
 ``chatter`` in node ``/ns/talker`` expands to ``/ns/chatter``, ``~/odom`` to
 ``/ns/talker/odom``; remap rules are expanded the same way before they are compared,
 node-local rules (``--ros-args`` of the node) before global ones, first match wins.
-A ROS topic ``/x`` is the DDS topic ``rt/x``.
+A ROS topic ``/x`` is the DDS topic ``rt/x``; a service ``/s`` is the DDS topics
+``rq/sRequest`` (requests) and ``rr/sReply`` (responses).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from .arguments import RemapRule
 
 __all__ = [
     "InvalidNameError",
+    "dds_service_topic_names",
     "dds_topic_name",
     "expand_topic_name",
     "remap_name",
@@ -130,3 +132,12 @@ def remap_node(
 def dds_topic_name(fqn: str, avoid_ros_namespace_conventions: bool = False) -> str:
     """ROS topic ``/a/b`` is DDS topic ``rt/a/b`` (rmw's ros_topic_prefix)."""
     return fqn if avoid_ros_namespace_conventions else "rt" + fqn
+
+
+def dds_service_topic_names(fqn: str, avoid_ros_namespace_conventions: bool = False
+                            ) -> tuple[str, str]:
+    """Service ``/a/s`` is requested on ``rq/a/sRequest`` and answered on ``rr/a/sReply``
+    (rmw's ros_service_requester/response prefixes)."""
+    if avoid_ros_namespace_conventions:
+        return fqn + "Request", fqn + "Reply"
+    return "rq" + fqn + "Request", "rr" + fqn + "Reply"

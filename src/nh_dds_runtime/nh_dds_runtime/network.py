@@ -86,6 +86,16 @@ def localhost_config(extra_peers: list[str] | None = None) -> str:
     )
 
 
+def subnet_config(peers: list[str] | None = None) -> str:
+    """rmw_cyclonedds' SUBNET range: multicast as Cyclone's default, participant indices
+    (fixed unicast ports, as rmw sets them), static peers added."""
+    return (
+        "<CycloneDDS><Domain id='any'><Discovery><ParticipantIndex>auto</ParticipantIndex>"
+        f"<MaxAutoParticipantIndex>32</MaxAutoParticipantIndex>{_peers_xml(peers or [])}"
+        "</Discovery></Domain></CycloneDDS>"
+    )
+
+
 def _off_config() -> str:
     # rmw_cyclonedds' OFF range: no multicast, no peers, a per-process domain tag.
     return (
@@ -125,11 +135,7 @@ def plan_network(env: Mapping[str, str] | None = None) -> NetworkPlan:
     if rng in ("", "LOCALHOST"):
         return NetworkPlan("localhost", localhost_config(_static_peers(env)))
     if rng == "SUBNET":
-        peers = _static_peers(env)
-        if peers:
-            xml = f"<CycloneDDS><Domain id='any'><Discovery>{_peers_xml(peers)}</Discovery>"
-            return NetworkPlan("subnet", xml + "</Domain></CycloneDDS>")
-        return NetworkPlan("subnet", None)
+        return NetworkPlan("subnet", subnet_config(_static_peers(env)))
     if rng == "OFF":
         return NetworkPlan("off", _off_config())
     if rng == "SYSTEM_DEFAULT":

@@ -3,7 +3,9 @@
 Names are validated, expanded and remapped like rcl, endpoints carry Jazzy's
 ``typehash=RIHS01_...;`` USER_DATA, and each create/destroy re-announces the node on
 ``ros_discovery_info`` so ``ros2 node list`` / ``ros2 node info`` on a ROS machine
-show it.
+show it. Like an rclpy node, every node also has what ``ros2`` tools expect of one:
+``/rosout`` (``rosout``), ``/parameter_events`` and the parameter services
+(``parameter_service``), ``~/get_type_description`` (``type_description_service``).
 """
 
 from __future__ import annotations
@@ -15,12 +17,13 @@ from typing import Any
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 
+from . import rosout
 from .arguments import RosArgs, parse_ros_args
 from .clock import Clock, ROSClock
 from .context import Context, NotInitializedException, get_default_context
 from .entities import GuardCondition, Publisher, Subscription, Timer
 from .graph_info import NodeEntities
-from .interfaces import Message, import_message, type_hash
+from .interfaces import Message, import_message, import_service, type_hash
 from .logger import RcutilsLogger, get_logger
 from .names import (
     dds_topic_name,
@@ -30,9 +33,12 @@ from .names import (
     validate_namespace,
     validate_node_name,
 )
+from .parameter_service import ParameterEventPublisher, ParameterService
 from .parameters import Parameter, ParameterDescriptor, ParameterStore, SetParametersResult
-from .qos import QoSProfile, as_profile, dds_qos
+from .qos import QoSProfile, as_profile, dds_qos, qos_profile_services_default
+from .services import Client, Service
 from .time_source import TimeSource
+from .type_description_service import TypeDescriptionService
 
 __all__ = ["Node"]
 
@@ -70,6 +76,8 @@ class Node:
         self._subscriptions: list[Subscription] = []
         self._timers: list[Timer] = []
         self._guards: list[GuardCondition] = []
+        self._services: list[Service] = []
+        self._clients: list[Client] = []
         self._executors: set = set()
         self._destroyed = False
 
@@ -90,15 +98,23 @@ class Node:
             _logger_mod.configure(self._local_args.log_level, self._local_args.logger_levels)
         self._clock = ROSClock()
         self._context.session  # noqa: B018 - create the participant before any endpoint
-        self._context._add_node(self)
-        if automatically_declare_parameters_from_overrides:
-            self.declare_parameters(
-                "",
-                [(n, o.value, ParameterDescriptor()) for n, o in self._params.overrides.items()],
-                ignore_override=True,
-            )
-        self._time_source = TimeSource(self)
-        self._time_source.attach_clock(self._clock)
+        # rclpy's order: rosout (rcl_node_init), parameter events, sim time, services
+        with self._context.graph_batch():
+            self._context._add_node(self)
+            self._rosout = rosout.attach(self) if enable_rosout else None
+            self._params.on_change = ParameterEventPublisher(self)
+            if automatically_declare_parameters_from_overrides:
+                self.declare_parameters(
+                    "",
+                    [(n, o.value, ParameterDescriptor())
+                     for n, o in self._params.overrides.items()],
+                    ignore_override=True,
+                )
+            self._time_source = TimeSource(self)
+            self._time_source.attach_clock(self._clock)
+            if start_parameter_services:
+                ParameterService(self)
+            TypeDescriptionService(self)
 
     # ------------------------------------------------------------------ identity
     def _rule_sets(self) -> list:
@@ -145,6 +161,14 @@ class Node:
     @property
     def guards(self) -> list[GuardCondition]:
         return list(self._guards)
+
+    @property
+    def services(self) -> list[Service]:
+        return list(self._services)
+
+    @property
+    def clients(self) -> list[Client]:
+        return list(self._clients)
 
     def resolve_topic_name(self, topic: str, *, only_expand: bool = False) -> str:
         """Expanded (and unless ``only_expand``, remapped) fully qualified topic name."""
@@ -241,6 +265,40 @@ class Node:
         self._entities_changed()
         return timer
 
+    def create_service(
+        self,
+        srv_type: Any,
+        srv_name: str,
+        callback: Callable[[Any, Any], Any],
+        *,
+        qos_profile: QoSProfile = qos_profile_services_default,
+        callback_group: Any = None,
+    ) -> Service:
+        """A service answering ``callback(request, response) -> response``."""
+        self._check_alive()
+        service = Service(self, import_service(srv_type), srv_name, callback, qos_profile)
+        with self._lock:
+            self._services.append(service)
+        self._entities_changed()
+        self._context.graph_changed()
+        return service
+
+    def create_client(
+        self,
+        srv_type: Any,
+        srv_name: str,
+        *,
+        qos_profile: QoSProfile = qos_profile_services_default,
+        callback_group: Any = None,
+    ) -> Client:
+        self._check_alive()
+        client = Client(self, import_service(srv_type), srv_name, qos_profile)
+        with self._lock:
+            self._clients.append(client)
+        self._entities_changed()
+        self._context.graph_changed()
+        return client
+
     def create_rate(self, frequency: float, clock: Clock | None = None) -> Any:
         raise NotImplementedError("Rate is not provided by nh_dds_runtime; use a timer")
 
@@ -282,6 +340,22 @@ class Node:
         self._context.graph_changed()
         return True
 
+    def destroy_service(self, service: Service) -> bool:
+        return self._destroy_reader_entity(self._services, service)
+
+    def destroy_client(self, client: Client) -> bool:
+        return self._destroy_reader_entity(self._clients, client)
+
+    def _destroy_reader_entity(self, items: list, item: Any) -> bool:
+        """Detach from every executor before the reader goes, then re-announce."""
+        if not self._remove(items, item):
+            return False
+        for executor in list(self._executors):
+            executor._detach(item)
+        item._delete()
+        self._context.graph_changed()
+        return True
+
     def destroy_timer(self, timer: Timer) -> bool:
         if not self._remove(self._timers, timer):
             return False
@@ -299,6 +373,12 @@ class Node:
             return
         for executor in list(self._executors):
             executor.remove_node(self)
+        if self._rosout is not None:
+            rosout.detach(self, self._rosout)
+        for service in list(self._services):
+            self.destroy_service(service)
+        for client in list(self._clients):
+            self.destroy_client(client)
         for sub in list(self._subscriptions):
             self.destroy_subscription(sub)
         for pub in list(self._publishers):
@@ -311,13 +391,25 @@ class Node:
         self._context._remove_node(self)
 
     def _graph_entities(self) -> NodeEntities:
+        """What rmw announces for this node: a service's request reader and response
+        writer, a client's response reader and request writer, as rmw_dds_common's
+        add_service_graph / add_client_graph."""
         with self._lock:
+            both = [*self._services, *self._clients]
             return NodeEntities(
                 namespace=self._namespace,
                 name=self._name,
-                reader_gids=[s._gid for s in self._subscriptions],
-                writer_gids=[p._gid for p in self._publishers],
+                reader_gids=[s._gid for s in self._subscriptions] + [e._reader_gid for e in both],
+                writer_gids=[p._gid for p in self._publishers] + [e._writer_gid for e in both],
             )
+
+    def _types_in_use(self) -> list[str]:
+        """The message and service types of this node's endpoints (rcl's node type cache)."""
+        with self._lock:
+            endpoints = [*self._publishers, *self._subscriptions]
+            types = [e.msg_type._TYPE_NAME for e in endpoints]
+            types += [e.srv_type._TYPE_NAME for e in (*self._services, *self._clients)]
+        return list(dict.fromkeys(types))
 
     # ------------------------------------------------------------------ graph
     def count_publishers(self, topic_name: str) -> int:
@@ -327,6 +419,18 @@ class Node:
     def count_subscribers(self, topic_name: str) -> int:
         fqn = self.resolve_topic_name(topic_name)
         return self._context.session.graph.count(dds_topic_name(fqn), "sub")
+
+    def get_publishers_info_by_topic(self, topic_name: str, no_mangle: bool = False) -> list:
+        """rclpy's: each publisher on the topic with its type, type hash and offered QoS."""
+        fqn = topic_name if no_mangle else self.resolve_topic_name(topic_name)
+        dds = fqn if no_mangle else dds_topic_name(fqn)
+        return self._context.session.graph.endpoints_info(dds, "pub")
+
+    def get_subscriptions_info_by_topic(self, topic_name: str, no_mangle: bool = False) -> list:
+        """rclpy's: each subscription on the topic with its type, type hash and QoS."""
+        fqn = topic_name if no_mangle else self.resolve_topic_name(topic_name)
+        dds = fqn if no_mangle else dds_topic_name(fqn)
+        return self._context.session.graph.endpoints_info(dds, "sub")
 
     def get_topic_names_and_types(self) -> list[tuple[str, list[str]]]:
         """ROS topics seen on the domain with their ROS type names (``rt/`` topics only)."""
@@ -367,6 +471,21 @@ class Node:
 
     def describe_parameter(self, name: str) -> ParameterDescriptor:
         return self._params.describe_parameter(name)
+
+    def describe_parameters(self, names: Sequence[str]) -> list[ParameterDescriptor]:
+        return [self._params.describe_parameter(n) for n in names]
+
+    def get_parameter_type(self, name: str) -> Parameter.Type:
+        return self._params.get_parameter_type(name)
+
+    def get_parameter_types(self, names: Sequence[str]) -> list[Parameter.Type]:
+        return [self._params.get_parameter_type(n) for n in names]
+
+    def list_parameters(self, prefixes: Sequence[str], depth: int) -> Any:
+        """rcl_interfaces/msg/ListParametersResult of the parameters under ``prefixes``."""
+        names, found = self._params.list_parameters(prefixes, depth)
+        return import_message("rcl_interfaces/msg/ListParametersResult")(
+            names=names, prefixes=found)
 
     def set_parameters(self, parameter_list: Sequence[Parameter]) -> list[SetParametersResult]:
         return self._params.set_parameters(parameter_list)

@@ -6,6 +6,12 @@ descriptor asks for dynamic typing, and an override of another type is rejected 
 :class:`InvalidParameterTypeException` naming the node, parameter, both types and
 where the override came from.
 
+Descriptors, ranges and set results are the rcl_interfaces messages themselves
+(``ParameterDescriptor``, ``FloatingPointRange``, ``IntegerRange``,
+``SetParametersResult``), as in rclpy: the parameter services send them as they are.
+Every declaration and every successful set is reported to ``on_change`` (the node
+publishes it on ``/parameter_events``).
+
 Deviation (deliberate, pragmatic): an integer value for a DOUBLE (or DOUBLE_ARRAY)
 parameter is accepted and converted to float, so ``-p gain:=2`` works for
 ``declare_parameter('gain', 1.0)``; rclpy would reject it.
@@ -17,10 +23,10 @@ import array
 import math
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
 
+from .interfaces import import_message
 from .params_yaml import ParamOverride
 
 __all__ = [
@@ -183,10 +189,14 @@ class Parameter:
         "DOUBLE_ARRAY": "double_array_value", "STRING_ARRAY": "string_array_value",
     }
 
+    @classmethod
+    def from_parameter_msg(cls, param_msg: Any) -> Parameter:
+        """An rcl_interfaces/msg/Parameter message -> Parameter."""
+        type_ = Parameter.Type(param_msg.value.type)
+        return cls(param_msg.name, type_, parameter_value_to_python(param_msg.value))
+
     def get_parameter_value(self) -> Any:
         """The value as an rcl_interfaces/msg/ParameterValue message (as rclpy)."""
-        from .interfaces import import_message
-
         msg = import_message("rcl_interfaces/msg/ParameterValue")(type=self._type_.value)
         field = self._VALUE_FIELDS.get(self._type_.name)
         if field is not None:
@@ -197,8 +207,6 @@ class Parameter:
         return msg
 
     def to_parameter_msg(self) -> Any:
-        from .interfaces import import_message
-
         return import_message("rcl_interfaces/msg/Parameter")(
             name=self._name, value=self.get_parameter_value()
         )
@@ -214,38 +222,27 @@ class Parameter:
     __hash__ = None  # type: ignore[assignment]
 
 
-@dataclass
-class FloatingPointRange:
-    from_value: float = 0.0
-    to_value: float = 0.0
-    step: float = 0.0
+def parameter_value_to_python(value: Any) -> Any:
+    """The Python value of an rcl_interfaces/msg/ParameterValue (None when NOT_SET)."""
+    try:
+        type_ = Parameter.Type(value.type)
+    except ValueError:
+        raise RuntimeError(f"unexpected parameter type {value.type}") from None
+    field = Parameter._VALUE_FIELDS.get(type_.name)
+    if field is None:
+        return None
+    result = getattr(value, field)
+    if type_ == Parameter.Type.BYTE_ARRAY:
+        return [bytes([b]) for b in result]  # rclpy's BYTE_ARRAY values are 1-byte bytes
+    return list(result) if isinstance(result, list) else result
 
 
-@dataclass
-class IntegerRange:
-    from_value: int = 0
-    to_value: int = 0
-    step: int = 0
-
-
-@dataclass
-class ParameterDescriptor:
-    """rcl_interfaces/msg/ParameterDescriptor as a plain object."""
-
-    name: str = ""
-    type: int = 0
-    description: str = ""
-    additional_constraints: str = ""
-    read_only: bool = False
-    dynamic_typing: bool = False
-    floating_point_range: list[FloatingPointRange] = field(default_factory=list)
-    integer_range: list[IntegerRange] = field(default_factory=list)
-
-
-@dataclass
-class SetParametersResult:
-    successful: bool = True
-    reason: str = ""
+FloatingPointRange = import_message("rcl_interfaces/msg/FloatingPointRange")
+IntegerRange = import_message("rcl_interfaces/msg/IntegerRange")
+ParameterDescriptor = import_message("rcl_interfaces/msg/ParameterDescriptor")
+SetParametersResult = import_message("rcl_interfaces/msg/SetParametersResult")
+#: (new, changed, deleted) parameters of one declaration or set
+ParameterEventCallback = Callable[[list["Parameter"], list["Parameter"], list["Parameter"]], None]
 
 
 def _coerce(value: Any, declared: int) -> Any:
@@ -287,6 +284,8 @@ class ParameterStore:
         self._pre_set: list[Callable[[list[Parameter]], list[Parameter]]] = []
         self._on_set: list[Callable[[list[Parameter]], SetParametersResult]] = []
         self._post_set: list[Callable[[list[Parameter]], None]] = []
+        #: called after every declaration and successful set (before post-set callbacks)
+        self.on_change: ParameterEventCallback | None = None
 
     @property
     def overrides(self) -> dict[str, ParamOverride]:
@@ -385,6 +384,7 @@ class ParameterStore:
                 raise InvalidParameterValueException(name, value, result.reason)
             self._parameters[name] = param
             self._descriptors[name] = descriptor
+            self._report([param], [], [])
             self._run_post_set([param])
             out.append(param)
         return out
@@ -461,11 +461,15 @@ class ParameterStore:
         result = self._run_on_set(staged)
         if not result.successful:
             return result
+        events: tuple[list[Parameter], list[Parameter], list[Parameter]] = ([], [], [])
         for param in staged:
             if param.type_ == Parameter.Type.NOT_SET and self._allow_undeclared:
                 self._parameters.pop(param.name, None)
+                events[2].append(param)
             else:
+                events[0 if param.name not in self._parameters else 1].append(param)
                 self._parameters[param.name] = param
+        self._report(*events)
         self._run_post_set(staged)
         return result
 
@@ -487,7 +491,48 @@ class ParameterStore:
     def remove_post_set_parameters_callback(self, cb: Callable) -> None:
         self._post_set.remove(cb)
 
+    # ------------------------------------------------------------------ service queries
+    def names(self) -> list[str]:
+        return list(self._parameters)
+
+    def get_parameter_type(self, name: str) -> Parameter.Type:
+        if name in self._parameters:
+            return self._parameters[name].type_
+        if self._allow_undeclared:
+            return Parameter.Type.NOT_SET
+        raise ParameterNotDeclaredException(name)
+
+    def list_parameters(self, prefixes: Sequence[str], depth: int) -> tuple[list[str], list[str]]:
+        """(names, prefixes) as rcl_interfaces/srv/ListParameters defines them: the
+        parameters under any of ``prefixes`` (all if none) at most ``depth`` levels down
+        (0 = any depth), and the distinct prefixes of the names returned."""
+        sep = PARAMETER_SEPARATOR_STRING
+
+        def shallow(rest: str) -> bool:
+            return depth == 0 or rest.count(sep) < depth
+
+        names: list[str] = []
+        found: list[str] = []
+        for name in self._parameters:
+            if prefixes:
+                wanted = any(name == p or (name.startswith(p + sep) and shallow(name[len(p) + 1:]))
+                             for p in prefixes)
+            else:
+                wanted = shallow(name)
+            if not wanted:
+                continue
+            names.append(name)
+            prefix = name.rpartition(sep)[0]
+            if prefix and prefix not in found:
+                found.append(prefix)
+        return names, found
+
     # ------------------------------------------------------------------ internals
+    def _report(self, new: list[Parameter], changed: list[Parameter],
+                deleted: list[Parameter]) -> None:
+        if self.on_change is not None and (new or changed or deleted):
+            self.on_change(new, changed, deleted)
+
     def _run_pre_set(self, params: list[Parameter]) -> list[Parameter]:
         for cb in self._pre_set:
             params = cb(params)
@@ -508,15 +553,17 @@ class ParameterStore:
         self, param: Parameter, descriptor: ParameterDescriptor, check_read_only: bool
     ) -> SetParametersResult:
         if check_read_only and descriptor.read_only:
-            return SetParametersResult(False, f"Trying to set a read-only parameter: {param.name}.")
+            return SetParametersResult(successful=False,
+                                       reason=f"Trying to set a read-only parameter: {param.name}.")
         if descriptor.dynamic_typing:
             descriptor.type = param.type_.value
         elif param.name in self._parameters and param.type_ == Parameter.Type.NOT_SET:
-            return SetParametersResult(False, "Static parameter cannot be undeclared")
+            return SetParametersResult(successful=False,
+                                       reason="Static parameter cannot be undeclared")
         elif param.type_ != Parameter.Type.NOT_SET and param.type_.value != descriptor.type:
             return SetParametersResult(
-                False,
-                f"Wrong parameter type, expected '{Parameter.Type(descriptor.type)}' got "
+                successful=False,
+                reason=f"Wrong parameter type, expected '{Parameter.Type(descriptor.type)}' got "
                 f"'{param.type_}'",
             )
         if param.type_ == Parameter.Type.INTEGER and descriptor.integer_range:
@@ -531,14 +578,14 @@ def _check_range(param: Parameter, rng: Any, exact: bool) -> SetParametersResult
     v = param.value
     close = (lambda a, b: a == b) if exact else (lambda a, b: math.isclose(a, b, abs_tol=1e-9))
     if close(v, lo) or close(v, hi):
-        return SetParametersResult(True)
+        return SetParametersResult(successful=True)
     if not lo < v < hi:
-        return SetParametersResult(False, f"Parameter {param.name} out of range. Min: {lo}, "
-                                          f"Max: {hi}, value: {v}")
+        return SetParametersResult(successful=False, reason=(
+            f"Parameter {param.name} out of range. Min: {lo}, Max: {hi}, value: {v}"))
     if rng.step:
         n = round((v - lo) / rng.step)
         if not close(lo + n * rng.step, v):
-            return SetParametersResult(False, f"The parameter value for {param.name} is not a "
-                                              f"valid step. Min: {lo}, max: {hi}, value: {v}, "
-                                              f"step: {rng.step}")
-    return SetParametersResult(True)
+            return SetParametersResult(successful=False, reason=(
+                f"The parameter value for {param.name} is not a valid step. Min: {lo}, "
+                f"max: {hi}, value: {v}, step: {rng.step}"))
+    return SetParametersResult(successful=True)

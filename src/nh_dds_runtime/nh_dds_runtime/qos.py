@@ -23,6 +23,8 @@ __all__ = [
     "QoSProfile",
     "ReliabilityPolicy",
     "dds_qos",
+    "for_services",
+    "profile_from_dds",
     "qos_profile_parameter_events",
     "qos_profile_parameters",
     "qos_profile_sensor_data",
@@ -175,8 +177,60 @@ def as_profile(qos_or_depth: QoSProfile | int) -> QoSProfile:
     raise TypeError(f"qos_profile must be a QoSProfile or an int depth, got {qos_or_depth!r}")
 
 
+def for_services(profile: QoSProfile) -> QoSProfile:
+    """A service/client profile with BEST_AVAILABLE resolved as rmw_dds_common does for
+    services (reliable, volatile, automatic liveliness): no discovery can decide it."""
+    resolved = QoSProfile(**{f: getattr(profile, f) for f in _FIELDS})
+    if resolved.reliability == ReliabilityPolicy.BEST_AVAILABLE:
+        resolved.reliability = ReliabilityPolicy.RELIABLE
+    if resolved.durability == DurabilityPolicy.BEST_AVAILABLE:
+        resolved.durability = DurabilityPolicy.VOLATILE
+    if resolved.liveliness == LivelinessPolicy.BEST_AVAILABLE:
+        resolved.liveliness = LivelinessPolicy.AUTOMATIC
+    return resolved
+
+
 def _ns(d: Duration) -> int | None:
     return d.nanoseconds if d.nanoseconds > 0 else None
+
+
+def profile_from_dds(qos: Qos) -> QoSProfile:
+    """The QoSProfile a discovered endpoint's DDS QoS amounts to (rmw_cyclonedds'
+    ``dds_qos_to_rmw_qos``); an infinite duration stays ``2**63 - 1`` ns, as rmw reports."""
+
+    def get(policy: Any) -> Any:
+        try:
+            return qos[policy]
+        except KeyError:
+            return None
+
+    history = get(Policy.History)
+    reliability = get(Policy.Reliability)
+    durability = get(Policy.Durability)
+    liveliness = get(Policy.Liveliness)
+    kwargs: dict[str, Any] = {}
+    if isinstance(history, Policy.History.KeepLast):
+        kwargs.update(history=HistoryPolicy.KEEP_LAST, depth=int(history.depth))
+    elif history is not None:
+        kwargs.update(history=HistoryPolicy.KEEP_ALL, depth=0)
+    else:
+        kwargs.update(history=HistoryPolicy.UNKNOWN, depth=0)
+    kwargs["reliability"] = (ReliabilityPolicy.BEST_EFFORT
+                             if reliability == Policy.Reliability.BestEffort
+                             else ReliabilityPolicy.RELIABLE)
+    kwargs["durability"] = (DurabilityPolicy.VOLATILE if durability in (None,
+                            Policy.Durability.Volatile) else DurabilityPolicy.TRANSIENT_LOCAL)
+    if isinstance(liveliness, Policy.Liveliness.ManualByTopic):
+        kwargs["liveliness"] = LivelinessPolicy.MANUAL_BY_TOPIC
+    else:
+        kwargs["liveliness"] = LivelinessPolicy.AUTOMATIC
+    lease = getattr(liveliness, "lease_duration", None)
+    deadline, lifespan = get(Policy.Deadline), get(Policy.Lifespan)
+    for name, value in (("liveliness_lease_duration", lease),
+                        ("deadline", getattr(deadline, "deadline", None)),
+                        ("lifespan", getattr(lifespan, "lifespan", None))):
+        kwargs[name] = Duration(nanoseconds=int(value) if value is not None else 2**63 - 1)
+    return QoSProfile(**kwargs)
 
 
 def dds_qos(profile: QoSProfile, *, user_data: bytes, writer: bool) -> Qos:

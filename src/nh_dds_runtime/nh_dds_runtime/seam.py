@@ -2,6 +2,7 @@
 
     from nh_dds_runtime.seam import rclpy, Node, QoSProfile, ..., import_message, BACKEND
     JointState = import_message("sensor_msgs/msg/JointState")
+    SetBool = import_service("std_srvs/srv/SetBool")
 
 ``NH_ROS_BACKEND``:
   * ``auto`` (default): the real ``rclpy`` if it imports, else this package's runtime.
@@ -11,8 +12,8 @@
   * ``dds``: this package's runtime (Cyclone DDS), even if rclpy exists.
 
 On the rclpy backend every exported name is rclpy's own object and ``import_message``
-imports the generated ROS package (``sensor_msgs.msg.JointState``); nothing of this
-runtime (or cyclonedds) is imported.
+/ ``import_service`` import the generated ROS package (``sensor_msgs.msg.JointState``,
+``std_srvs.srv.SetBool``); nothing of this runtime (or cyclonedds) is imported.
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ __all__ = [
     "SingleThreadedExecutor",
     "Time",
     "import_message",
+    "import_service",
     "qos_profile_sensor_data",
     "qos_profile_system_default",
     "rclpy",
@@ -81,18 +83,24 @@ def _rclpy_names() -> dict[str, Any]:
     except ImportError:  # pragma: no cover - incomplete ROS install
         ParameterDescriptor = None  # noqa: N806
 
-    def import_message(name: str) -> type:
-        """``pkg/msg/Type`` (or ``pkg/Type``) -> the rosidl-generated class."""
+    def generated(name: str, kind: str) -> type:
+        """``pkg/<kind>/Type`` (or ``pkg/Type``) -> the rosidl-generated class."""
         parts = re.split(r"[/.]", name.strip())
         if len(parts) == 2:
-            parts = [parts[0], "msg", parts[1]]
-        if len(parts) != 3:
-            raise ImportError(f"'{name}' is not a message type name (expected pkg/msg/Type)")
+            parts = [parts[0], kind, parts[1]]
+        if len(parts) != 3 or parts[1] != kind:
+            raise ImportError(f"'{name}' is not a {kind} type name (expected pkg/{kind}/Type)")
         module = importlib.import_module(f"{parts[0]}.{parts[1]}")
         try:
             return getattr(module, parts[2])
         except AttributeError:
-            raise ImportError(f"{parts[0]}.{parts[1]} has no message {parts[2]}") from None
+            raise ImportError(f"{parts[0]}.{parts[1]} has no {kind} {parts[2]}") from None
+
+    def import_message(name: str) -> type:
+        return generated(name, "msg")
+
+    def import_service(name: str) -> type:
+        return generated(name, "srv")
 
     return {
         "BACKEND": "rclpy",
@@ -115,6 +123,7 @@ def _rclpy_names() -> dict[str, Any]:
         "MultiThreadedExecutor": rclpy.executors.MultiThreadedExecutor,
         "remove_ros_args": rclpy.utilities.remove_ros_args,
         "import_message": import_message,
+        "import_service": import_service,
     }
 
 
@@ -122,7 +131,7 @@ def _dds_names() -> dict[str, Any]:
     from . import clock, executor, parameters, qos
     from .api import rclpy
     from .arguments import remove_ros_args
-    from .interfaces import import_message
+    from .interfaces import import_message, import_service
     from .node import Node
 
     return {
@@ -146,6 +155,7 @@ def _dds_names() -> dict[str, Any]:
         "MultiThreadedExecutor": executor.MultiThreadedExecutor,
         "remove_ros_args": remove_ros_args,
         "import_message": import_message,
+        "import_service": import_service,
     }
 
 
@@ -192,3 +202,4 @@ SingleThreadedExecutor = _names["SingleThreadedExecutor"]
 MultiThreadedExecutor = _names["MultiThreadedExecutor"]
 remove_ros_args = _names["remove_ros_args"]
 import_message = _names["import_message"]
+import_service = _names["import_service"]

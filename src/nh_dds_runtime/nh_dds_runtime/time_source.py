@@ -76,8 +76,9 @@ class TimeSource:
     def _validate(self, params: list[Parameter]) -> SetParametersResult:
         for p in params:
             if p.name == USE_SIM_TIME_NAME and p.type_ != Parameter.Type.BOOL:
-                return SetParametersResult(False, "use_sim_time parameter must be a boolean")
-        return SetParametersResult(True)
+                return SetParametersResult(successful=False,
+                                           reason="use_sim_time parameter must be a boolean")
+        return SetParametersResult(successful=True)
 
     def _apply(self, params: list[Parameter]) -> None:
         for p in params:

@@ -10,8 +10,14 @@
   ``rho = (z1^12 + z2^12 + z3^6 + z4^4)^(1/12)``,
   ``rbar = (z2^12 + z3^6 + z4^4 + delta^12 rho^12)^(1/12)``,
   ``|w1|_d = sqrt(w1^2 + delta^2 rho^2)``:
-  ``w1 = -k1 z1 + alpha rbar sin t``,
+  ``w1 = -k1 z1 + alpha rbar sin(omega t)``,
   ``w2 = -k2 |w1|_d z2/rho - k3 w1 z3/rho^2 - k4 |w1|_d z4/rho^3``.
+  omega (default 1) is the sinusoid's frequency; with delta = 0 the
+  stabilizer's time scale a (``w_a(t, z) = a w(a t, z)``) is the same law
+  with ``(a k1, a alpha, a omega)`` (with delta > 0 the regulariser
+  ``delta rho`` of ``|w1|_d`` is not scaled, so slow members are softer).
+  Per-start omega lets one batch hold laws of several time scales (the car
+  law search, ``nh_bringup.experiments.car_law``).
   With delta = 0 this is the candidate of design/method.md; delta > 0
   (default 0.1) makes it smooth away from z = 0 (|w1| has a kink where
   w1 = 0, and rbar one on z2 = z3 = z4 = 0), which Theorem 1 needs for a
@@ -259,6 +265,7 @@ class RhoExponential4(ChainedLaw):
         k3: float = 11.0,
         k4: float = 6.0,
         delta: float = 0.1,
+        omega: float = 1.0,
     ) -> None:
         self.k1 = _param(self.name, "k1", k1)
         self.alpha = _param(self.name, "alpha", alpha)
@@ -266,6 +273,7 @@ class RhoExponential4(ChainedLaw):
         self.k3 = _param(self.name, "k3", k3)
         self.k4 = _param(self.name, "k4", k4)
         self.delta = _param(self.name, "delta", delta, positive=False)
+        self.omega = _param(self.name, "omega", omega)
         if not self.k2 * self.k3 > self.k4:
             raise NhInputError(
                 f"{self.name}: s^3 + k2 s^2 + k3 s + k4 must be Hurwitz (k2 k3 > k4), "
@@ -281,6 +289,7 @@ class RhoExponential4(ChainedLaw):
             "k3": self.k3,
             "k4": self.k4,
             "delta": self.delta,
+            "omega": self.omega,
         }
 
     def _rho(self, z: Array) -> Array:
@@ -294,7 +303,7 @@ class RhoExponential4(ChainedLaw):
         rho = S ** (1 / 12)
         rs = _safe(rho)
         rb = (E + self.delta**12 * S) ** (1 / 12)
-        w1 = -self.k1 * z1 + self.alpha * rb * np.sin(t)
+        w1 = -self.k1 * z1 + self.alpha * rb * np.sin(self.omega * t)
         aw = np.sqrt(w1 * w1 + (self.delta * rho) ** 2)
         ir = 1.0 / rs
         A = self.k2 * z2 * ir  # coefficient of |w1|_d from the z2 term
@@ -314,7 +323,7 @@ class RhoExponential4(ChainedLaw):
         t = t[()]
         z1, z2, z3, z4 = split_last(z)
         w1, w2, aw, rho, rs, rb, A, B, C, ir = self._core(t, z)
-        st, ct = np.sin(t), np.cos(t)
+        st, ct = np.sin(self.omega * t), np.cos(self.omega * t)
         d12 = self.delta**12
         g = [12.0 * z1**11, 12.0 * z2**11, 6.0 * z3**5, 4.0 * z4**3]  # dS/dz
         q = ir**11 / 12.0
@@ -322,7 +331,7 @@ class RhoExponential4(ChainedLaw):
         qb = 1.0 / (12.0 * _safe(rb) ** 11)
         ast = self.alpha * st
         dw1 = [ast * d12 * g[0] * qb - self.k1] + [ast * (1.0 + d12) * gi * qb for gi in g[1:]]
-        dw1_t = self.alpha * rb * ct
+        dw1_t = self.alpha * self.omega * rb * ct
         iaw = 1.0 / _safe(aw)
         dr2 = self.delta**2 * rho
         daw = [(w1 * a + dr2 * b) * iaw for a, b in zip(dw1, drho, strict=True)]

@@ -14,37 +14,40 @@ each). In ``mode: realtime`` a state older than ``max_state_age`` (ROS time,
 0 = no check) gives nothing at all (each stale period is logged once and
 counted in ``stale_events``; in lockstep, stamps are simulated time and the
 check is off). A stamp jump larger than ``time_jump`` seconds (plant
-restarted, bag replayed) restarts the law's time origin (``time_jumps``).
+restarted, bag replayed) restarts the law's time origin (``time_jumps``), once
+the old time base has been quiet for ``time_jump_confirm``; in realtime, stamps
+further than ``max_clock_offset`` from the local clock are rejected, and states
+outside ``state_envelope`` always are. More publishers than
+``expected_publishers`` on an input are logged and counted
+(``extra_publisher_policy: refuse``: nothing is published while they are there).
 """
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
-from nh_dds_runtime.node_tools import (
-    ActiveCpu,
-    ParameterError,
-    declare,
-    declare_positive_group,
-    declare_qos,
-    declare_scheduling,
-    decode_errors,
-    process_stats,
-    run_node,
-)
 from nh_dds_runtime.seam import Node, import_message
 from nh_kinematics.errors import NhInputError
 from nh_kinematics.ros_messages import NS_PER_S, RejectLog, StateInput, set_stamp
+from nh_node_tools.node_tools import (
+    ActiveCpu,
+    ParameterError,
+    PublisherWatch,
+    apply_scheduling,
+    declare_from_schema,
+    decode_errors,
+    process_stats,
+    qos_profile,
+    run_node,
+    write_node_summary,
+)
+from nh_node_tools.schema import group
 
-from nh_kinematic_stabilizer.laws import LAW_NAMES, default_law_name
 from nh_kinematic_stabilizer.sampled import (
     STATUS_INVALID_STATE,
     STATUS_SINGULAR,
     SampledStabilizer,
 )
 from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
-from nh_kinematics import KINEMATIC_PARAMETERS, SYSTEM_NAMES, make_system
+from nh_kinematics import make_system
 
 JointState = import_message("sensor_msgs/msg/JointState")
 Odometry = import_message("nav_msgs/msg/Odometry")
@@ -58,41 +61,42 @@ class StabilizerNode(Node):
         super().__init__("kinematic_stabilizer")
         self.done = False
         self.exit_code = 0
-        name = declare(self, "system", "two_wheel", choices=SYSTEM_NAMES)
-        kin = declare_positive_group(self, "kinematics", KINEMATIC_PARAMETERS[name])
-        paper_goal = make_system(name, **kin).goal.tolist()
-        goal = declare(self, "goal", paper_goal, lambda a: len(a) == len(paper_goal),
-                       f"a list of {len(paper_goal)} numbers")
+        # Names, defaults and checks: stabilizer_parameters.yaml (nh_node_tools.schema).
+        p = declare_from_schema(self, "kinematic_stabilizer")
+        name = p["system"]
         try:
-            self.system = make_system(name, goal=goal, **kin)
+            self.system = make_system(name, goal=p["goal"], **group(p, "kinematics"))
         except NhInputError as exc:
             raise ParameterError(f"parameter 'goal': {exc}") from None
-        law = declare(self, "law", default_law_name(self.system.chained_dim), choices=LAW_NAMES)
-        eps = declare(self, "eps", 1e-3, lambda a: a > 0, "> 0")
-        margin = declare(self, "singular_margin", 1e-3, lambda a: a >= 0, ">= 0")
-        time_scale = declare(self, "time_scale", 1.0, lambda a: a > 0, "> 0")
-        self.mode = declare(self, "mode", "lockstep", choices=("lockstep", "realtime"))
-        declare_scheduling(self, self.mode)
-        self.max_state_age = declare(self, "max_state_age", 0.2, lambda a: a >= 0,
-                                     ">= 0 (0: no check; realtime mode only)")
-        time_jump = declare(self, "time_jump", 1.0, lambda a: a > 0, "> 0")
-        self.summary_file = declare(self, "summary_file", "")
+        law, eps = p["law"], p["eps"]
+        margin, time_scale = p["singular_margin"], p["time_scale"]
+        self.mode = p["mode"]
+        apply_scheduling(self, p)
+        self.max_state_age = p["max_state_age"]
+        time_jump = p["time_jump"]
+        self.summary_file = p["summary_file"]
         try:
             self.stabilizer = KinematicStabilizer(self.system, law=law, eps=eps,
                                                   singular_margin=margin, time_scale=time_scale)
         except NhInputError as exc:
             raise ParameterError(str(exc)) from None
         self.law_name = law
-        self.input = StateInput(self.system, time_jump_s=time_jump,
-                                notice=self.get_logger().info)
+        self.input = StateInput(
+            self.system, time_jump_s=time_jump, notice=self.get_logger().info,
+            clock=lambda: self.get_clock().now().nanoseconds,
+            max_clock_offset_s=p["max_clock_offset"] if self.mode == "realtime" else 0.0,
+            time_jump_confirm_s=p["time_jump_confirm"],
+            envelope=(p["state_envelope.position"], p["state_envelope.velocity"]))
         self.reject_log = RejectLog(self.get_logger().warn)
         self.check_age = self.mode == "realtime" and self.max_state_age > 0
-        qos = declare_qos(self)
-        self.pub = self.create_publisher(ReducedVelocityStamped, "/desired_velocity", qos)
+        qos = qos_profile(p)
+        self.pub = self.create_publisher(ReducedVelocityStamped, "desired_velocity", qos)
         self._out = ReducedVelocityStamped(system=name, law=law)
         self._out.header.frame_id = self.input.layout.base_frame
-        self.create_subscription(JointState, "/joint_states", self.on_joint_state, qos)
-        self.create_subscription(Odometry, "/odom", self.on_odometry, qos)
+        inputs = [self.create_subscription(JointState, "joint_states", self.on_joint_state, qos),
+                  self.create_subscription(Odometry, "odom", self.on_odometry, qos)]
+        self.publisher_watch = PublisherWatch(self, inputs, p)
+        self.refused = 0  # states not used: extra publishers (policy refuse)
         self.sampled = SampledStabilizer(self.stabilizer)
         self.active_cpu = ActiveCpu()
         self.published = 0
@@ -124,6 +128,9 @@ class StabilizerNode(Node):
                 f"time jump in state stamps (jump {self.input.time_jumps}): restarting the "
                 "law's time origin")
         if state is None:
+            return
+        if self.publisher_watch.refusing:
+            self.refused += 1  # publish nothing: the tracker goes stale and commands zero
             return
         if self.check_age:
             age = (self.get_clock().now().nanoseconds - state.stamp_ns) / NS_PER_S
@@ -186,11 +193,12 @@ class StabilizerNode(Node):
             "unpaired": self.input.unpaired,
             "ignored_joints": sorted(self.input.ignored_joints),
             "time_jumps": self.input.time_jumps,
+            "refused": self.refused,
+            **self.publisher_watch.summary(),
             "last_rho": self.last_rho,
             **process_stats(self.active_cpu),
         }
-        if self.summary_file:
-            Path(self.summary_file).write_text(json.dumps(summary, indent=2))
+        write_node_summary(self, self.summary_file, summary)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -1,17 +1,33 @@
-"""Hopping robot in flight: state (th1, th2, r), reduced velocity (th2dot, rdot).
+"""Hopping robot in flight: state (th1, th2, r), reduced velocity (psidot, rdot).
 
 Body angle th1 (inertia J, pinned at its centre of mass), absolute leg angle
-th2 and leg length r (point mass m at the leg's end).  Zero angular momentum
-``J th1dot + m r^2 th2dot = 0`` gives ``th1dot = -mu r^2 th2dot`` with
-``mu = m / J`` -- the one kinematic ratio the constraint map needs.
+th2 and leg length r (point mass m at the leg's end); ``psi = th2 - th1`` is
+the hip angle.  The Lagrangian is invariant under ``th1, th2 -> + alpha``, so
+the shape (invariant) coordinates of the paper's Section 2 are ``x2 = (psi,
+r)`` and the reduced velocity is their rate, ``v = x2' = (psidot, rdot)``:
+the rates of the two actuated joints.  Zero angular momentum
+``J th1dot + m r^2 th2dot = 0`` with ``th2dot = th1dot + psidot`` gives (5)
+
+    th1dot = -a(r) psidot,  th2dot = (1 - a(r)) psidot = psidot / (1 + mu r^2),
+    a(r) = mu r^2 / (1 + mu r^2),  mu = m / J
+
+-- the one kinematic ratio the constraint map needs.
 
 Efforts T = (tau, f): hip torque tau between body and leg, leg force f.  The
-virtual work ``tau (dth2 - dth1) + f dr`` gives generalized forces
-``M T = (-tau, tau, f)`` and ``B = R^T M = [[1 + mu r^2, 0], [0, 1]]``.
+virtual work ``tau dpsi + f dr`` makes (tau, f) the forces conjugate to v:
+``M T = (-tau, tau, f)`` on x and ``B = R^T M = I`` (F = T, as for the space
+robot).
+
+The configuration stays in the paper's printed coordinates (th1, th2 absolute,
+r): the goal, the initial conditions and Fig. 6 are stated in them, and the
+chained chart below is written in them.  Only the reduced velocity (and with
+it the tracker's coordinates) is the shape rate.
 
 Chained form (8) about the goal (th1*, th2*, r0):
 ``z1 = th2 - th2*, z2 = mu (r0^2 - r^2), z3 = th1 - th1* + mu r0^2 (th2 - th2*)``;
-``w1 = th2dot, w2 = -2 mu r rdot`` (z3' = th1dot + mu r0^2 th2dot = z2 w1).
+``w1 = th2dot = psidot / (1 + mu r^2), w2 = -2 mu r rdot``
+(z3' = th1dot + mu r0^2 th2dot = z2 w1 because th1dot = -mu r^2 th2dot), i.e.
+``v = Tm w`` with ``Tm = diag(1 + mu r^2, -1/(2 mu r))``.
 Chart: r > 0; z2 < mu r0^2 on it.
 """
 
@@ -39,7 +55,7 @@ class HoppingRobot(KinematicSystem):
 
     name = "hopping"
     config_names = ("th1", "th2", "r")
-    velocity_names = ("th2dot", "rdot")
+    velocity_names = ("psidot", "rdot")
     actuator_names = ("tau", "f")
     chained_dim = 3
     symmetric = True
@@ -73,9 +89,15 @@ class HoppingRobot(KinematicSystem):
         r = split_last(xa)[2]
         return mat(xa.shape[:-1], [[1.0, self.mu * r * r, 0.0]])
 
+    # The entries below are written once and shared by the scalar and batched paths.
+    def _g(self, r: Array) -> Array:
+        """``1 + mu r^2`` (the ratio psidot / th2dot)."""
+        return 1.0 + self.mu * r * r
+
     def _R(self, x: Array) -> Array:
         r = split_last(x)[2]
-        return mat(x.shape[:-1], [[-self.mu * r * r, 0.0], [1.0, 0.0], [0.0, 1.0]])
+        ig = 1.0 / self._g(r)
+        return mat(x.shape[:-1], [[ig - 1.0, 0.0], [ig, 0.0], [0.0, 1.0]])
 
     def _z(self, x: Array) -> Array:
         g = self.goal
@@ -84,36 +106,37 @@ class HoppingRobot(KinematicSystem):
         d2 = th2 - g[1]
         return vec(x.shape[:-1], [d2, self.mu * (r0sq - r * r), th1 - g[0] + self.mu * r0sq * d2])
 
+    def _Tm_of(self, shape: tuple[int, ...], r: Array) -> Array:
+        return mat(shape, [[self._g(r), 0.0], [0.0, -0.5 / (self.mu * r)]])
+
+    def _Tm_inv_of(self, shape: tuple[int, ...], r: Array) -> Array:
+        return mat(shape, [[1.0 / self._g(r), 0.0], [0.0, -2.0 * self.mu * r]])
+
+    def _Tm_rate_of(self, shape: tuple[int, ...], r: Array, rd: Array) -> Array:
+        """``d/dt (1 + mu r^2) = 2 mu r rdot``, ``d/dt (-1/(2 mu r)) = rdot / (2 mu r^2)``."""
+        return mat(shape, [[2.0 * self.mu * r * rd, 0.0], [0.0, 0.5 * rd / (self.mu * r * r)]])
+
     def _Tm(self, x: Array) -> Array:
-        r = split_last(x)[2]
-        return mat(x.shape[:-1], [[1.0, 0.0], [0.0, -0.5 / (self.mu * r)]])
+        return self._Tm_of(x.shape[:-1], split_last(x)[2])
 
     def _Tm_inv(self, x: Array) -> Array:
-        r = split_last(x)[2]
-        return mat(x.shape[:-1], [[1.0, 0.0], [0.0, -2.0 * self.mu * r]])
+        return self._Tm_inv_of(x.shape[:-1], split_last(x)[2])
 
     def _Tm_rate(self, x: Array, xdot: Array) -> Array:
-        """``d/dt (-1/(2 mu r)) = rdot / (2 mu r^2)``."""
-        r = split_last(x)[2]
-        rd = split_last(xdot)[2]
-        return mat(x.shape[:-1], [[0.0, 0.0], [0.0, 0.5 * rd / (self.mu * r * r)]])
+        return self._Tm_rate_of(x.shape[:-1], split_last(x)[2], split_last(xdot)[2])
 
     def _terms(self, x: Array, v: Array) -> ChainedTerms:
         r = split_last(x)[2]
-        th2d, rd = split_last(v)
+        psid, rd = split_last(v)
         shape = x.shape[:-1]
-        Tm = mat(shape, [[1.0, 0.0], [0.0, -0.5 / (self.mu * r)]])
-        w = vec(shape, [th2d, -2.0 * self.mu * r * rd])
-        rate = mat(shape, [[0.0, 0.0], [0.0, 0.5 * rd / (self.mu * r * r)]])
-        return ChainedTerms(self._z(x), Tm, w, rate)
+        w = vec(shape, [psid / self._g(r), -2.0 * self.mu * r * rd])
+        return ChainedTerms(self._z(x), self._Tm_of(shape, r), w, self._Tm_rate_of(shape, r, rd))
 
     def _M(self, x: Array) -> Array:
         return mat(x.shape[:-1], [[-1.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
 
     def _B(self, x: Array) -> Array:
-        r = split_last(x)[2]
-        return mat(x.shape[:-1], [[1.0 + self.mu * r * r, 0.0], [0.0, 1.0]])
+        return mat(x.shape[:-1], [[1.0, 0.0], [0.0, 1.0]])
 
     def _B_inv(self, x: Array) -> Array:
-        r = split_last(x)[2]
-        return mat(x.shape[:-1], [[1.0 / (1.0 + self.mu * r * r), 0.0], [0.0, 1.0]])
+        return self._B(x)

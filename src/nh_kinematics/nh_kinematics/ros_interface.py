@@ -20,7 +20,7 @@ Actuated joint velocities are the power conjugates of the efforts:
 |---|---|---|---|
 | two_wheel | x, y, yaw = theta + pi/2 (base_link x axis along the direction of travel); twist.linear.x = u, angular.z = omega | right_wheel_joint, left_wheel_joint (wheel angles; qdot = B^T v) | right (T1), left (T2) |
 | car | rear-axle x, y, yaw = theta; linear.x = u, angular.z = thetadot | drive_joint (conjugate of T1: qdot = u (1 + sin^2 phi)), steering_joint (phi, phidot) | drive (T1), steering (T2) |
-| hopping | pinned body: position 0, yaw = th1, angular.z = th1dot | hip_joint (th2 - th1, relative), leg_joint (r, prismatic) | hip torque tau, leg force f |
+| hopping | pinned body: position 0, yaw = th1, angular.z = th1dot | hip_joint (psi = th2 - th1, relative; velocity psidot = v1), leg_joint (r, prismatic; rdot = v2) | hip torque tau, leg force f |
 | space | pinned vehicle: position 0, yaw = phi, angular.z = phidot | shoulder_joint (th1), elbow_joint (th2), both relative | shoulder, elbow torques |
 
 This module is pure numpy (no message classes): the nodes copy these arrays
@@ -206,7 +206,8 @@ class StateDecoder:
             return np.array([position[0], position[1], th, q[1]]), np.array([linear[0], qd[1]])
         if name == "hopping":
             th1 = self._unwrap(yaw)
-            return np.array([th1, th1 + q[0], q[1]]), np.array([angular_z + qd[0], qd[1]])
+            # v = (psidot, rdot): the joints' own rates (B = I)
+            return np.array([th1, th1 + q[0], q[1]]), np.array(qd)
         if name == "space":
             phi = self._unwrap(yaw)
             return np.array([phi, q[0], q[1]]), np.array(qd)

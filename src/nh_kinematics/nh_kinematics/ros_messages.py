@@ -23,7 +23,18 @@ What is checked (reason keys of ``StateInput.rejected``):
 - ``stamp_not_increasing``: a stamp that repeats or goes backwards (by less
   than the time-jump threshold; a larger jump, confirmed by a complete pair,
   is a time jump: history is dropped, ``time_jumps`` counts it and
-  ``jumped`` tells the node to reset its controllers).
+  ``jumped`` tells the node to reset its controllers);
+- ``stamp_off_clock`` (realtime, ``max_clock_offset``): a stamp further from the
+  local clock than the bound, either way (a far-future, an hour-old, a zero or a
+  negative stamp), rejected before pairing, so it can never be taken for a time jump;
+- ``time_jump_unconfirmed`` (``time_jump_confirm``): a stamp on another time base
+  while the current one is still live. A jump is accepted only once nothing on the
+  current time base has arrived for ``time_jump_confirm`` (wall) seconds -- a
+  restarted plant or a replayed bag, not fake stamps interleaved with the real ones;
+  so jumps are rate-limited to at most one per that time;
+- ``outside_envelope`` (``state_envelope``): a decoded coordinate or velocity beyond
+  the system's physical envelope (finite but absurd, e.g. 1e308), rejected before
+  any math.
 
 The fill helpers do the reverse for the plant (and for test publishers that
 stand in for hardware).
@@ -138,7 +149,17 @@ class StateInput:
     def __init__(
         self, system: KinematicSystem, depth: int = 16, time_jump_s: float = 1.0,
         notice: Callable[[str], Any] | None = None,
+        clock: Callable[[], int] | None = None, max_clock_offset_s: float = 0.0,
+        time_jump_confirm_s: float = 0.0, wall: Callable[[], float] | None = None,
+        envelope: tuple[Any, Any] | None = None,
     ) -> None:
+        """``clock`` (ROS time in ns, realtime only) with ``max_clock_offset_s`` > 0
+        rejects stamps that far from it; ``time_jump_confirm_s`` is the (``wall``,
+        monotonic seconds) quiet time of the current time base before a jump is
+        accepted (0: the first complete pair confirms it, as offline analysis wants);
+        ``envelope`` = (max abs of each x coordinate, of each v coordinate)."""
+        import time
+
         self.system = system
         self.notice = notice  # told once about each new set of ignored joints
         self.ignored_joints: set[str] = set()
@@ -155,6 +176,17 @@ class StateInput:
         self.pairer = StampPairer(("joint_states", "odom"), depth)
         self.rejected: Counter[str] = Counter()
         self.last_stamp_ns: int | None = None
+        self.clock = clock if max_clock_offset_s > 0 else None
+        self.max_clock_offset_ns = int(max_clock_offset_s * NS_PER_S)
+        self.time_jump_confirm_s = float(time_jump_confirm_s)
+        self.wall = wall or time.monotonic
+        self._base_seen = -math.inf  # wall time of the last message on the current time base
+        self.envelope = None if envelope is None else (
+            tuple(float(a) for a in envelope[0]), tuple(float(a) for a in envelope[1]))
+        if self.envelope is not None and (len(self.envelope[0]) != system.n
+                                          or len(self.envelope[1]) != system.r):
+            raise NhInputError(f"{system.name}: state envelope needs {system.n} position and "
+                               f"{system.r} velocity limits")
 
     def reset(self) -> None:
         """Forget history (after a time jump)."""
@@ -253,25 +285,42 @@ class StateInput:
 
     def _add(self, stream: str, msg: Any) -> MeasuredState | None:
         stamp = stamp_ns(msg.header.stamp)
+        if self.clock is not None:
+            offset = stamp - self.clock()
+            if abs(offset) > self.max_clock_offset_ns:
+                raise self._reject(
+                    "stamp_off_clock",
+                    f"{stream}: stamp {stamp} ns is {offset / NS_PER_S:+.6g} s from the local "
+                    f"clock (max_clock_offset {self.max_clock_offset_ns / NS_PER_S:g} s)")
         last = self.last_stamp_ns
         # A stamp far from the last used one (either way) is a candidate time
         # jump; it is confirmed only when a complete pair arrives at the new
-        # time base, so one stray message cannot reset the controllers.
+        # time base, and only once the current time base has been quiet for
+        # time_jump_confirm: fake stamps interleaved with live ones never reset.
         jump = last is not None and abs(stamp - last) > self.time_jump_ns
-        if not jump and last is not None and stamp <= last:
+        now = self.wall()
+        if jump:
+            quiet = now - self._base_seen
+            if quiet < self.time_jump_confirm_s:
+                raise self._reject(
+                    "time_jump_unconfirmed",
+                    f"{stream}: stamp {stamp} ns is {(stamp - last) / NS_PER_S:+.6g} s from the "
+                    f"last used state while that time base is live ({quiet:.3f} s ago; a jump "
+                    f"is accepted after {self.time_jump_confirm_s:g} s without it)")
+        elif last is not None and stamp <= last:
             raise self._reject(
                 "stamp_not_increasing",
                 f"{stream}: stamp {stamp} ns is not after the last used state {last} "
                 f"({'repeated' if stamp == last else 'backwards'})",
             )
+        else:
+            self._base_seen = now
         pair = self.pairer.add(stream, stamp, msg)
         if pair is None:
             return None
         if jump:
             self.pairer.clear()  # pending halves belong to the old time base
             self.decoder.reset()
-            self.time_jumps += 1
-            self.jumped = True
         js, od = pair["joint_states"], pair["odom"]
         q = od.pose.pose.orientation
         yaw = quaternion_to_yaw(q.x, q.y, q.z, q.w)
@@ -284,8 +333,26 @@ class StateInput:
             )
         except NhInputError as exc:
             raise self._reject("decode", str(exc)) from None
+        if self.envelope is not None:
+            self._check_envelope(x, v)
+        if jump:
+            self.time_jumps += 1
+            self.jumped = True
         self.last_stamp_ns = stamp
+        self._base_seen = now
         return MeasuredState(stamp, x, v)
+
+    def _check_envelope(self, x: np.ndarray, v: np.ndarray) -> None:
+        """Reject a state outside the physical envelope (also catches an overflow to inf)."""
+        pos, vel = self.envelope  # type: ignore[misc]
+        for values, limits, names, what in ((x.tolist(), pos, self.system.config_names, "x"),
+                                            (v.tolist(), vel, self.system.velocity_names, "v")):
+            for a, lim, name in zip(values, limits, names, strict=True):
+                if not abs(a) <= lim:
+                    raise self._reject(
+                        "outside_envelope",
+                        f"{self.system.name}: {what} {name}={a:.6g} is outside the state "
+                        f"envelope +-{lim:g} (state_envelope)")
 
     @property
     def rejected_total(self) -> int:

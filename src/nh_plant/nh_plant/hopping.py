@@ -16,43 +16,41 @@ H* = diag(J, m r^2, m) and the Euler-Lagrange equations are
 
 Adding the first two: d/dt (J th1dot + m r^2 th2dot) = 0 -- the angular
 momentum about the pin (the Lagrangian is invariant under th1, th2 -> +alpha
-and the internal torque does not break that symmetry).  From rest,
+and the internal torque does not break that symmetry).
 
-    J th1dot + m r^2 th2dot = 0   =>   th1dot = -(m r^2 / J) th2dot,
+Reduced velocity: the rates of the shape (invariant) coordinates of the
+paper's Section 2, the hip angle psi = th2 - th1 and r: v = (psidot, rdot).
+With Jl = J + m r^2 (the locked inertia about the pin), zero momentum gives
 
-so with v = (th2dot, rdot):  R(x) = [[-(m/J) r^2, 0], [1, 0], [0, 1]].
+    th1dot = -(m r^2 / Jl) psidot,   th2dot = (J / Jl) psidot,
 
-Reduction on the momentum level set.  The motion stays on the level set, so
-projecting the (exact) full equations with R^T gives exact reduced equations
-F = H vdot + Vcc v with
+so R(x) = [[-m r^2/Jl, 0], [J/Jl, 0], [0, 1]] (it depends on the shape r only).
 
-    H   = R^T H* R = diag(m r^2 (1 + m r^2/J), m)
-    Rdot v = (-(2 m r rdot / J) th2dot, 0, 0)
-    V*cc (Christoffel of H*) = [[0,0,0], [0, m r rdot, m r th2dot], [0, -m r th2dot, 0]]
-    Vcc = R^T (H* Rdot + V*cc R) = [[m r rdot (J + 2 m r^2)/J, m r th2dot],
-                                    [-m r th2dot,             0         ]]
-    c   = Vcc v = (2 m r (1 + m r^2/J) rdot th2dot,  -m r th2dot^2)
-    B   = R^T [[-1, 0], [1, 0], [0, 1]] = diag(1 + m r^2/J, 1)   (F = B (tau, f))
+Reduction on the momentum level set.  Projecting the full equations with R^T
+(the motion stays on the level set, so this is exact) gives F = H vdot + Vcc v
+with (checked symbolically)
 
-and Hdot = Vcc + Vcc^T holds (Lemma 1).  The common factor (1 + m r^2/J)
-cancels in vdot = H^-1 (B T - c):
+    H   = R^T H* R = diag(h, m),   h(r) = J m r^2 / Jl
+    Vcc = R^T (H* Rdot + V*cc R) = kc [[rdot, psidot], [-psidot, 0]],  kc = J^2 m r / Jl^2
+    c   = Vcc v = kc (2 rdot psidot, -psidot^2)
+    B   = R^T [[-1, 0], [1, 0], [0, 1]] = I   (F = (tau, f))
 
-    th2ddot = tau / (m r^2) - 2 rdot th2dot / r,     rddot = f/m + r th2dot^2,
+and Hdot = Vcc + Vcc^T holds (Lemma 1; kc = h'/2).  Because v are shape
+velocities, these are also the Euler-Lagrange equations of the restricted
+Lagrangian 1/2 v^T H v (zero-momentum Routh reduction): the tracker's
+coordinates now carry the mechanical structure the paper's Section 2 assumes.
+Solved:
 
-i.e. the leg moves as if the body were absent -- which is right: the first
-full equation is implied by the momentum law and the second.
+    psiddot = tau (1/(m r^2) + 1/J) - 2 J rdot psidot / (r Jl)
+    rddot   = f/m + r (J psidot / Jl)^2  (= f/m + r th2dot^2).
 
-Pitfall: the Euler-Lagrange equations of the *restricted* Lagrangian
-1/2 v^T H v would give c = (2 m r (1 + 2 m r^2/J) rdot th2dot,
--m r (1 + 2 m r^2/J) th2dot^2), which is wrong: th2 is an absolute angle, so
-th2dot is not a velocity of the shape space (th2 - th1, r) and the Routhian
-shortcut does not apply in these coordinates.  The R^T projection above is
-the reduction that matches the full model (tests/plant).  (For the space
-robot, whose v are shape velocities, both coincide.)
+Why shape rates: with the absolute leg rate th2dot as v (the choice before
+issue #15) the hip channel's inertia is m r^2 (1 + m r^2/J) = 60 at r = 2
+instead of h = 6.7, and the paper's k = 10 acts nine times weaker there.
 
 Disturbance: effort-space (tau_d, f_d) added to (tau, f) -- an internal
 disturbance that preserves the momentum constraint (an external torque would
-break the reduction).  F_d = B d.
+break the reduction).  F_d = B d = d.
 
 Domain: r > 0 (r = 0 makes H singular).
 """
@@ -76,7 +74,7 @@ class HoppingModel(ReducedModel):
 
     name: ClassVar[str] = "hopping"
     config_names: ClassVar[tuple[str, ...]] = ("th1", "th2", "r")
-    velocity_names: ClassVar[tuple[str, ...]] = ("th2dot", "rdot")
+    velocity_names: ClassVar[tuple[str, ...]] = ("psidot", "rdot")
     actuator_names: ClassVar[tuple[str, ...]] = ("tau", "f")
     disturbance_names: ClassVar[tuple[str, ...]] = ("tau_d", "f_d")
     active: ClassVar[tuple[int, ...]] = (2,)
@@ -87,9 +85,8 @@ class HoppingModel(ReducedModel):
         p = params if params is not None else HoppingParams()
         super().__init__(p)
         self.J, self.m = p.J, p.m
-        self._mJ = p.m / p.J
         self._im = 1.0 / p.m
-        self._k = kernel_constants(1.0, 2.0, -p.m / p.J)
+        self._k = kernel_constants(1.0, 2.0, p.J, p.m, 1.0 / p.J)
 
     # ------------------------------------------------------------------ matrices
     def full_inertia(self, x: Array) -> Array:
@@ -98,33 +95,40 @@ class HoppingModel(ReducedModel):
             [[self.J, 0.0, 0.0], [0.0, self.m * r * r, 0.0], [0.0, 0.0, self.m]], r.shape
         )
 
-    def constraint_map(self, x: Array) -> Array:
+    def _locked(self, x: Array) -> tuple[Array, Array]:
+        """(r, Jl = J + m r^2)."""
         r = x[..., 2]
-        return stack_matrix([[-self._mJ * r * r, 0.0], [1.0, 0.0], [0.0, 1.0]], r.shape)
+        return r, self.J + self.m * r * r
+
+    def constraint_map(self, x: Array) -> Array:
+        r, Jl = self._locked(x)
+        return stack_matrix([[-self.m * r * r / Jl, 0.0], [self.J / Jl, 0.0], [0.0, 1.0]],
+                            r.shape)
 
     def reduced_inertia(self, x: Array) -> Array:
-        r2 = x[..., 2] ** 2
-        return stack_matrix([[self.m * r2 * (1.0 + self._mJ * r2), 0.0], [0.0, self.m]], r2.shape)
+        r, Jl = self._locked(x)
+        return stack_matrix([[self.J * self.m * r * r / Jl, 0.0], [0.0, self.m]], r.shape)
+
+    def _kc(self, x: Array) -> Array:
+        """``kc = J^2 m r / Jl^2 = h'(r) / 2``."""
+        r, Jl = self._locked(x)
+        return self.J * self.J * self.m * r / (Jl * Jl)
 
     def coriolis_matrix(self, x: Array, v: Array) -> Array:
-        r = x[..., 2]
+        kc = self._kc(x)
         w, rd = v[..., 0], v[..., 1]
-        m = self.m
-        a = m * r * rd * (1.0 + 2.0 * self._mJ * r * r)
-        b = m * r * w
-        shape = np.broadcast_shapes(r.shape, w.shape)
+        a, b = kc * rd, kc * w
+        shape = np.broadcast_shapes(kc.shape, w.shape)
         return stack_matrix([[a, b], [-b, 0.0]], shape)
 
     def coriolis(self, x: Array, v: Array) -> Array:
-        r = x[..., 2]
+        kc = self._kc(x)
         w, rd = v[..., 0], v[..., 1]
-        m = self.m
-        c1 = 2.0 * m * r * (1.0 + self._mJ * r * r) * rd * w
-        return np.stack(np.broadcast_arrays(c1, -m * r * w * w), axis=-1)
+        return np.stack(np.broadcast_arrays(2.0 * kc * rd * w, -kc * w * w), axis=-1)
 
     def actuator_map(self, x: Array) -> Array:
         r = x[..., 2]
-        return stack_matrix([[1.0 + self._mJ * r * r, 0.0], [0.0, 1.0]], r.shape)
+        return stack_matrix([[1.0, 0.0], [0.0, 1.0]], r.shape)
 
     def disturbance_map(self, x: Array) -> Array:
         return self.actuator_map(x)
@@ -153,26 +157,34 @@ class HoppingModel(ReducedModel):
 
     # ------------------------------------------------------------------ kernel
     def prepare(self, T: list[Any], d: list[Any] | None) -> tuple[Any, ...]:
-        """Held (tau/m, f/m), disturbance efforts added."""
+        """Held (tau, f/m), disturbance efforts added."""
         tau, f = T
         if d is not None:
             tau = tau + d[0]
             f = f + d[1]
-        return (tau * self._im, f * self._im)
+        return (tau, f * self._im)
 
     def rates(self, ys: list[Any], args: tuple[Any, ...], xp: ModuleType) -> list[Any]:
-        """[rdot, th2ddot, rddot, th1dot, th2dot] for ys = [r, th2dot, rdot]."""
+        """[rdot, psiddot, rddot, th1dot, th2dot] for ys = [r, psidot, rdot]."""
         r, w, rd = ys
-        a_tau, a_f = args
-        one, two, nmJ = self._k[xp]
+        tau, a_f = args
+        one, two, J, m, iJ = self._k[xp]
         ir = one / r
-        wd = rd * w
-        wd += wd
-        wd = a_tau * ir - wd
-        wd *= ir  # tau/(m r^2) - 2 rdot th2dot / r
-        rw = r * w
-        rdd = rw * w
+        mr2 = m * r
+        mr2 *= r  # m r^2
+        iJl = mr2 + J
+        iJl = one / iJl  # 1 / Jl
+        th2d = J * iJl
+        th2d *= w  # (J / Jl) psidot
+        th1d = th2d - w  # -(m r^2 / Jl) psidot
+        wd = one / mr2  # 1 / (m r^2)
+        wd += iJ
+        wd *= tau  # tau (1/(m r^2) + 1/J)
+        cor = two * rd
+        cor *= th2d
+        cor *= ir  # 2 rdot th2dot / r = 2 J rdot psidot / (r Jl)
+        wd -= cor
+        rdd = r * th2d
+        rdd *= th2d
         rdd += a_f  # f/m + r th2dot^2
-        dth1 = nmJ * r
-        dth1 *= rw  # -(m/J) r^2 th2dot
-        return [rd, wd, rdd, dth1, w]
+        return [rd, wd, rdd, th1d, th2d]

@@ -22,7 +22,13 @@ Time modes (parameter ``mode``):
 Reliability: an invalid command (wrong length, non-finite) is rejected,
 counted per reason and logged (rate-limited); it is never applied and, in
 lockstep, never taken as the answer to a state (the step waits for a valid
-one, or the lockstep timeout reports it). Malformed bytes are dropped by the
+one, or the lockstep timeout reports it). A command beyond ``effort_limit`` is
+clipped or rejected (``command_limit_policy``), counted
+(``out_of_limit_commands``) and logged at most once a second. More publishers
+than ``expected_publishers`` on the command topic (a second controller, a rogue
+process) are logged, counted and listed in the summary; with
+``extra_publisher_policy: refuse`` the plant applies zero effort while they are
+there (lockstep: stops with exit code 3). Malformed bytes are dropped by the
 runtime and counted (``decode_errors``). ``qos_reliability``/``qos_depth``
 choose the topics' QoS; ``drop_probability`` (test only, seeded by
 ``drop_seed``) drops each outgoing /joint_states and /odom message with that
@@ -33,32 +39,32 @@ one log line each), with bounded memory however long the run.
 
 from __future__ import annotations
 
-import json
 import math
 import random
 import time
 from array import array
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
-from nh_dds_runtime.node_tools import (
-    EXIT_RUNTIME_FAILURE,
-    ActiveCpu,
-    ParameterError,
-    declare,
-    declare_positive_group,
-    declare_qos,
-    declare_scheduling,
-    decode_errors,
-    process_stats,
-    run_node,
-)
 from nh_dds_runtime.seam import Node, import_message
 from nh_kinematics.ros_interface import encode_state, layout
 from nh_kinematics.ros_messages import RejectLog, fill_joint_state, fill_odometry, set_stamp
+from nh_node_tools.node_tools import (
+    EXIT_RUNTIME_FAILURE,
+    ActiveCpu,
+    ParameterError,
+    PublisherWatch,
+    apply_scheduling,
+    declare_from_schema,
+    decode_errors,
+    process_stats,
+    qos_profile,
+    run_node,
+    write_node_summary,
+)
+from nh_node_tools.schema import group
 
-from nh_kinematics import SYSTEM_NAMES, make_system
+from nh_kinematics import make_system
 from nh_plant.disturbance import PeriodicGaussianDisturbance
 from nh_plant.dynamics import make_plant
 from nh_plant.errors import PlantInputError
@@ -68,13 +74,6 @@ Odometry = import_message("nav_msgs/msg/Odometry")
 Float64MultiArray = import_message("std_msgs/msg/Float64MultiArray")
 Clock = import_message("rosgraph_msgs/msg/Clock")
 
-# Default starts (paper style: well away from the goal) when none is given.
-DEFAULT_INITIAL_STATE = {
-    "two_wheel": [1.0, 1.0, 0.5],
-    "car": [1.0, 0.5, 0.3, 0.0],
-    "hopping": [0.5, -0.5, 1.5],
-    "space": [0.3, 0.4, math.radians(60.0)],
-}
 
 class BoundedSamples:
     """Keeps every sample up to ``cap``, then a uniform reservoir of ``cap`` (seeded).
@@ -126,37 +125,37 @@ class PlantNode(Node):
         super().__init__("plant")
         self.done = False
         self.exit_code = 0
-        system = declare(self, "system", "two_wheel", choices=SYSTEM_NAMES)
-        self.mode = declare(self, "mode", "lockstep", choices=("lockstep", "realtime"))
-        declare_scheduling(self, self.mode)
-        self.dt = declare(self, "dt", 0.002, lambda a: a > 0, "> 0")
+        # Names, defaults and checks: plant_parameters.yaml (nh_node_tools.schema).
+        p = declare_from_schema(self, "plant")
+        system = p["system"]
+        self.mode = p["mode"]
+        apply_scheduling(self, p)
+        self.dt = p["dt"]
         self.dt_ns = int(round(self.dt * 1e9))
-        self.substeps = declare(self, "substeps", 4, lambda a: a >= 1, ">= 1")
-        self.t_final = declare(self, "t_final", 60.0, lambda a: a >= 0, ">= 0 (0: forever)")
-        self.command_timeout = declare(self, "command_timeout", 0.2, lambda a: a > 0, "> 0")
-        self.lockstep_timeout = declare(self, "lockstep_timeout", 10.0, lambda a: a > 0, "> 0")
-        self.effort_limit = declare(self, "effort_limit", 1000.0, lambda a: a > 0, "> 0")
-        self.expected_subscribers = declare(self, "expected_subscribers", 2, lambda a: a >= 0,
-                                            ">= 0")
-        self.startup_delay = declare(self, "startup_delay", 0.5, lambda a: a >= 0, ">= 0")
-        self.summary_file = declare(self, "summary_file", "")
-        bias = declare(self, "disturbance_bias", 0.0, lambda a: a >= 0, ">= 0")
-        std = declare(self, "disturbance_std", 0.0, lambda a: a >= 0, ">= 0")
-        seed = declare(self, "seed", 0, lambda a: a >= 0, ">= 0")
-        self.drop_probability = declare(self, "drop_probability", 0.0,
-                                        lambda a: 0.0 <= a < 1.0, "in [0, 1) (test only)")
-        drop_seed = declare(self, "drop_seed", 1, lambda a: a >= 0, ">= 0")
-        self.stats_window = declare(self, "stats_window", 60.0, lambda a: a > 0, "> 0 (s)")
+        self.substeps = p["substeps"]
+        self.t_final = p["t_final"]
+        self.command_timeout = p["command_timeout"]
+        self.lockstep_timeout = p["lockstep_timeout"]
+        self.effort_limit = p["effort_limit"]
+        self.clip_out_of_limit = p["command_limit_policy"] == "clip"
+        self.expected_subscribers = p["expected_subscribers"]
+        self.startup_delay = p["startup_delay"]
+        self.summary_file = p["summary_file"]
+        bias, std, seed = p["disturbance_bias"], p["disturbance_std"], p["seed"]
+        self.drop_probability = p["drop_probability"]
+        drop_seed = p["drop_seed"]
+        self.stats_window = p["stats_window"]
 
-        defaults = make_plant(system).params
-        dyn = declare_positive_group(self, "dynamics", defaults)
-        self.plant = make_plant(system, params=dyn, effort_limit=self.effort_limit)
+        dyn = group(p, "dynamics")
+        try:
+            self.plant = make_plant(system, params=dyn, effort_limit=self.effort_limit)
+        except ValueError as exc:
+            raise ParameterError(f"parameters 'dynamics.*': {exc}") from None
         # The plant publishes with its TRUE kinematics (what sensors would see).
         self.system = make_system(system, **_kinematic_params(system, dyn))
-        x0 = declare(self, "initial_state", DEFAULT_INITIAL_STATE[system],
-                     lambda a: len(a) == self.system.n,
-                     f"a list of {self.system.n} numbers {self.system.config_names}")
+        x0 = p["initial_state"]
         self.x = np.array(x0, dtype=float)
+        self.x0 = self.x.copy()
         try:
             self.system.check_state(self.x)
         except ValueError as exc:
@@ -170,13 +169,16 @@ class PlantNode(Node):
             self.disturbance = PeriodicGaussianDisturbance(bias, std, period=self.dt, seed=seed)
 
         self.layout = layout(self.system)
-        qos = declare_qos(self)  # default reliable, volatile, keep-last 100 (ROS default kind)
-        self.js_pub = self.create_publisher(JointState, "/joint_states", qos)
-        self.odom_pub = self.create_publisher(Odometry, "/odom", qos)
+        qos = qos_profile(p)  # default reliable, volatile, keep-last 100 (ROS default kind)
+        self.js_pub = self.create_publisher(JointState, "joint_states", qos)
+        self.odom_pub = self.create_publisher(Odometry, "odom", qos)
         self.clock_pub = self.create_publisher(Clock, "/clock", 10) if self.lockstep else None
-        self.create_subscription(
-            Float64MultiArray, "/effort_controller/commands", self.on_command, qos
+        commands = self.create_subscription(
+            Float64MultiArray, "effort_controller/commands", self.on_command, qos
         )
+        self.publisher_watch = PublisherWatch(self, [commands], p)
+        self.refused_steps = 0  # realtime steps at zero effort: extra command publishers
+        self.out_of_limit_commands = 0
 
         self.k = 0  # index of the last published state
         self.states_published = 0
@@ -232,7 +234,7 @@ class PlantNode(Node):
             connected = (self.js_pub.get_subscription_count() >= self.expected_subscribers
                          and self.odom_pub.get_subscription_count() >= self.expected_subscribers
                          and (self.expected_subscribers == 0
-                              or self.count_publishers("/effort_controller/commands") >= 1))
+                              or self.count_publishers("effort_controller/commands") >= 1))
             if not connected:
                 self._ready_since = None
                 if not self._waiting_logged and now - self._created > 5.0:
@@ -240,7 +242,7 @@ class PlantNode(Node):
                     self.get_logger().warn(
                         f"waiting for the graph: {self.js_pub.get_subscription_count()} of "
                         f"{self.expected_subscribers} state subscribers, "
-                        f"{self.count_publishers('/effort_controller/commands')} command "
+                        f"{self.count_publishers('effort_controller/commands')} command "
                         "publishers (check that all nodes use the same qos_reliability "
                         "and ROS_DOMAIN_ID)")
                 return
@@ -260,6 +262,14 @@ class PlantNode(Node):
             return
         if now - self._window["wall"] >= self.stats_window:
             self._close_window(now)
+        if self.lockstep and self.publisher_watch.refusing:
+            self.get_logger().error(
+                f"lockstep: more publishers on the command topic than expected_publishers "
+                f"({self.publisher_watch.expected}) and extra_publisher_policy refuse: stopping "
+                f"at step {self.k}")
+            self.exit_code = EXIT_RUNTIME_FAILURE
+            self.done = True
+            return
         if self.lockstep and not self._answered and now - self._state_wall > self.lockstep_timeout:
             self.get_logger().error(
                 f"lockstep: no effort command for step {self.k} (t={self.k * self.dt:.3f} s) "
@@ -280,8 +290,19 @@ class PlantNode(Node):
         elif not all(map(math.isfinite, data)):
             reason = "non_finite"
             detail = f"effort command {list(data)} is not finite"
-        else:
+        elif all(abs(a) <= self.effort_limit for a in data):
             return np.array(data, dtype=float)
+        else:
+            self.out_of_limit_commands += 1
+            if self.clip_out_of_limit:
+                self.get_logger().warn(
+                    f"effort command {list(data)} beyond effort_limit +-{self.effort_limit:g}: "
+                    f"clipped (command_limit_policy clip; out-of-limit command "
+                    f"{self.out_of_limit_commands})", throttle_duration_sec=1.0)
+                return np.array(data, dtype=float)  # advance() clips it
+            reason = "out_of_limit"
+            detail = (f"effort command {list(data)} is beyond effort_limit "
+                      f"+-{self.effort_limit:g} (command_limit_policy reject)")
         self.rejected_commands += 1
         self.rejected_by[reason] += 1
         self.reject_log(reason, f"{detail}; not applied")
@@ -298,7 +319,7 @@ class PlantNode(Node):
         if self.started and self._answered is False:
             self._add_latency(now - self._state_wall)
         if self.lockstep:
-            if not self.started or self._answered:
+            if not self.started or self._answered or self.publisher_watch.refusing:
                 return  # not an answer to a published state (e.g. a stale duplicate)
             self._answered = True
             self.advance(data)
@@ -377,9 +398,12 @@ class PlantNode(Node):
         if fresh and self._in_timeout and self.command is not None:
             self.get_logger().info("effort commands resumed")
         self._in_timeout = not fresh
-        effort = self.command if fresh else np.zeros(self.system.p)
-        if not fresh:
+        refusing = self.publisher_watch.refusing
+        effort = self.command if fresh and not refusing else np.zeros(self.system.p)
+        if not fresh or refusing:
             self.zero_effort_steps += due - self.k
+        if refusing:
+            self.refused_steps += due - self.k
         while self.k < due and not self.done:
             self.advance(effort)
         if not self.done:
@@ -449,12 +473,17 @@ class PlantNode(Node):
             "states_published": self.states_published,
             "states_dropped": self.states_dropped,
             "t_sim": self.k * self.dt,
+            "x0": self.x0.tolist(),
             "x_final": self.x.tolist(),
             "v_final": self.v.tolist(),
             "goal": self.system.goal.tolist(),
             "commands_received": self.commands_received,
             "rejected_commands": self.rejected_commands,
             "rejected": dict(self.rejected_by),
+            "out_of_limit_commands": self.out_of_limit_commands,
+            "command_limit_policy": "clip" if self.clip_out_of_limit else "reject",
+            "refused_steps": self.refused_steps,
+            **self.publisher_watch.summary(),
             "decode_errors": decode_errors(self),
             "late_commands": self.late_commands,
             "command_timeouts": self.timeouts,
@@ -485,8 +514,7 @@ class PlantNode(Node):
         if self.started and time.monotonic() - self._window["wall"] > 0.5 * self.stats_window:
             self._close_window(time.monotonic())  # a last, partial window if it is substantial
         summary = self.summary()
-        if self.summary_file:
-            Path(self.summary_file).write_text(json.dumps(summary, indent=2))
+        write_node_summary(self, self.summary_file, summary)
         self.get_logger().info(
             f"plant: stopped after {summary['steps']} steps (t={summary['t_sim']:.3f} s), "
             f"x={np.round(self.x, 6).tolist()}"

@@ -62,6 +62,20 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
+def _beside(bag: Path) -> Path:
+    """The directory next to a bag: a run directory for ``<run>/bag`` or a run directory
+    itself, the file's directory otherwise (figures never go inside a bag directory)."""
+    from nh_bringup.bag.layout import bag_directory, resolve_mcap
+
+    try:
+        bag_dir = bag_directory(bag)
+        if bag_dir is not None:
+            return bag_dir.resolve().parent
+        return resolve_mcap(bag).resolve().parent
+    except FileNotFoundError:
+        return bag.resolve().parent
+
+
 def main(argv: list[str] | None = None) -> None:
     ns = parse_args(argv)
     runs: list[RunData] = []
@@ -79,7 +93,7 @@ def main(argv: list[str] | None = None) -> None:
     if len(metrics) > 1:
         print(format_comparison(metrics))
         print()
-    out = ns.out or (ns.bags[0].resolve().parent / "analysis")
+    out = ns.out or (_beside(ns.bags[0]) / "analysis")
     written = [] if ns.no_figures else _figures(runs, out, ns.snapshots)
     json_path = ns.json or (None if ns.no_figures else out / "metrics.json")
     if json_path is not None:

@@ -130,8 +130,10 @@ def apply_changes(params: RunParameters, law: str | None,
                               "those of the recorded system)")
         if node is None and name == "law":
             node = _law_node(value)
-        targets = [node] if node else [n for n in CONTROLLERS if declares(n, name)]
-        if not targets or any(t not in CONTROLLERS or not declares(t, name) for t in targets):
+        system = params.system
+        targets = [node] if node else [n for n in CONTROLLERS if declares(n, name, system)]
+        if not targets or any(t not in CONTROLLERS or not declares(t, name, system)
+                              for t in targets):
             who = targets[0] if targets else "neither controller node"
             raise ConfigError(f"parameter {full!r}: not declared by {who} "
                               f"(stabilizer or tracker parameters only)")

@@ -32,6 +32,7 @@ from nh_kinematics.errors import NhInputError
 from nh_kinematics.ros_interface import LAYOUTS
 from nh_kinematics.ros_messages import NS_PER_S, StateInput, stamp_ns
 
+from nh_bringup.bag.layout import bag_label
 from nh_bringup.bag.reader import BagDamage, open_bag
 from nh_kinematics import SYSTEM_NAMES, KinematicSystem
 
@@ -193,8 +194,9 @@ def _configs(params: RunParameters) -> tuple[StabilizerConfig | None, TrackerCon
 
 
 def unique_labels(paths: list[Path]) -> list[str]:
-    """Short distinct names for bags: the stem, prefixed by parent dirs where needed."""
-    labels = [p.stem for p in paths]
+    """Short distinct names for bags: the run's (or bag directory's) name, or the file's
+    stem, prefixed by parent dirs where needed."""
+    labels = [bag_label(p) for p in paths]
     for depth in (1, 2, 3):
         if len(set(labels)) == len(labels):
             break
@@ -342,7 +344,7 @@ def load_run(path: str | os.PathLike[str], label: str | None = None,
     ``params`` replaces the parameters stored in the bag (e.g. with overrides).
     """
     path = Path(path)
-    with open_bag(path) as bag:
+    with open_bag(path, strip_namespace=True) as bag:  # /robot1/odom is read as /odom
         if params is None:
             params = RunParameters.from_metadata(bag.metadata())
         name = params.system if params.system in SYSTEM_NAMES else _guess_system(bag)
@@ -351,9 +353,10 @@ def load_run(path: str | os.PathLike[str], label: str | None = None,
         decode_errors: Counter[str] = Counter()
         if name is None:
             states, desired, commands, diagnostics = _empty_series()
-            return RunData(path, label or path.stem, None, params, None, None, states, desired,
-                           commands, diagnostics, counts, counts.get(CLOCK_TOPIC, 0), damage,
-                           decode_errors, config_problem="system unknown (no run record and "
+            return RunData(path, label or bag_label(path), None, params, None, None, states,
+                           desired, commands, diagnostics, counts, counts.get(CLOCK_TOPIC, 0),
+                           damage, decode_errors,
+                           config_problem="system unknown (no run record and "
                            "no recognisable state message)")
         if params.system != name:
             params = params.with_overrides([("system", name)])
@@ -385,7 +388,7 @@ def load_run(path: str | os.PathLike[str], label: str | None = None,
                 decode_errors[msg.topic] += 1
         col.decode_states()
         states, desired, commands, diagnostics = col.series()
-        return RunData(path, label or path.stem, system, params, stab, trk, states, desired,
+        return RunData(path, label or bag_label(path), system, params, stab, trk, states, desired,
                        commands, diagnostics, counts, counts.get(CLOCK_TOPIC, 0), damage,
                        decode_errors, Counter(col.input.rejected), col.input.time_jumps,
                        problem)

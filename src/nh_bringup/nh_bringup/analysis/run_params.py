@@ -8,6 +8,9 @@ JSON list; ``node:name:=value`` addresses one node, as on a ROS command
 line).  :meth:`RunParameters.node` resolves them the way a node sees them:
 the ``/**`` section, then the node's own section, then the overrides, then
 the node-scoped ones; each node uses only what it declares.
+
+Values are read with the nodes' own reader (``nh_dds_runtime.params_yaml``, rcl's
+typing: ``-p eps:=1e-3`` is the float 0.001 here exactly as in a node).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from nh_dds_runtime.params_yaml import ParamsFileError, load_params_file, parse_param_value
 
 NODE_NAMES = ("plant", "kinematic_stabilizer", "adaptive_tracker")
 NODE_ALIASES = {"stabilizer": "kinematic_stabilizer", "tracker": "adaptive_tracker"}
@@ -26,12 +30,10 @@ _PREFIX = "parameters."
 _MARK = ".ros__parameters."
 
 
-def parse_value(text: str) -> Any:
-    """A command-line parameter value, parsed as YAML like ``-p name:=value``."""
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError:
-        return text
+def parse_value(text: str, where: str = "value") -> Any:
+    """A command-line parameter value, typed exactly as a node types ``-p name:=value``
+    (rcl's rules); ValueError (``ParamsFileError``) if it is no parameter value."""
+    return parse_param_value(text, where)
 
 
 def parse_assignment(text: str) -> tuple[str, Any]:
@@ -39,7 +41,7 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     for sep in (":=", "="):
         name, found, value = text.partition(sep)
         if found and name.strip():
-            return name.strip(), parse_value(value.strip())
+            return name.strip(), parse_value(value.strip(), f"parameter {name.strip()!r}")
     raise ValueError(f"malformed parameter assignment {text!r}: expected NAME:=VALUE")
 
 
@@ -69,6 +71,27 @@ def nested(flat: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+def _parse_overrides(items: list, strict: bool = False
+                     ) -> tuple[list[tuple[str, Any]], dict[str, dict[str, Any]]]:
+    """``name:=value`` (every node) and ``node:name:=value`` (that node) assignments
+    (``strict``: a malformed one raises, else it is skipped, as a damaged record may be)."""
+    overrides: list[tuple[str, Any]] = []
+    scoped: dict[str, dict[str, Any]] = {}
+    for item in items:
+        try:
+            name, value = parse_assignment(str(item))
+        except (ValueError, ParamsFileError):
+            if strict:
+                raise
+            continue
+        node, colon, bare = name.partition(":")
+        if colon:  # ROS node-scoped form node:name:=value
+            scoped.setdefault(canonical_node(node), {})[bare] = value
+        else:
+            overrides.append((name, value))
+    return overrides, scoped
+
+
 @dataclass(frozen=True)
 class RunParameters:
     """Per-node parameter sections of a run, its overrides and its system name."""
@@ -82,12 +105,14 @@ class RunParameters:
     @classmethod
     def from_params_file(cls, path: str | Path, overrides: Iterable[str] = ()) -> RunParameters:
         """What a graph run started with params file ``path`` and ``overrides`` gives its
-        nodes: read exactly as that run's recorded ``nh_run`` record would be."""
-        from nh_bringup.bag.bag_metadata import flatten_run_metadata
-
-        doc = yaml.safe_load(Path(path).read_text()) or {}
-        return cls.from_metadata(flatten_run_metadata(
-            {"parameters": doc, "overrides": list(overrides)}))
+        nodes, read with the nodes' own reader (rcl typing, every value checked)."""
+        sections: dict[str, dict[str, Any]] = {}
+        for pattern, name, override in load_params_file(path).entries():
+            sections.setdefault(canonical_node(pattern), {})[name] = override.value
+        plain, scoped = _parse_overrides(list(overrides), strict=True)
+        params = cls(sections, tuple(plain), None, "", scoped)
+        system = params.node("plant").get("system")
+        return replace(params, system=str(system) if system else None)
 
     def per_node(self) -> dict[str, dict[str, Any]]:
         """:meth:`node` for each of the graph's three nodes."""
@@ -102,19 +127,8 @@ class RunParameters:
                 continue
             node, _, name = key[len(_PREFIX):].partition(_MARK)
             sections.setdefault(canonical_node(node), {})[name] = _stored(text)
-        overrides: list[tuple[str, Any]] = []
-        scoped: dict[str, dict[str, Any]] = {}
         raw = _stored(meta.get("overrides", "[]"))
-        for item in raw if isinstance(raw, list) else []:
-            try:
-                name, value = parse_assignment(str(item))
-            except ValueError:
-                continue
-            node, colon, bare = name.partition(":")
-            if colon:  # ROS node-scoped form node:name:=value
-                scoped.setdefault(canonical_node(node), {})[bare] = value
-            else:
-                overrides.append((name, value))
+        overrides, scoped = _parse_overrides(raw if isinstance(raw, list) else [])
         params = cls(sections, tuple(overrides), None, meta.get("software_version", ""), scoped)
         system = meta.get("system") or params.node("plant").get("system")
         return replace(params, system=str(system) if system else None)

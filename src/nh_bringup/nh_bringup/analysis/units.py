@@ -30,7 +30,7 @@ VELOCITY_UNITS: dict[str, tuple[str, ...]] = {
 VELOCITY_LABELS: dict[str, tuple[str, ...]] = {
     "two_wheel": ("$u$", r"$\omega$"),
     "car": ("$u$", r"$\dot\phi$"),
-    "hopping": (r"$\dot\theta_2$", r"$\dot r$"),
+    "hopping": (r"$\dot\psi$", r"$\dot r$"),  # psi = th2 - th1, the hip angle
     "space": (r"$\dot\theta_1$", r"$\dot\theta_2$"),
 }
 EFFORT_UNITS: dict[str, tuple[str, ...]] = {

@@ -21,6 +21,7 @@ from .yaml_block import dump
 RECORD_NAME = "rosbag2"
 RECORD_KEY = "serialized_metadata"
 RUN_RECORD_NAME = "nh_run"
+METADATA_FILE = "metadata.yaml"  # of a bag directory (rosbag2_storage metadata_io.cpp)
 NO_MESSAGES_START = 2**63 - 1  # rosbag2's starting_time for an empty bag (time_point::max)
 TOP_LEVEL_KEYS = (
     "version",
@@ -128,6 +129,12 @@ def build_bag_metadata(
 def serialize_bag_metadata(node: Mapping[str, object]) -> str:
     """``YAML::Dump`` layout of the node (what goes under ``serialized_metadata``)."""
     return dump(node)
+
+
+def metadata_yaml(node: Mapping[str, object]) -> str:
+    """A bag directory's ``metadata.yaml``: the node under ``rosbag2_bagfile_information``
+    (``MetadataIo::write_metadata``)."""
+    return dump({"rosbag2_bagfile_information": dict(node)})
 
 
 def parse_bag_metadata(text: str) -> dict[str, object]:

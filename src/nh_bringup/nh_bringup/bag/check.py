@@ -9,7 +9,10 @@ statistics against the real counts; chunk, metadata and attachment indexes again
 records they point at; summary offsets against the summary groups; schema/channel
 records (ros2 profile: ``ros2msg`` schemas named ``pkg/msg/Type``, ``cdr`` channels with
 ``offered_qos_profiles`` and ``topic_type_hash``); and the ``rosbag2`` metadata record's
-YAML against the actual contents.  Exit status 1 when any error is found.
+YAML against the actual contents.  Given a rosbag2 bag directory (or a run directory),
+the ``.mcap`` it lists is checked and so is ``metadata.yaml`` (rosbag2's format, the
+same counts, topics, QoS, times and ``files`` as the file).  Exit status 1 when any
+error is found.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from pathlib import Path
 
 from . import mcap_records as mr
 from .bag_metadata import RECORD_KEY, RECORD_NAME, RUN_RECORD_NAME, parse_bag_metadata
+from .layout import METADATA_FILE, read_metadata_yaml, resolve_mcap
 from .qos import parse_offered_qos_profiles
 
 _TYPE_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*/(msg|srv|action)/[A-Za-z][A-Za-z0-9_]*$")
@@ -634,6 +638,35 @@ class _Checker:
         if not node.get("ros_distro"):
             self.warn("rosbag2_metadata", at, "ros_distro is empty")
 
+    def check_metadata_yaml(self, bag_dir: Path, mcap: Path) -> None:
+        """``metadata.yaml`` of the bag directory against the file (as the record is)."""
+        where = str(bag_dir / METADATA_FILE)
+        try:
+            read_metadata_yaml(bag_dir)  # the rosbag2_bagfile_information wrapper
+            node = parse_bag_metadata((bag_dir / METADATA_FILE).read_text())
+        except (OSError, ValueError) as exc:
+            self.err("metadata_yaml", None, f"{where}: {exc}")
+            return
+        before = len(self.report.findings)
+        self.compare_bag_metadata(None, node)  # type: ignore[arg-type]
+        for i in range(before, len(self.report.findings)):
+            f = self.report.findings[i]
+            if f.kind == "rosbag2_metadata":
+                self.report.findings[i] = Finding(f.severity, "metadata_yaml", None,
+                                                  f"{where}: {f.message}")
+        if mcap.name not in (node.get("relative_file_paths") or []):
+            self.err("metadata_yaml", None, f"{where}: relative_file_paths "
+                     f"{node.get('relative_file_paths')} does not list {mcap.name}")
+        files = node.get("files") or []
+        entry = next((f for f in files if isinstance(f, dict) and f.get("path") == mcap.name),
+                     None)
+        if entry is None:
+            self.err("metadata_yaml", None, f"{where}: files has no entry for {mcap.name}")
+        elif entry.get("message_count") != sum(self.counts.values()):
+            self.err("metadata_yaml", None, f"{where}: files[{mcap.name}].message_count "
+                     f"{entry.get('message_count')}, file has {sum(self.counts.values())}")
+        self.report.facts["metadata.yaml"] = "present, checked"
+
     def facts(self) -> dict[str, object]:
         topics: Counter[str] = Counter()
         for cid, ch in self.channels.items():
@@ -651,21 +684,29 @@ class _Checker:
 
 
 def check_structure(path: str | Path) -> StructureReport:
-    """Validate one MCAP file's structure; the report's ``ok`` is False on any error."""
-    return _Checker(Path(path)).run()
+    """Validate one MCAP file's structure (and a bag directory's ``metadata.yaml``); the
+    report's ``ok`` is False on any error."""
+    mcap = resolve_mcap(path)
+    checker = _Checker(mcap)
+    report = checker.run()
+    bag_dir = mcap.parent
+    if (bag_dir / METADATA_FILE).is_file():
+        checker.check_metadata_yaml(bag_dir, mcap)
+    return report
 
 
 def main(argv: list[str] | None = None) -> int:
     """CLI: print the report of each FILE; exit 1 if any has errors."""
     args = sys.argv[1:] if argv is None else argv
     if not args or args[0] in ("-h", "--help"):
-        print("usage: python -m nh_bringup.bag.check FILE.mcap [FILE.mcap ...]")
+        print("usage: python -m nh_bringup.bag.check BAG [BAG ...]  (bag directories, run "
+              "directories or .mcap files)")
         return 0 if args else 2
     status = 0
     for name in args:
         try:
             report = check_structure(name)
-        except OSError as exc:
+        except (OSError, FileNotFoundError) as exc:
             print(f"{name}: cannot read: {exc}")
             status = 1
             continue

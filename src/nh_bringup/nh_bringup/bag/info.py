@@ -71,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     """CLI entry; exit 1 when the bag is damaged or unreadable."""
     args = sys.argv[1:] if argv is None else argv
     if len(args) != 1 or args[0] in ("-h", "--help"):
-        print("usage: python -m nh_bringup.bag.info FILE.mcap")
+        print("usage: python -m nh_bringup.bag.info BAG  (a bag directory, run directory or .mcap)")
         return 0 if args and args[0] in ("-h", "--help") else 2
     try:
         with open_bag(args[0]) as bag:

@@ -19,8 +19,8 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Mapping
 
-from rosbags.interfaces import Nodetype
-from rosbags.typesys import get_types_from_idl, get_types_from_msg
+# rosbags is imported where a typestore is used, so writing from installed .msg texts
+# (the recorder on real rclpy) does not need it.
 
 DELIMITER = "=" * 80
 MAX_DEPTH = 50  # ROSBAG2_CPP_LOCAL_MESSAGE_DEFINITION_SOURCE_MAX_RECURSION_DEPTH
@@ -64,6 +64,8 @@ def msg_dependencies(text: str, package: str) -> set[str]:
 
 
 def _type_text(desc: tuple) -> str:
+    from rosbags.interfaces import Nodetype
+
     kind, arg = desc
     if kind == Nodetype.BASE:
         name, bound = arg
@@ -109,7 +111,8 @@ def message_definition_text(
     """The rosbag2-style ``ros2msg`` schema for ``typename`` (``pkg/msg/Type``).
 
     ``sources`` maps ``pkg/msg/Type`` to original ``.msg`` text (a mapping, or a
-    function returning the text or None); other types are generated from ``typestore``.
+    function returning the text or None, e.g. ``ament_msg_text``); other types are
+    generated from ``typestore`` (None: every text must come from ``sources``).
     """
     if callable(sources):
         lookup = sources
@@ -121,7 +124,11 @@ def message_definition_text(
     def text_of(name: str) -> str:
         full = normalize(name)
         text = lookup(full)
-        return text if text is not None else generated_msg_text(full, typestore)
+        if text is not None:
+            return text
+        if typestore is None:
+            raise KeyError(f"no .msg definition of {full} found (and no typestore given)")
+        return generated_msg_text(full, typestore)
 
     def append(name: str, depth: int) -> str:
         if depth <= 0:
@@ -171,6 +178,8 @@ def split_message_definition(text: str, root: str) -> list[tuple[str, str, str]]
 
 def types_from_schema(schema_name: str, encoding: str, text: str) -> dict:
     """rosbags parse trees for every type defined in one MCAP schema."""
+    from rosbags.typesys import get_types_from_idl, get_types_from_msg
+
     if encoding not in ("ros2msg", "ros2idl"):
         raise ValueError(f"schema encoding {encoding!r} is not ros2msg or ros2idl")
     types: dict = {}
@@ -205,3 +214,19 @@ def register_schema_types(
 
 def _fields(definition: tuple) -> list[tuple[str, object]]:
     return [(name.lower(), desc) for name, desc in definition[1]]
+
+
+def ament_msg_text(typename: str) -> str | None:
+    """The installed ``.msg`` text of a type, found as rosbag2's
+    LocalMessageDefinitionSource finds it: ``<prefix>/share/<pkg>/msg/<Type>.msg`` of the
+    first ``AMENT_PREFIX_PATH`` prefix that registers ``pkg`` in its ament index."""
+    import os
+    from pathlib import Path
+
+    pkg, kind, name = normalize(typename).split("/")
+    for prefix in filter(None, os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)):
+        root = Path(prefix) / "share"
+        if (root / "ament_index" / "resource_index" / "packages" / pkg).exists():
+            path = root / pkg / kind / f"{name}.msg"
+            return path.read_text() if path.is_file() else None
+    return None

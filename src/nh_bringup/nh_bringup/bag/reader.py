@@ -19,11 +19,11 @@ from collections import Counter
 from collections.abc import Iterable, Iterator
 from contextlib import suppress
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import NamedTuple
 
 from . import mcap_records as mr
 from .bag_metadata import RECORD_KEY, RECORD_NAME, RUN_RECORD_NAME, parse_bag_metadata
+from .layout import resolve_mcap
 from .message_definition import normalize, register_schema_types
 
 _MAX_CHUNK = 1 << 31  # sanity bound on a declared uncompressed chunk size while resyncing
@@ -95,8 +95,12 @@ class _Group:
 class Bag:
     """A bag opened by ``open_bag``; iterate it for ``(topic, type, log_time_ns, cdr)``."""
 
-    def __init__(self, path: str | os.PathLike[str], typestore: object | None = None) -> None:
-        self.path = Path(path)
+    def __init__(self, path: str | os.PathLike[str], typestore: object | None = None,
+                 strip_namespace: bool = False) -> None:
+        try:
+            self.path = resolve_mcap(path)  # a file, a bag directory or a run directory
+        except FileNotFoundError as exc:
+            raise BagError(str(exc)) from None
         self.damage: list[BagDamage] = []
         self.header: mr.Header | None = None
         self.schemas: dict[int, mr.Schema] = {}
@@ -125,6 +129,22 @@ class Bag:
         except BaseException:
             self.close()
             raise
+        self.namespace = ""
+        if strip_namespace:
+            self._strip_namespace()
+
+    def _strip_namespace(self) -> None:
+        """A namespaced robot's bag (``/robot1/odom``) read under the graph's own names
+        (``/odom``); ``namespace`` says which one was stripped."""
+        from dataclasses import replace as dc_replace
+
+        from nh_bringup.graph_topics import detect_namespace, unqualified
+
+        ns = detect_namespace({ch.topic for ch in self.channels.values()})
+        if ns:
+            self.namespace = ns
+            self.channels = {cid: dc_replace(ch, topic=unqualified(ch.topic, ns))
+                             for cid, ch in self.channels.items()}
 
     # ------------------------------------------------------------------ open-time walk
     def _hurt(self, kind: str, offset: int, detail: str, lost: int | None = None) -> None:
@@ -601,6 +621,10 @@ class Bag:
         self.close()
 
 
-def open_bag(path: str | os.PathLike[str], typestore: object | None = None) -> Bag:
-    """Open a bag; ``typestore`` (rosbags) defaults to Jazzy plus the bag's own schemas."""
-    return Bag(path, typestore)
+def open_bag(path: str | os.PathLike[str], typestore: object | None = None, *,
+             strip_namespace: bool = False) -> Bag:
+    """Open a bag (an ``.mcap`` file, a rosbag2 bag directory or a run directory, see
+    ``layout.resolve_mcap``); ``typestore`` (rosbags) defaults to Jazzy plus the bag's
+    own schemas. ``strip_namespace``: a namespaced robot's topics under the graph's own
+    names (``/robot1/odom`` -> ``/odom``, see ``Bag.namespace``)."""
+    return Bag(path, typestore, strip_namespace)

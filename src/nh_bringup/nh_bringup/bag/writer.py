@@ -1,4 +1,10 @@
-"""Write one rosbag2-compatible ``.mcap`` file (the layout of rosbag2_storage_mcap, Jazzy).
+"""Write a rosbag2 MCAP bag (the layout of rosbag2_storage_mcap and rosbag2_cpp, Jazzy).
+
+A path ending in ``.mcap`` is one file; any other path is a rosbag2 *bag directory*, as
+``ros2 bag record -s mcap -o PATH`` writes it: ``PATH/PATH_0.mcap`` plus
+``PATH/metadata.yaml`` (``rosbag2_bagfile_information``, the same BagMetadata as the
+``rosbag2`` record), rewritten whenever a chunk is closed by ``flush_every_s`` and at close,
+so a killed recorder leaves a directory that rosbags and ``ros2 bag info`` open.
 
 What rosbag2's MCAP plugin writes (``mcap_storage.cpp``), and so do we: header profile
 ``ros2``; one Schema per message type (name ``pkg/msg/Type``, encoding ``ros2msg``, the
@@ -27,14 +33,17 @@ from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, IndexType
 from mcap.writer import Writer as McapWriter
 
 from .bag_metadata import (
+    METADATA_FILE,
     RECORD_KEY,
     RECORD_NAME,
     RUN_RECORD_NAME,
     TopicEntry,
     build_bag_metadata,
     flatten_run_metadata,
+    metadata_yaml,
     serialize_bag_metadata,
 )
+from .layout import storage_file_name
 from .message_definition import message_definition_text
 from .qos import parse_offered_qos_profiles, qos_profiles_yaml
 
@@ -111,7 +120,16 @@ class BagWriter:
             raise ValueError("chunk_size must be positive")
         if flush_every_s is not None and flush_every_s <= 0:
             raise ValueError("flush_every_s must be positive")
-        self.path = Path(path)
+        path = Path(path)
+        if path.suffix == ".mcap":
+            self.bag_dir: Path | None = None
+            self.path = path
+        else:
+            if path.exists() and (not path.is_dir() or any(path.iterdir())):
+                raise FileExistsError(f"bag directory {path} already exists and is not empty")
+            path.mkdir(parents=True, exist_ok=True)
+            self.bag_dir = path
+            self.path = path / storage_file_name(path)
         self._run = flatten_run_metadata(metadata or {})
         self._ros_distro = ros_distro
         self._flush_every = flush_every_s
@@ -140,6 +158,7 @@ class BagWriter:
         self._mcap.add_metadata(RECORD_NAME, {RECORD_KEY: self._serialized_metadata()})
         self._mcap.add_metadata(RUN_RECORD_NAME, self._run)
         self._last_flush = time.monotonic()
+        self._write_metadata_yaml()
 
     def add_topic(
         self,
@@ -177,6 +196,14 @@ class BagWriter:
         )
         self._topics[topic] = _Topic(channel_id, type_name, qos, type_hash)
         return channel_id
+
+    def set_offered_qos_profiles(self, topic: str, offered_qos_profiles: str) -> None:
+        """Replace a topic's offered profiles in the bag metadata (``rosbag2`` record at
+        close, ``metadata.yaml``), e.g. when a publisher joined after ``add_topic``; the
+        channel record keeps the profiles offered when the topic was added."""
+        self._check_open()
+        parse_offered_qos_profiles(offered_qos_profiles)
+        self._topics[topic].qos = offered_qos_profiles
 
     def add_topic_from_typestore(
         self,
@@ -222,12 +249,14 @@ class BagWriter:
             if now - self._last_flush >= self._flush_every:
                 self._mcap.flush()
                 self._last_flush, self._flushed = now, self._written
+                self._write_metadata_yaml()
 
     def flush(self) -> None:
         """Close the open chunk now (its messages are on disk when this returns)."""
         self._check_open()
         self._mcap.flush()
         self._last_flush, self._flushed = time.monotonic(), self._written
+        self._write_metadata_yaml()
 
     @property
     def flushed_messages(self) -> int:
@@ -249,8 +278,20 @@ class BagWriter:
             self._mcap.finish()
         finally:
             self._sink.close()
+        self._write_metadata_yaml()
 
     def _serialized_metadata(self) -> str:
+        return serialize_bag_metadata(self._metadata_node())
+
+    def _write_metadata_yaml(self) -> None:
+        """``metadata.yaml`` of a bag directory, replaced atomically (nothing for a file)."""
+        if self.bag_dir is None:
+            return
+        tmp = self.bag_dir / f".{METADATA_FILE}.tmp"
+        tmp.write_text(metadata_yaml(self._metadata_node()))
+        os.replace(tmp, self.bag_dir / METADATA_FILE)
+
+    def _metadata_node(self) -> dict[str, object]:
         topics = [
             TopicEntry(name, t.type_name, t.qos, t.type_hash, t.count)
             for name, t in self._topics.items()
@@ -263,7 +304,7 @@ class BagWriter:
             custom_data=self._run,
             ros_distro=self._ros_distro,
         )
-        return serialize_bag_metadata(node)
+        return node
 
     def _check_open(self) -> None:
         if self._closed:

@@ -1,12 +1,12 @@
 """Baselines on the same starts, disturbances and plant as the method.
 
 Every baseline replaces one block of the method (rho-exponential stabilizer
-(10)/(22) + adaptive tracker (12), reference gains):
+(10)/(22) + adaptive tracker (12)):
 
 =============================  =================================================
 name                           what changes
 =============================  =================================================
-proportional F = k e           tracker: no adaptation, no feed-forward (k = 100)
+proportional F = k e           tracker: no adaptation, no feed-forward (k = 10, 100)
 smooth law (9) + adaptive      stabilizer: Teel-Murray-Walsh law (3-state systems)
 computed torque, exact model   tracker: F = H vdot_d + c + G + k e, true model
 computed torque, 30% error     same with every inertial parameter off by 30 %
@@ -17,12 +17,25 @@ polar move-to-pose + adaptive  stabilizer: Aicardi/Astolfi polar law
                                (``nh_kinematic_stabilizer.polar``; two-wheel)
 =============================  =================================================
 
-The proportional law runs in the method's batch (:mod:`.reproduction`).
-Disturbed runs (two-wheel): every baseline gets the disturbance of the
-reference controller (bias F_max/2, std F_max/10 with F_max from the
-undisturbed reference run of the same start), drawn from the same per-start
-streams, so all controllers face the same disturbance sequence.  The
-kinematic ideal has no dynamics for a disturbance to act on.
+Trackers with a gain run at both k = 10 (the paper's) and k = 100, side by
+side on the same starts; the stabilizer-side baselines (smooth law, polar)
+use the system's shipped gains (``protocol.SHIPPED``).
+
+Conditions:
+
+* **nominal** -- the paper's parameters, no disturbance;
+* **paper's disturbance** (two-wheel) -- every baseline gets the disturbance
+  of the adaptive controller with the same k (bias F_max/2, std F_max/10,
+  F_max from that controller's undisturbed run of the same start), drawn
+  from the same per-start streams; the kinematic ideal has no dynamics for a
+  disturbance to act on;
+* **heavy + bias** (issue #15: what adaptation buys) -- the true masses and
+  inertias are :data:`HEAVY_FACTOR` times the nominal ones (the ones the
+  computed-torque baseline is told, so its model is off by that factor) and
+  a constant bias of :data:`HEAVY_BIAS` F_max acts on every disturbance
+  component (world-frame force on the axle for the mobile robots, on the
+  efforts for the hopping and space robots), no noise; F_max per start from
+  the undisturbed nominal run of the shipped controller.
 
 Nav2's default goal tolerance (``xy_goal_tolerance`` 0.25 m,
 ``yaw_goal_tolerance`` 0.25 rad, SimpleGoalChecker) is reported as a
@@ -38,15 +51,24 @@ import numpy as np
 from nh_plant.dynamics import make_plant
 from nh_plant.params import PARAM_TYPES
 
-from ..closed_loop import SimResult
+from ..closed_loop import SimResult, disturbance_scale
 from . import protocol
 from .metrics import goal_offset, run_metrics, settle_time, summarize
-from .reproduction import PAPER, PROPORTIONAL, REFERENCE, MethodRuns
+from .reproduction import (
+    ADAPTIVE_OF,
+    PAPER,
+    PROPORTIONAL,
+    PROPORTIONAL_PAPER,
+    REFERENCE,
+    MethodRuns,
+    method_variants,
+)
 from .runs import Variant, base_config, run_variants, select
 
 SMOOTH = "smooth law (9) + adaptive"
 CT_EXACT = "computed torque, exact model"
 CT_ERROR = "computed torque, 30% model error"
+CT_NOMINAL = "computed torque, nominal model"
 KINEMATIC = "kinematic ideal (v = v_d)"
 POLAR = "polar move-to-pose + adaptive"
 #: Nav2 SimpleGoalChecker defaults (m, rad).
@@ -54,6 +76,12 @@ NAV2_XY_TOLERANCE = 0.25
 NAV2_YAW_TOLERANCE = 0.25
 #: Relative error of each inertial parameter in the "30 % error" model, by position.
 MODEL_ERROR = 0.3
+#: Heavy + bias condition: true inertial parameters times this factor ...
+HEAVY_FACTOR = 5.0
+#: ... and a constant bias of this fraction of F_max on every disturbance component.
+HEAVY_BIAS = 0.25
+#: Conditions, in report order.
+NOMINAL, DISTURBED, HEAVY = "nominal", "paper's disturbance", "heavy + bias"
 
 
 def erroneous_params(system: str):
@@ -61,6 +89,16 @@ def erroneous_params(system: str):
     p = PARAM_TYPES[system]()
     errs = {name: MODEL_ERROR * (1 if i % 2 == 0 else -1) for i, name in enumerate(p.INERTIAL)}
     return p.with_errors(**errs)
+
+
+def heavy_params(system: str):
+    """The true parameters of the heavy + bias condition: inertial ones times HEAVY_FACTOR."""
+    return PARAM_TYPES[system]().scaled(HEAVY_FACTOR)
+
+
+def ct_name(base: str, k: float) -> str:
+    """Row name of a computed-torque baseline at gain k."""
+    return f"{base}, k = {k:g}"
 
 
 class StackedModel:
@@ -83,42 +121,72 @@ class StackedModel:
 
 @dataclass
 class BaselineRuns:
-    """All baseline results of one system (one disturbance condition)."""
+    """All baseline results of one system (one condition)."""
 
     system: str
-    disturbed: bool
+    condition: str
     results: dict[str, SimResult]
+
+    @property
+    def disturbed(self) -> bool:
+        return self.condition != NOMINAL
+
+
+def _computed_torque(cfg, starts: np.ndarray, models: dict[str, object],
+                     dist: dict[str, dict[str, np.ndarray]]) -> dict[str, SimResult]:
+    """Computed torque with each named model, at k = 10 and k = 100 (one batch per k)."""
+    out: dict[str, SimResult] = {}
+    n = len(starts)
+    for gname, adaptive in ADAPTIVE_OF.items():
+        gains = protocol.GAIN_SETS[gname]
+        d = dist.get(adaptive, {})
+        stacked = StackedModel(list(models.values()), [n] * len(models))
+        both = run_variants(
+            replace(cfg, tracker="computed_torque", model_params=stacked, gains=gains),
+            np.tile(starts, (len(models), 1)),
+            [Variant("all", gains, **{k: np.tile(v, len(models)) for k, v in d.items()})])["all"]
+        for i, name in enumerate(models):
+            out[ct_name(name, gains.k)] = select(both, slice(i * n, (i + 1) * n))
+    return out
 
 
 def run_baselines(method: MethodRuns, starts: np.ndarray, horizon: float) -> BaselineRuns:
-    """Run the baselines of ``method.system`` (module docstring) next to ``method``."""
+    """Nominal or paper's-disturbance baselines of ``method.system`` next to ``method``."""
     system = method.system
-    cfg = base_config(system, horizon, gains=protocol.REFERENCE_GAINS)
+    shipped = protocol.shipped_gains(system)
+    cfg = base_config(system, horizon, gains=shipped)
     results: dict[str, SimResult] = dict(method.results)
-    dist: dict[str, np.ndarray | float] = {}
+    dist: dict[str, dict[str, np.ndarray]] = {}
     if method.disturbed:
-        fm = method.f_max[REFERENCE]
-        dist = {"disturbance_bias": 0.5 * fm, "disturbance_std": 0.1 * fm}
-    ref = [Variant(REFERENCE, protocol.REFERENCE_GAINS, **dist)]
-    n = len(starts)
+        dist = {name: {"disturbance_bias": 0.5 * method.f_max[name],
+                       "disturbance_std": 0.1 * method.f_max[name]}
+                for name in ADAPTIVE_OF.values()}
+    own = ADAPTIVE_OF[protocol.SHIPPED[system]]
+    ref = [Variant(own, shipped, **dist.get(own, {}))]
     if cfg.system != "car":  # law (9) is a 3-state law
-        smooth = run_variants(replace(cfg, law="smooth_time_varying"), starts, ref)
-        results[SMOOTH] = smooth[REFERENCE]
-    model = StackedModel([make_plant(system), make_plant(system, params=erroneous_params(system))],
-                         [n, n])
-    ct = run_variants(replace(cfg, tracker="computed_torque", model_params=model),
-                      np.concatenate([starts, starts]),
-                      [Variant("both", protocol.REFERENCE_GAINS,
-                               **{k: np.concatenate([v, v]) for k, v in dist.items()})])["both"]
-    results[CT_EXACT] = select(ct, slice(0, n))
-    results[CT_ERROR] = select(ct, slice(n, 2 * n))
+        results[SMOOTH] = run_variants(replace(cfg, law="smooth_time_varying"), starts, ref)[own]
+    models = {CT_EXACT: make_plant(system), CT_ERROR: make_plant(system,
+                                                                 params=erroneous_params(system))}
+    results.update(_computed_torque(cfg, starts, models, dist))
     if not method.disturbed:
         results[KINEMATIC] = run_variants(replace(cfg, tracker="kinematic_ideal"), starts,
-                                          [Variant(KINEMATIC, protocol.REFERENCE_GAINS)])[KINEMATIC]
+                                          [Variant(KINEMATIC, shipped)])[KINEMATIC]
     if system == "two_wheel":
-        polar = run_variants(replace(cfg, stabilizer="polar"), starts, ref)
-        results[POLAR] = polar[REFERENCE]
-    return BaselineRuns(system, method.disturbed, results)
+        results[POLAR] = run_variants(replace(cfg, stabilizer="polar"), starts, ref)[own]
+    return BaselineRuns(system, DISTURBED if method.disturbed else NOMINAL, results)
+
+
+def run_heavy(nominal: MethodRuns, starts: np.ndarray, horizon: float) -> BaselineRuns:
+    """The heavy + bias condition (module docstring) on the starts of ``nominal``."""
+    system = nominal.system
+    f_max = disturbance_scale(nominal.results[ADAPTIVE_OF[protocol.SHIPPED[system]]])
+    bias = HEAVY_BIAS * f_max
+    cfg = base_config(system, horizon, plant_params=heavy_params(system))
+    variants = [replace(v, disturbance_bias=bias) for v in method_variants()]
+    results = run_variants(cfg, starts, variants)
+    dist = {name: {"disturbance_bias": bias} for name in ADAPTIVE_OF.values()}
+    results.update(_computed_torque(cfg, starts, {CT_NOMINAL: make_plant(system)}, dist))
+    return BaselineRuns(system, HEAVY, results)
 
 
 def nav2_metrics(result: SimResult) -> dict[str, object]:
@@ -139,16 +207,22 @@ def nav2_metrics(result: SimResult) -> dict[str, object]:
             "nav2_settle": mw(t_in)}
 
 
+def _order() -> list[str]:
+    out = [PAPER, PROPORTIONAL_PAPER]
+    out += [ct_name(b, 10.0) for b in (CT_EXACT, CT_ERROR, CT_NOMINAL)]
+    out += [REFERENCE, PROPORTIONAL]
+    out += [ct_name(b, 100.0) for b in (CT_EXACT, CT_ERROR, CT_NOMINAL)]
+    return out + [SMOOTH, KINEMATIC, POLAR]
+
+
 def baseline_rows(runs: BaselineRuns) -> list[dict]:
-    """One summary row per controller, the method's first."""
-    order = [PAPER, REFERENCE, PROPORTIONAL, SMOOTH, CT_EXACT, CT_ERROR, KINEMATIC, POLAR]
+    """One summary row per controller, grouped by k (k = 10 first)."""
     rows = []
-    for name in order:
+    for name in _order():
         if name not in runs.results:
             continue
         res = runs.results[name]
-        row = {"system": runs.system, "controller": name,
-               "disturbance": "paper" if runs.disturbed else "none"}
+        row = {"system": runs.system, "controller": name, "disturbance": runs.condition}
         row.update(summarize(run_metrics(res)))
         if runs.system in ("two_wheel", "car"):
             row.update(nav2_metrics(res))
@@ -157,7 +231,8 @@ def baseline_rows(runs: BaselineRuns) -> list[dict]:
 
 
 __all__ = [
-    "CT_ERROR", "CT_EXACT", "KINEMATIC", "NAV2_XY_TOLERANCE", "NAV2_YAW_TOLERANCE", "POLAR",
-    "SMOOTH", "BaselineRuns", "StackedModel", "baseline_rows", "erroneous_params",
-    "nav2_metrics", "run_baselines",
+    "CT_ERROR", "CT_EXACT", "CT_NOMINAL", "DISTURBED", "HEAVY", "HEAVY_BIAS", "HEAVY_FACTOR",
+    "KINEMATIC", "NAV2_XY_TOLERANCE", "NAV2_YAW_TOLERANCE", "NOMINAL", "POLAR", "SMOOTH",
+    "BaselineRuns", "StackedModel", "baseline_rows", "ct_name", "erroneous_params",
+    "heavy_params", "nav2_metrics", "run_baselines", "run_heavy",
 ]

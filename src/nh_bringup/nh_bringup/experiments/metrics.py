@@ -32,6 +32,8 @@ from ..closed_loop import SimResult
 Array = np.ndarray
 #: rho thresholds of the settling-time columns.
 RHO_THRESHOLDS = (1e-1, 1e-2, 1e-3)
+#: A start has converged when it did not fail and rho stays below this before the end.
+CONVERGED = 1e-2
 #: Coordinates that are headings on the circle (wrapped before taking offsets).
 _WRAPPED = {"two_wheel": (2,), "car": (2,)}
 
@@ -51,10 +53,16 @@ def distance(system: str, x: Array) -> Array:
 
 
 def chained_rho(system: str, x: Array) -> Array:
-    """rho of the system's rho-exponential law at z(x) ``[...]``."""
+    """rho of the system's rho-exponential law at z(x) ``[...]``; inf outside the chart
+    (a failed start's last state may lie beyond the singular set)."""
     sys = make_system(system)
     law = make_law(default_law_name(sys.chained_dim))
-    return np.asarray(law.rho(sys.chained_coordinates(x)))
+    x = np.asarray(x, dtype=float)
+    inside = np.asarray(sys.chart_margin(x) > 0.0)
+    if inside.all():
+        return np.asarray(law.rho(sys.chained_coordinates(x)))
+    safe = np.where(inside[..., None], x, sys.goal)
+    return np.where(inside, law.rho(sys.chained_coordinates(safe)), math.inf)
 
 
 def settle_time(t: Array, series: Array, threshold: float) -> Array:
@@ -140,6 +148,8 @@ def median_worst(values: Array) -> tuple[float, float]:
 def summarize(m: RunMetrics) -> dict[str, object]:
     """Median and worst (max) over the starts of every metric of ``m`` (JSON-ready).
 
+    ``converged`` counts the starts that did not fail and whose rho stays below
+    :data:`CONVERGED` from some time before the end of the run.
     Keys ``<metric>`` map to ``{"median": .., "worst": ..}``; settling times
     are ``settle_<thr>``; the final per-coordinate offsets are lists (one entry
     per coordinate).  Failed starts count as inf in the settling times and in
@@ -151,6 +161,7 @@ def summarize(m: RunMetrics) -> dict[str, object]:
 
     failed = m.failed
     out: dict[str, object] = {"n": int(m.rho0.shape[0]), "failed": int(np.sum(failed)),
+                              "converged": int(np.sum(~failed & np.isfinite(m.settle[CONVERGED]))),
                               "t_final": m.t_final}
     for thr, times in m.settle.items():
         out[f"settle_{thr:g}"] = mw(np.where(failed, math.inf, times))
@@ -169,6 +180,7 @@ def summarize(m: RunMetrics) -> dict[str, object]:
 
 
 __all__ = [
+    "CONVERGED",
     "RHO_THRESHOLDS",
     "RunMetrics",
     "chained_rho",

@@ -1,15 +1,14 @@
 """The simulation protocol shared by the experiments: gains, ball radius, timing.
 
 The paper's gains (Section 4, "not tuned", the same for all four systems):
-k = 10, sigma = 0.1, beta = 10, eps = 1e-3, 2 ms sampling.  With them the
-two-wheel and space robots converge but the car and the hopping robot do not:
-the velocity loop's bandwidth k/H (H the reduced inertia, 20-60 for those
-two) is far below the kinematic law's 1 rad/s, so the tracker lags the
-desired velocity and rho stalls at 0.1-0.8 (see ``tests/experiments``).
-
-The project therefore ships **reference gains** k = 100 with sigma, beta,
-eps unchanged -- again one set for all four systems -- with which all four
-converge.  Both sets are reported everywhere.
+k = 10, sigma = 0.1, beta = 10, eps = 1e-3, 2 ms sampling.  The project
+reports every experiment with them and with the **reference gains** k = 100
+(sigma, beta, eps unchanged).  :data:`SHIPPED` says which set each system's
+params file (``src/nh_bringup/config/<system>.yaml``) uses: the paper's
+wherever they work (issue #15): the two-wheel, hopping and space robots
+(the hopping robot once its reduced velocity is the shape rate of the
+paper's Section 2).  The car keeps k = 100: no member of the four-state law
+family searched by ``experiments.car_law`` converges with k = 10 (README).
 """
 
 from __future__ import annotations
@@ -22,6 +21,9 @@ PAPER_GAINS = TrackerGains(k=10.0, sigma=0.1, beta=10.0)
 REFERENCE_GAINS = TrackerGains(k=100.0, sigma=0.1, beta=10.0)
 #: Named gain sets, in report order.
 GAIN_SETS: dict[str, TrackerGains] = {"paper": PAPER_GAINS, "reference": REFERENCE_GAINS}
+#: The gain set of each system's shipped params file.
+SHIPPED: dict[str, str] = {"two_wheel": "paper", "car": "reference", "hopping": "paper",
+                           "space": "paper"}
 #: Radius of the Theorem 1 ball (rho units), the paper's.
 EPS = 1e-3
 #: Control period (s) and plant RK4 substeps per period.
@@ -38,3 +40,8 @@ BETA_REF = 10.0
 def eps_for_beta(beta: float) -> float:
     """Theorem 1 scaling: ``eps = EPS sqrt(BETA_REF / beta)``."""
     return EPS * (BETA_REF / float(beta)) ** 0.5
+
+
+def shipped_gains(system: str) -> TrackerGains:
+    """The gains of ``system``'s params file (:data:`SHIPPED`)."""
+    return GAIN_SETS[SHIPPED[system]]

@@ -1,14 +1,17 @@
 """Paper reproduction: the method on every system, paper gains vs reference gains.
 
-Per system, the seeded starts of :mod:`.starts` run undisturbed with the
-paper's gains and with the reference gains (protocol), in one batch that
-also holds the proportional baseline F = k e (k = 100; it shares the
-stabilizer, see :mod:`.baselines`).  The two-wheel robot also runs with the
-paper's disturbance; following the paper, each controller's disturbance
-scale comes from its own undisturbed run from the same start (F_max = peak
-|F_1| of that run), and the proportional baseline gets the reference
-controller's (so it faces the same disturbance as the method it is compared
-with).  Horizons: ``protocol.HORIZON``.
+Per system, the seeded starts of :mod:`.starts` run undisturbed in one batch
+holding four controllers on the same starts: the adaptive law (12) with the
+paper's gains (k = 10) and with the reference gains (k = 100), and the
+proportional law F = k e at both k (the adaptive tracker with beta = 0; it
+shares the stabilizer, see :mod:`.baselines`).  The two-wheel robot also runs
+with the paper's disturbance; following the paper, each adaptive controller's
+disturbance scale comes from its own undisturbed run from the same start
+(F_max, :func:`~nh_bringup.closed_loop.disturbance_scale`), and the
+proportional law with the same k gets that adaptive controller's (so it
+faces the same disturbance as the method it is compared with).  Horizons:
+``protocol.HORIZON``.  A start that comes within ``FREEZE_MARGIN`` of its
+chart's singular set or diverges is stopped and counted as failed.
 """
 
 from __future__ import annotations
@@ -23,9 +26,14 @@ from .metrics import run_metrics, summarize
 from .runs import Variant, base_config, run_variants
 
 #: Names of the variants of the method batch.
-PAPER = "adaptive, paper gains"
-REFERENCE = "adaptive, reference gains"
-PROPORTIONAL = "proportional F = k e (k = 100)"
+PAPER = "adaptive (12), k = 10 (paper)"
+REFERENCE = "adaptive (12), k = 100 (reference)"
+PROPORTIONAL_PAPER = "proportional F = k e, k = 10"
+PROPORTIONAL = "proportional F = k e, k = 100"
+#: adaptive variant -> the proportional variant with the same k
+PROPORTIONAL_OF = {PAPER: PROPORTIONAL_PAPER, REFERENCE: PROPORTIONAL}
+#: gain-set name (protocol.GAIN_SETS) -> adaptive variant
+ADAPTIVE_OF = {"paper": PAPER, "reference": REFERENCE}
 
 
 @dataclass
@@ -39,7 +47,7 @@ class MethodRuns:
 
 
 def method_variants(f_max: dict[str, np.ndarray] | None = None) -> list[Variant]:
-    """Paper gains, reference gains and the proportional law, with optional disturbance."""
+    """Both gain sets, adaptive and proportional, with optional disturbance."""
     def dist(name: str) -> dict[str, np.ndarray | float]:
         if f_max is None:
             return {}
@@ -48,6 +56,8 @@ def method_variants(f_max: dict[str, np.ndarray] | None = None) -> list[Variant]
     return [
         Variant(PAPER, protocol.PAPER_GAINS, **dist(PAPER)),
         Variant(REFERENCE, protocol.REFERENCE_GAINS, **dist(REFERENCE)),
+        Variant(PROPORTIONAL_PAPER, protocol.PAPER_GAINS, adaptive=False,
+                **dist(PROPORTIONAL_PAPER)),
         Variant(PROPORTIONAL, protocol.REFERENCE_GAINS, adaptive=False, **dist(PROPORTIONAL)),
     ]
 
@@ -58,8 +68,9 @@ def run_method(system: str, starts: np.ndarray, horizon: float,
     cfg = base_config(system, horizon)
     if undisturbed is None:
         return MethodRuns(system, False, run_variants(cfg, starts, method_variants()))
-    f_max = {name: disturbance_scale(res) for name, res in undisturbed.results.items()}
-    f_max[PROPORTIONAL] = f_max[REFERENCE]
+    f_max = {name: disturbance_scale(undisturbed.results[name]) for name in PROPORTIONAL_OF}
+    for adaptive, prop in PROPORTIONAL_OF.items():
+        f_max[prop] = f_max[adaptive]
     return MethodRuns(system, True, run_variants(cfg, starts, method_variants(f_max)), f_max)
 
 
@@ -77,5 +88,5 @@ def reproduction_rows(runs: MethodRuns, names: tuple[str, ...] = (PAPER, REFEREN
     return rows
 
 
-__all__ = ["PAPER", "PROPORTIONAL", "REFERENCE", "MethodRuns", "method_variants",
-           "reproduction_rows", "run_method"]
+__all__ = ["ADAPTIVE_OF", "PAPER", "PROPORTIONAL", "PROPORTIONAL_OF", "PROPORTIONAL_PAPER",
+           "REFERENCE", "MethodRuns", "method_variants", "reproduction_rows", "run_method"]

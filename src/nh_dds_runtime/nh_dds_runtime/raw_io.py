@@ -1,0 +1,47 @@
+"""Serialized samples in and out of Cyclone readers and writers.
+
+Publishers, subscriptions, services and clients move CDR bytes (with the 4-byte
+encapsulation header) themselves: the runtime's generated codec is faster than the
+Python binding's serializer, and service samples carry rmw's request header in front
+of the message, which no IDL type describes.
+
+Private cyclonedds API, isolated here: ``cyclonedds._clayer.ddspy_write`` and
+``ddspy_take`` (the binding's own raw write/take under ``DataWriter.write`` and
+``DataReader.take``).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from cyclonedds._clayer import ddspy_take, ddspy_write
+from cyclonedds.core import DDSException, InstanceState, SampleState, ViewState
+
+__all__ = ["ANY_STATE", "take_all", "write"]
+
+ANY_STATE = SampleState.Any | ViewState.Any | InstanceState.Any
+TAKE_BATCH = 256
+# Cyclone wants serialized payloads padded to a multiple of 4 (as rmw_cyclonedds' are).
+_PAD = (b"", b"\0\0\0", b"\0\0", b"\0")
+
+
+def write(writer_ref: int, data: bytes, what: str) -> None:
+    """Write one serialized sample (padded to 4 bytes); ``what`` names it in errors."""
+    ret = ddspy_write(writer_ref, data + _PAD[len(data) & 3])
+    if ret < 0:
+        raise DDSException(ret, f"Occurred while writing {what}")
+
+
+def take_all(reader_ref: int, what: str, quiet: bool = False) -> list[tuple[bytes, Any]]:
+    """Every valid sample now in the reader: (serialized bytes, sample info). A failed
+    take raises unless ``quiet`` (the reader is being destroyed)."""
+    out: list[tuple[bytes, Any]] = []
+    while True:
+        batch = ddspy_take(reader_ref, ANY_STATE, TAKE_BATCH)
+        if isinstance(batch, int):
+            if batch < 0 and not quiet:
+                raise DDSException(batch, f"Occurred while taking from {what}")
+            return out
+        out.extend(item for item in batch if item[1].valid_data)
+        if len(batch) < TAKE_BATCH:
+            return out

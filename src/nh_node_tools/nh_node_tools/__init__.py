@@ -1,0 +1,14 @@
+"""The project's node policy, the same on both backends (real rclpy or nh_dds_runtime).
+
+- :mod:`nh_node_tools.schema`: the parameter schemas (one YAML file per node, in the
+  node's package): loading, per-system defaults, validation, ``resolve`` for the
+  graph runner, the in-process simulator and the offline re-run. ROS-free.
+- :mod:`nh_node_tools.node_tools`: ``run_node`` / ``run_nodes`` (a node's ``main()``:
+  refusals as one line and exit code 2, warnings about ignored overrides),
+  ``declare_from_schema`` (descriptors with ranges, read-only), scheduling
+  (``thread_priority``, ``cpu_affinity``), topic QoS, CPU and memory statistics.
+- :mod:`nh_node_tools.readme_tables`: the README's parameter tables from the schemas.
+
+Nothing here is imported by this ``__init__``: the ROS-free parts are usable
+without a ROS backend.
+"""

@@ -1,0 +1,27 @@
+from setuptools import find_packages, setup
+
+package_name = 'nh_node_tools'
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    # the parameter schemas (found with importlib.resources, also when installed)
+    package_data={package_name: ["*_parameters.yaml"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="nh-stabilization maintainers",
+    maintainer_email="maintainers@nh-stabilization.invalid",
+    description=(
+        "Project node policy shared by every node: run_node (one-line refusals, exit codes), "
+        "parameter schemas and their declaration, scheduling, QoS and summary statistics."
+    ),
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [],
+    },
+)

@@ -1,0 +1,66 @@
+"""Composition: nodes in one process on one executor give the same graph.
+
+The container (``nh_bringup.container``) and ``./nh graph --compose`` put
+nodes in one process; they still talk over their topics, so a lockstep run
+must end in the state the in-process simulator computes, bit for bit as the
+three-process graph, whichever nodes share a process.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from nh_bringup.closed_loop import simulate
+from nh_bringup.graph import CONFIG_DIR, GraphRun, parse_compose, run_graph
+from nh_bringup.params import closed_loop_config
+
+T_FINAL = 2.0
+
+
+@pytest.mark.parametrize("compose", [
+    ["plant,kinematic_stabilizer,adaptive_tracker"],
+    ["kinematic_stabilizer,adaptive_tracker"],
+    ["plant,kinematic_stabilizer,adaptive_tracker,recorder"],
+])
+def test_composed_lockstep_equals_in_process(compose, tmp_path, domain_id: int) -> None:
+    system = "car"
+    params = CONFIG_DIR / f"{system}.yaml"
+    overrides = [f"system:={system}", f"t_final:={T_FINAL}"]
+    record = "recorder" in compose[0]
+    run = GraphRun(system=system, run_dir=tmp_path, params_file=params, overrides=overrides,
+                   record=record, quiet=True, timeout=240.0, domain_id=domain_id,
+                   compose=parse_compose(compose))
+    code, summary = run_graph(run)
+    assert code == 0, json.dumps(summary, indent=1)
+    composed = compose[0].split(",")
+    assert len({summary["nodes"][n]["process"] for n in composed}) == 1, summary["nodes"]
+    assert len({n["process"] for n in summary["nodes"].values()}) == len(run.processes())
+    plant = summary["nodes"]["plant"]
+    assert plant["steps"] == round(T_FINAL / 0.002)
+    reference = simulate(closed_loop_config(params, overrides))
+    np.testing.assert_allclose(plant["x_final"], reference.x_final, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(plant["v_final"], reference.v_final, rtol=0, atol=1e-9)
+    if record:
+        assert summary["recording"]["dropped"] == 0, summary["recording"]
+
+
+def test_compose_arguments_are_checked() -> None:
+    for bad in ("plant", "plant,nobody", "plant,plant"):
+        with pytest.raises(SystemExit, match="--compose"):
+            parse_compose([bad])
+    with pytest.raises(SystemExit, match="two groups"):
+        parse_compose(["plant,kinematic_stabilizer", "kinematic_stabilizer,adaptive_tracker"])
+
+
+def test_container_refuses_unknown_nodes() -> None:
+    proc = subprocess.run([sys.executable, "-m", "nh_bringup.container", "plant", "nobody",
+                           "--ros-args"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode != 0
+    assert "no node 'nobody'" in proc.stderr, proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "nh_bringup.container"],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode != 0 and "usage: container" in proc.stderr, proc.stderr

@@ -1,0 +1,113 @@
+"""The unchanged node code on real rclpy: lockstep equals the in-process simulator.
+
+Each run starts the nodes as separate processes through the graph runner with
+``backends`` choosing real rclpy (rmw_cyclonedds_cpp) or the project's runtime
+per node. Lockstep results are deterministic, so every backend mix must end in
+the state the in-process simulator computes (1e-9): the graph, on either
+backend, adds nothing but transport. Realtime on rclpy must converge.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import pytest
+from nh_bringup.closed_loop import simulate
+from nh_bringup.graph import CONFIG_DIR, NODES, GraphRun, run_graph
+from nh_bringup.params import closed_loop_config
+
+T_FINAL = 3.0
+NODE_NAMES = [name for name, _ in NODES]
+
+
+def _run(ros2, tmp_path, system: str, backends: dict[str, str], overrides: list[str],
+         record: bool = False) -> dict:
+    params = CONFIG_DIR / f"{system}.yaml"
+    run = GraphRun(system=system, run_dir=tmp_path, params_file=params,
+                   overrides=[f"system:={system}", *overrides], record=record, quiet=True,
+                   timeout=300.0, domain_id=ros2.domain, backends=backends)
+    return _run_graph_in(ros2, run)
+
+
+def _run_graph_in(ros2, run: GraphRun) -> dict:
+    """Run the graph with the runner itself inside the sourced Jazzy."""
+    saved = dict(os.environ)
+    os.environ.clear()
+    os.environ.update(ros2.env())  # the runner inherits the sourced Jazzy
+    try:
+        code, summary = run_graph(run)
+    finally:
+        os.environ.clear()
+        os.environ.update(saved)
+    assert code == 0, json.dumps(summary, indent=1)
+    return summary
+
+
+def _assert_equals_simulator(summary: dict, system: str, overrides: list[str]) -> None:
+    plant = summary["nodes"]["plant"]
+    assert plant["steps"] == round(T_FINAL / 0.002)
+    assert plant["rejected_commands"] == 0
+    params = CONFIG_DIR / f"{system}.yaml"
+    reference = simulate(closed_loop_config(params, [f"system:={system}", *overrides]))
+    np.testing.assert_allclose(plant["x_final"], reference.x_final, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(plant["v_final"], reference.v_final, rtol=0, atol=1e-9)
+    assert np.linalg.norm(np.array(plant["x_final"]) - reference.x[0]) > 1e-3
+
+
+@pytest.mark.parametrize("system", ["two_wheel", "car", "hopping", "space"])
+def test_lockstep_on_rclpy_equals_in_process(ros2, tmp_path, system: str) -> None:
+    overrides = [f"t_final:={T_FINAL}"]
+    summary = _run(ros2, tmp_path, system, dict.fromkeys(NODE_NAMES, "rclpy"), overrides)
+    for name in NODE_NAMES:
+        assert summary["nodes"][name]["backend"] == "rclpy", summary["nodes"][name]
+    _assert_equals_simulator(summary, system, overrides)
+
+
+@pytest.mark.parametrize("alone", NODE_NAMES)
+@pytest.mark.parametrize("others", ["rclpy", "dds"])
+def test_mixed_backends_give_the_same_lockstep_run(ros2, tmp_path, alone: str,
+                                                   others: str) -> None:
+    """Each node alone on the other backend (custom nh_msgs types cross backends)."""
+    other = "dds" if others == "rclpy" else "rclpy"
+    backends = {name: (other if name == alone else others) for name in NODE_NAMES}
+    overrides = [f"t_final:={T_FINAL}"]
+    summary = _run(ros2, tmp_path, "car", backends, overrides)
+    for name in NODE_NAMES:
+        assert summary["nodes"][name]["backend"] == backends[name]
+    _assert_equals_simulator(summary, "car", overrides)
+
+
+def test_recorded_lockstep_run_on_rclpy(ros2, tmp_path) -> None:
+    """The recorder beside rclpy nodes: every published message is in the bag."""
+    backends = dict.fromkeys(NODE_NAMES, "rclpy")
+    summary = _run(ros2, tmp_path, "two_wheel", backends, ["t_final:=1.0"], record=True)
+    assert summary["recording"]["dropped"] == 0, summary["recording"]
+    assert summary["nodes"]["recorder"]["recorded"] > 6 * 400
+
+
+def test_realtime_on_rclpy_converges(ros2, tmp_path) -> None:
+    backends = dict.fromkeys(NODE_NAMES, "rclpy")
+    summary = _run(ros2, tmp_path, "two_wheel", backends, ["mode:=realtime", "t_final:=25.0"])
+    plant = summary["nodes"]["plant"]
+    start = np.array(plant["x0"]) - np.array(plant["goal"])
+    err = np.array(plant["x_final"]) - np.array(plant["goal"])
+    # 25 s of the reference gains take the two-wheel robot from 1 m to under 0.1 m
+    # (in-process: 2e-3); realtime adds latency and late commands, not divergence.
+    assert np.abs(err).max() < 0.1 * np.abs(start).max(), plant
+    assert plant["commands_received"] > 0.8 * plant["steps"], plant
+
+
+def test_composed_lockstep_on_rclpy_equals_in_process(ros2, tmp_path) -> None:
+    """The container on real rclpy: three nodes, one process, one rclpy executor."""
+    backends = dict.fromkeys(NODE_NAMES, "rclpy")
+    overrides = [f"t_final:={T_FINAL}"]
+    params = CONFIG_DIR / "space.yaml"
+    run = GraphRun(system="space", run_dir=tmp_path, params_file=params,
+                   overrides=["system:=space", *overrides], record=False, quiet=True,
+                   timeout=300.0, domain_id=ros2.domain, backends=backends,
+                   compose=[NODE_NAMES])
+    summary = _run_graph_in(ros2, run)
+    assert len({n["process"] for n in summary["nodes"].values()}) == 1
+    _assert_equals_simulator(summary, "space", overrides)

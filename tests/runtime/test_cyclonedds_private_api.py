@@ -1,0 +1,111 @@
+"""The private cyclonedds calls the runtime relies on are still there and still behave.
+
+The ROS-free runtime uses four things cyclonedds (PyPI) does not promise to keep:
+
+* ``cyclonedds._clayer.ddspy_write(writer._ref, bytes)`` -- write serialized CDR bytes
+  as they are (publishing ``bytes``, the recorder's and replay's raw path);
+* ``cyclonedds._clayer.ddspy_take(reader._ref, mask, n)`` -- take serialized samples with
+  their SampleInfo (``valid_data``, ``source_timestamp``: the bag's publish_time);
+* ``cyclonedds.idl._main.IdlMeta`` -- the metaclass that builds an ``IdlStruct`` class
+  from a computed namespace (message classes generated from .msg definitions);
+* ``cyclonedds.idl._support.Endianness`` -- the byte order of the generated codecs.
+
+Supported: cyclonedds 11.0.1 (requirements.lock; the README's "Running without ROS"
+says so). Each test below names what changed when one of these goes away, so an
+upgrade fails here with a sentence instead of deep inside a graph run.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.metadata
+import time
+import warnings
+
+import pytest
+
+SUPPORTED = ("11.0.1",)
+INSTALLED = importlib.metadata.version("cyclonedds")
+
+
+def _private(module: str, name: str):
+    try:
+        mod = importlib.import_module(module)
+    except ImportError as exc:
+        pytest.fail(f"cyclonedds {INSTALLED}: module {module} is gone ({exc}); the runtime "
+                    f"needs {module}.{name} (supported: cyclonedds {', '.join(SUPPORTED)})")
+    if not hasattr(mod, name):
+        pytest.fail(f"cyclonedds {INSTALLED}: {module}.{name} no longer exists; the runtime "
+                    f"relies on it (supported: cyclonedds {', '.join(SUPPORTED)})")
+    return getattr(mod, name)
+
+
+def test_installed_version_is_a_supported_one() -> None:
+    if INSTALLED not in SUPPORTED:
+        warnings.warn(f"cyclonedds {INSTALLED} is not a tested version ({SUPPORTED}); the "
+                      "private-API tests in this file say whether it still works", stacklevel=1)
+
+
+def test_idl_private_names_exist() -> None:
+    idl_meta = _private("cyclonedds.idl._main", "IdlMeta")
+    endianness = _private("cyclonedds.idl._support", "Endianness")
+    from cyclonedds.idl import IdlStruct
+
+    assert isinstance(idl_meta, type) and isinstance(IdlStruct, idl_meta), (
+        f"cyclonedds {INSTALLED}: IdlStruct's metaclass is no longer idl._main.IdlMeta")
+    for member in ("Little", "Big"):
+        assert hasattr(endianness, member), (
+            f"cyclonedds {INSTALLED}: idl._support.Endianness has no {member}")
+
+
+def test_raw_write_and_take_round_trip(domain_id: int) -> None:
+    """ddspy_write sends CDR bytes unchanged; ddspy_take returns (bytes, SampleInfo) with
+    valid_data and a source timestamp."""
+    ddspy_take = _private("cyclonedds._clayer", "ddspy_take")
+    ddspy_write = _private("cyclonedds._clayer", "ddspy_write")
+    from cyclonedds.core import InstanceState, SampleState, ViewState
+    from cyclonedds.domain import Domain, DomainParticipant
+    from cyclonedds.pub import DataWriter
+    from cyclonedds.qos import Policy, Qos
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+    from nh_dds_runtime.interfaces import import_message
+    from nh_dds_runtime.network import localhost_config
+
+    String = import_message("std_msgs/msg/String")  # noqa: N806
+    domain = Domain(domain_id, localhost_config())
+    participant = DomainParticipant(domain_id)
+    try:
+        topic = Topic(participant, "rt/private_api_check", String)
+        qos = Qos(Policy.Reliability.Reliable(max_blocking_time=100_000_000),
+                  Policy.History.KeepAll, Policy.DataRepresentation(use_cdrv0_representation=True))
+        reader = DataReader(participant, topic, qos=qos)
+        writer = DataWriter(participant, topic, qos=qos)
+        for entity in (reader, writer):
+            assert hasattr(entity, "_ref"), (
+                f"cyclonedds {INSTALLED}: {type(entity).__name__} has no _ref handle")
+        data = String(data="private api").serialize()
+        data += b"\0" * (-len(data) % 4)
+        before = time.time_ns()
+        ret = ddspy_write(writer._ref, data)
+        assert isinstance(ret, int) and ret >= 0, (
+            f"cyclonedds {INSTALLED}: ddspy_write(ref, bytes) returned {ret!r}")
+        mask = SampleState.Any | ViewState.Any | InstanceState.Any
+        samples: list = []
+        deadline = time.monotonic() + 10.0
+        while not samples and time.monotonic() < deadline:
+            got = ddspy_take(reader._ref, mask, 16)
+            assert isinstance(got, list | int), (
+                f"cyclonedds {INSTALLED}: ddspy_take returned {type(got).__name__}")
+            if isinstance(got, list):
+                samples = [s for s in got if s[1].valid_data]
+            time.sleep(0.01)
+        assert samples, f"cyclonedds {INSTALLED}: nothing taken with ddspy_take in 10 s"
+        raw, info = samples[0]
+        assert String.deserialize(bytes(raw)).data == "private api", (
+            f"cyclonedds {INSTALLED}: ddspy_take no longer returns the serialized sample")
+        assert hasattr(info, "source_timestamp"), (
+            f"cyclonedds {INSTALLED}: SampleInfo has no source_timestamp (bag publish_time)")
+        assert before - 1_000_000_000 < info.source_timestamp < time.time_ns() + 1_000_000_000
+    finally:
+        del participant, domain
