@@ -21,18 +21,16 @@
   <exec_depend>nh_adaptive_tracker</exec_depend>
   <exec_depend>nh_dds_runtime</exec_depend>
   <exec_depend>nh_node_tools</exec_depend>
+  <exec_depend>nh_bag</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- analysis figures, soak test -->
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-psutil</exec_depend>
-  <!-- bag reading (typestore, schema parsing), analysis, replay; not the recorder on rclpy -->
+  <!-- analysis and replay (typestore); not the recorder on rclpy -->
   <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- Python packages without a rosdep key (install with pip, versions in
        requirements.lock):
-       pip: mcap (bag writer: recorder and tools)
-       pip: zstandard (bag chunk compression, reader and check)
-       pip: lz4 (lz4 chunks of other writers, reader and check)
        pip: foxglove-sdk (live view: foxglove_bridge)
   -->
 

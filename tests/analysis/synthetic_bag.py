@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from nh_bringup.bag.samples import make_typestore, nh_msgs_sources
-from nh_bringup.bag.writer import BagWriter
+from bag_samples import make_typestore, nh_msgs_sources
+from nh_bag.writer import BagWriter
 from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
 from nh_kinematics.ros_interface import encode_state
 from nh_kinematics.ros_messages import fill_joint_state, fill_odometry, set_stamp

@@ -8,10 +8,10 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
+from bag_samples import TOPICS, nh_msgs_sources, sim_messages
 from mcap.records import Chunk, ChunkIndex, Message
 from mcap.stream_reader import StreamReader, breakup_chunk
-from nh_bringup.bag.samples import TOPICS, nh_msgs_sources, sim_messages
-from nh_bringup.bag.writer import BagWriter
+from nh_bag.writer import BagWriter
 
 RUN = {
     "system": "car",

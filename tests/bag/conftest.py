@@ -6,8 +6,8 @@ from pathlib import Path
 from typing import NamedTuple
 
 import pytest
+from bag_samples import make_typestore
 from bag_testdata import Sent, write_sample_bag
-from nh_bringup.bag.samples import make_typestore
 
 
 class Sample(NamedTuple):

@@ -8,9 +8,12 @@ from __future__ import annotations
 
 import sys
 import time
+from pathlib import Path
 
-from nh_bringup.bag.samples import TOPICS, make_typestore, nh_msgs_sources, sim_messages
-from nh_bringup.bag.writer import BagWriter
+from nh_bag.writer import BagWriter
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: the bag samples
+from bag_samples import TOPICS, make_typestore, nh_msgs_sources, sim_messages  # noqa: E402
 
 
 def main() -> None:

@@ -9,7 +9,7 @@ import zlib
 
 import pytest
 from bag_testdata import chunk_layout
-from nh_bringup.bag.check import check_structure
+from nh_bag.check import check_structure
 
 MAGIC = b"\x89MCAP0\r\n"
 FOOTER_AND_MAGIC = 9 + 20 + 8
@@ -132,20 +132,20 @@ def test_rosbag2_metadata_inconsistent_with_counts_is_caught(tmp_path, good, sam
 
 
 def test_cli_exit_codes(tmp_path, sample, good):
-    ok = subprocess.run([sys.executable, "-m", "nh_bringup.bag.check", str(sample.path)],
+    ok = subprocess.run([sys.executable, "-m", "nh_bag.check", str(sample.path)],
                         capture_output=True, text=True, timeout=60)
     assert ok.returncode == 0 and "result: OK" in ok.stdout
     bad = tmp_path / "tail.mcap"
     bad.write_bytes(good[:-100])
-    out = subprocess.run([sys.executable, "-m", "nh_bringup.bag.check", str(bad)],
+    out = subprocess.run([sys.executable, "-m", "nh_bag.check", str(bad)],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 1 and "DAMAGED" in out.stdout and "[footer]" in out.stdout
-    info = subprocess.run([sys.executable, "-m", "nh_bringup.bag.info", str(sample.path)],
+    info = subprocess.run([sys.executable, "-m", "nh_bag.info", str(sample.path)],
                           capture_output=True, text=True, timeout=60)
     assert info.returncode == 0
     assert "Topic: /odom | Type: nav_msgs/msg/Odometry | Count: 1500 | " in info.stdout
     assert "seed: 42" in info.stdout and "Damage:            none" in info.stdout
-    damaged = subprocess.run([sys.executable, "-m", "nh_bringup.bag.info", str(bad)],
+    damaged = subprocess.run([sys.executable, "-m", "nh_bag.info", str(bad)],
                              capture_output=True, text=True, timeout=60)
     assert damaged.returncode == 1
     assert f"Damage:            file ends at byte {len(good) - 100} without a valid footer" in (

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import pytest
-from nh_bringup.bag.message_definition import (
+from bag_samples import NH_REDUCED, nh_msgs_sources
+from nh_bag.message_definition import (
     DELIMITER,
     generated_msg_text,
     message_definition_text,
@@ -11,7 +12,6 @@ from nh_bringup.bag.message_definition import (
     split_message_definition,
     types_from_schema,
 )
-from nh_bringup.bag.samples import NH_REDUCED, nh_msgs_sources
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 

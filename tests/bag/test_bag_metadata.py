@@ -4,19 +4,19 @@ from __future__ import annotations
 
 import pytest
 import yaml
+from bag_samples import TOPICS
 from bag_testdata import FLAT_RUN, RUN
 from mcap.reader import make_reader
-from nh_bringup.bag.bag_metadata import flatten_run_metadata
-from nh_bringup.bag.qos import (
+from nh_bag.bag_metadata import flatten_run_metadata
+from nh_bag.qos import (
     QosProfile,
     offered_qos_profiles_yaml,
     parse_offered_qos_profiles,
     qos_profiles_yaml,
 )
-from nh_bringup.bag.reader import open_bag
-from nh_bringup.bag.samples import TOPICS
-from nh_bringup.bag.writer import BagWriter
-from nh_bringup.bag.yaml_block import dump, scalar
+from nh_bag.reader import open_bag
+from nh_bag.writer import BagWriter
+from nh_bag.yaml_block import dump, scalar
 
 
 def _records(path):

@@ -12,10 +12,10 @@ import time
 from pathlib import Path
 
 import pytest
+from bag_samples import TOPICS, make_typestore, sim_messages
 from bag_testdata import FLAT_RUN, chunk_layout, write_sample_bag
-from nh_bringup.bag.check import check_structure
-from nh_bringup.bag.reader import BagError, open_bag
-from nh_bringup.bag.samples import TOPICS, make_typestore, sim_messages
+from nh_bag.check import check_structure
+from nh_bag.reader import BagError, open_bag
 
 
 @pytest.fixture(scope="module")

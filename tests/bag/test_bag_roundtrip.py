@@ -5,12 +5,12 @@ from __future__ import annotations
 import warnings
 
 import pytest
+from bag_samples import TOPICS, sim_messages
 from bag_testdata import PUBLISH_LAG_NS, per_topic, plain
 from mcap.reader import make_reader
-from nh_bringup.bag.check import check_structure
-from nh_bringup.bag.reader import open_bag
-from nh_bringup.bag.samples import TOPICS, sim_messages
-from nh_bringup.bag.writer import BagWriter
+from nh_bag.check import check_structure
+from nh_bag.reader import open_bag
+from nh_bag.writer import BagWriter
 from rosbags.rosbag2 import Reader as RosbagsReader
 from rosbags.typesys import Stores, get_typestore
 

@@ -97,3 +97,127 @@ def test_non_finite_effort_resets_and_commands_zero() -> None:
     assert not t.core.f.any() and not t.saturated  # started over
     t.core.update = update
     assert not t.step(3, x, v, np.array([0.1, 0.0]), np.zeros(2)).reset
+
+
+# ----------------------------------------------------------- state input (ros_messages)
+def _state_msgs(system, x, stamp: int, v=None):
+    """A JointState / Odometry pair for ``x`` at ``stamp`` (duck-typed, no ROS)."""
+    from nh_kinematics.ros_interface import encode_state
+    from nh_kinematics.ros_messages import fill_joint_state, fill_odometry, set_stamp
+
+    def header():
+        return SimpleNamespace(stamp=SimpleNamespace(sec=0, nanosec=0), frame_id="")
+
+    def vec():
+        return SimpleNamespace(x=0.0, y=0.0, z=0.0)
+
+    v = np.zeros(system.r) if v is None else np.asarray(v, dtype=float)
+    state = encode_state(system, np.asarray(x, dtype=float), v)
+    js = SimpleNamespace(header=header(), name=[], position=[], velocity=[], effort=[])
+    od = SimpleNamespace(
+        header=header(), child_frame_id="",
+        pose=SimpleNamespace(pose=SimpleNamespace(
+            position=vec(), orientation=SimpleNamespace(x=0.0, y=0.0, z=0.0, w=1.0))),
+        twist=SimpleNamespace(twist=SimpleNamespace(linear=vec(), angular=vec())))
+    fill_joint_state(js, system, state, np.zeros(system.p))
+    fill_odometry(od, system, state)
+    set_stamp(js.header.stamp, stamp)
+    set_stamp(od.header.stamp, stamp)
+    return js, od
+
+
+class _Clocks:
+    """A ROS clock (ns) and a monotonic wall clock (s) the test moves by hand."""
+
+    def __init__(self) -> None:
+        self.ros_ns = 1_000_000 * MS  # 1000 s
+        self.wall = 100.0
+
+    def advance(self, seconds: float) -> None:
+        self.ros_ns += int(seconds * 1e9)
+        self.wall += seconds
+
+
+def _input(clocks: _Clocks, **kw):
+    from nh_kinematics.ros_messages import StateInput
+
+    system = make_system("two_wheel")
+    kw.setdefault("envelope", ([1e3, 1e3, 1e4], [1e3, 1e3]))
+    return system, StateInput(system, time_jump_s=1.0, clock=lambda: clocks.ros_ns,
+                              wall=lambda: clocks.wall, **kw)
+
+
+def _feed(inp, system, x, stamp, v=None):
+    """Both halves of a state; returns (state or None, jumped, rejection reasons)."""
+    reasons: list[str] = []
+    js, od = _state_msgs(system, x, stamp, v)
+    out = None
+    jumped = False
+    for add, msg in ((inp.add_joint_state, js), (inp.add_odometry, od)):
+        state, j = inp.feed(add, msg, lambda reason, detail: reasons.append(reason))
+        out, jumped = state or out, jumped or j
+    return out, jumped, reasons
+
+
+def test_stamps_far_from_the_local_clock_are_rejected_before_pairing() -> None:
+    clocks = _Clocks()
+    system, inp = _input(clocks, max_clock_offset_s=0.5, time_jump_confirm_s=0.5)
+    x = [1.0, 1.0, 0.5]
+    assert _feed(inp, system, x, clocks.ros_ns)[0] is not None
+    for k in range(200):  # fakes alternating with the real stamps: never a jump
+        clocks.advance(0.002)
+        hostile = [clocks.ros_ns + 10**15, clocks.ros_ns - 3600 * 10**9, -5 * 10**9, 0,
+                   clocks.ros_ns + 600 * MS, clocks.ros_ns - 600 * MS]
+        state, jumped, reasons = _feed(inp, system, [5.0, 5.0, 3.0], hostile[k % len(hostile)])
+        assert state is None and not jumped and reasons == ["stamp_off_clock"] * 2
+        state, jumped, reasons = _feed(inp, system, x, clocks.ros_ns)
+        assert state is not None and not jumped and not reasons
+    assert inp.time_jumps == 0 and inp.rejected["stamp_off_clock"] == 400
+    # Within the bound: an ordinary stamp, judged by the order and jump rules.
+    clocks.advance(0.002)
+    assert _feed(inp, system, x, clocks.ros_ns + 400 * MS)[0] is not None
+
+
+def test_a_jump_needs_the_old_time_base_quiet_for_time_jump_confirm() -> None:
+    clocks = _Clocks()
+    system, inp = _input(clocks, time_jump_confirm_s=0.5)  # lockstep: no clock check
+    x = [1.0, 1.0, 0.5]
+    t = 20_000 * MS
+    for _ in range(10):
+        clocks.advance(0.002)
+        t += 2 * MS
+        assert _feed(inp, system, x, t)[0] is not None
+    # Fake stamps (another time base) interleaved with the live one: rejected, no reset.
+    for k in range(100):
+        clocks.advance(0.001)
+        state, jumped, reasons = _feed(inp, system, x, 10**15 if k % 2 else 0)
+        assert state is None and not jumped
+        assert set(reasons) <= {"time_jump_unconfirmed", "stamp_not_increasing"}
+        clocks.advance(0.001)
+        t += 2 * MS
+        assert _feed(inp, system, x, t)[0] is not None
+    assert inp.time_jumps == 0 and inp.rejected["time_jump_unconfirmed"] > 100
+    # The live base stops (plant restarted, bag replayed): the new base, once the old one
+    # has been quiet for 0.5 s, is a time jump.
+    clocks.advance(0.3)
+    assert _feed(inp, system, x, 5_000 * MS)[2] == ["time_jump_unconfirmed"] * 2
+    clocks.advance(0.3)
+    state, jumped, reasons = _feed(inp, system, x, 5_002 * MS)
+    assert state is not None and jumped and not reasons and inp.time_jumps == 1
+    # ... and that base is now the live one: the old stamps are a jump back, rejected.
+    clocks.advance(0.002)
+    assert _feed(inp, system, x, t + 2 * MS)[2] == ["time_jump_unconfirmed"] * 2
+
+
+def test_states_outside_the_envelope_are_rejected_before_the_math() -> None:
+    clocks = _Clocks()
+    system, inp = _input(clocks)
+    t = 0
+    for x, v in (([1e308, 0.0, 0.0], None), ([0.0, -2e3, 0.0], None),
+                 ([0.0, 0.0, 0.0], [0.0, 1e308]), ([0.0, 0.0, 0.0], [-1e4, 0.0])):
+        t += 2 * MS
+        state, _, reasons = _feed(inp, system, x, t, v)
+        assert state is None and reasons == ["outside_envelope"], (x, v, reasons)
+    t += 2 * MS
+    assert _feed(inp, system, [999.0, -999.0, 3.0], t, [999.0, -999.0])[0] is not None
+    assert inp.rejected["outside_envelope"] == 4 and inp.time_jumps == 0

@@ -16,8 +16,8 @@ import sys
 
 import numpy as np
 from dds_domains import claim_domain
-from nh_bringup.bag.check import check_structure
-from nh_bringup.bag.reader import open_bag
+from nh_bag.check import check_structure
+from nh_bag.reader import open_bag
 from nh_bringup.closed_loop import simulate
 from nh_bringup.graph import CONFIG_DIR
 from nh_bringup.graph_topics import GRAPH_TOPICS

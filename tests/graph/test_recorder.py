@@ -28,9 +28,9 @@ import yaml
 from dds_domains import claim_domain
 from mcap.reader import make_reader
 from mcap_ros2.reader import read_ros2_messages
-from nh_bringup.bag.check import check_structure
-from nh_bringup.bag.message_definition import types_from_schema
-from nh_bringup.bag.reader import open_bag
+from nh_bag.check import check_structure
+from nh_bag.message_definition import types_from_schema
+from nh_bag.reader import open_bag
 from nh_bringup.graph import CONFIG_DIR, GraphRun, run_graph
 from nh_bringup.graph_topics import GRAPH_TOPICS, resolve
 from rosbags.rosbag2 import Reader

@@ -56,6 +56,24 @@ class Ros2:
         return subprocess.Popen(cmd, env=self.env(backend), stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, text=True, **kwargs)
 
+    def run_graph(self, run) -> dict:  # noqa: ANN001 - nh_bringup.graph.GraphRun
+        """Run a graph with the runner itself inside the sourced Jazzy (its children
+        inherit it); fails the test with the summary when the run fails."""
+        import json
+
+        from nh_bringup.graph import run_graph
+
+        saved = dict(os.environ)
+        os.environ.clear()
+        os.environ.update(self.env())
+        try:
+            code, summary = run_graph(run)
+        finally:
+            os.environ.clear()
+            os.environ.update(saved)
+        assert code == 0, json.dumps(summary, indent=1)
+        return summary
+
     @property
     def python(self) -> str:
         """The project's interpreter: imports rclpy from the sourced Jazzy (numpy 2.x)."""

@@ -10,7 +10,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import re
 import signal
@@ -19,9 +18,9 @@ import time
 
 import pytest
 import yaml
-from nh_bringup.bag.message_definition import ament_msg_text, message_definition_text
-from nh_bringup.bag.reader import open_bag
-from nh_bringup.graph import CONFIG_DIR, GraphRun, run_graph
+from nh_bag.message_definition import ament_msg_text, message_definition_text
+from nh_bag.reader import open_bag
+from nh_bringup.graph import CONFIG_DIR, GraphRun
 
 T_FINAL = 1.0
 STEPS = round(T_FINAL / 0.002)
@@ -36,15 +35,7 @@ def rclpy_run(ros2, tmp_path):
                    params_file=CONFIG_DIR / "two_wheel.yaml",
                    overrides=["system:=two_wheel", f"t_final:={T_FINAL}"], record=True,
                    quiet=True, timeout=300.0, domain_id=ros2.domain, backends=backends)
-    saved = dict(os.environ)
-    os.environ.clear()
-    os.environ.update(ros2.env())
-    try:
-        code, summary = run_graph(run)
-    finally:
-        os.environ.clear()
-        os.environ.update(saved)
-    assert code == 0, json.dumps(summary, indent=1)
+    summary = ros2.run_graph(run)
     assert summary["nodes"]["recorder"]["backend"] == "rclpy"
     assert summary["recording"]["dropped"] == 0, summary["recording"]
     return run.run_dir / "bag"

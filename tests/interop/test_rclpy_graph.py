@@ -9,13 +9,10 @@ backend, adds nothing but transport. Realtime on rclpy must converge.
 
 from __future__ import annotations
 
-import json
-import os
-
 import numpy as np
 import pytest
 from nh_bringup.closed_loop import simulate
-from nh_bringup.graph import CONFIG_DIR, NODES, GraphRun, run_graph
+from nh_bringup.graph import CONFIG_DIR, NODES, GraphRun
 from nh_bringup.params import closed_loop_config
 
 T_FINAL = 3.0
@@ -28,21 +25,7 @@ def _run(ros2, tmp_path, system: str, backends: dict[str, str], overrides: list[
     run = GraphRun(system=system, run_dir=tmp_path, params_file=params,
                    overrides=[f"system:={system}", *overrides], record=record, quiet=True,
                    timeout=300.0, domain_id=ros2.domain, backends=backends)
-    return _run_graph_in(ros2, run)
-
-
-def _run_graph_in(ros2, run: GraphRun) -> dict:
-    """Run the graph with the runner itself inside the sourced Jazzy."""
-    saved = dict(os.environ)
-    os.environ.clear()
-    os.environ.update(ros2.env())  # the runner inherits the sourced Jazzy
-    try:
-        code, summary = run_graph(run)
-    finally:
-        os.environ.clear()
-        os.environ.update(saved)
-    assert code == 0, json.dumps(summary, indent=1)
-    return summary
+    return ros2.run_graph(run)
 
 
 def _assert_equals_simulator(summary: dict, system: str, overrides: list[str]) -> None:
@@ -108,6 +91,6 @@ def test_composed_lockstep_on_rclpy_equals_in_process(ros2, tmp_path) -> None:
                    overrides=["system:=space", *overrides], record=False, quiet=True,
                    timeout=300.0, domain_id=ros2.domain, backends=backends,
                    compose=[NODE_NAMES])
-    summary = _run_graph_in(ros2, run)
+    summary = ros2.run_graph(run)
     assert len({n["process"] for n in summary["nodes"].values()}) == 1
     _assert_equals_simulator(summary, "space", overrides)

@@ -190,9 +190,9 @@ class ProcessGraph:
         gen = self.generation.get(name, 0) + 1
         self.generation[name] = gen
         run = self.run()
-        args = list(extra or [])
-        if name == "plant":
-            args += ["-p", "plant:expected_subscribers:=2"]
+        # The graph's start condition first: ``extra`` may override it (a plant alone).
+        args = (["-p", "plant:expected_subscribers:=2"] if name == "plant" else []) + list(
+            extra or [])
         child = _start(run, name, MODULES[name], self.env(), args, gen,
                        self.prefix.get(name, []))
         self.children[name] = child
@@ -215,11 +215,25 @@ class ProcessGraph:
     def stop(self) -> None:
         stop_children(list(self.children.values()), grace=10.0)
 
-    def summary(self, name: str) -> dict:
-        import json
+    def summary(self, name: str, wait: float = 15.0) -> dict:
+        """The node's summary once it is complete: the nodes write it atomically (temp +
+        rename) at shutdown, so this waits (up to ``wait`` s, while the process runs) for
+        the file instead of racing the writer; {} if there is none."""
+        from nh_node_tools.files import read_summary
 
-        path = self.children[name].summary_paths[name]
-        return json.loads(path.read_text()) if path.exists() else {}
+        child = self.children[name]
+        path = child.summary_paths[name]
+        return read_summary(path, wait, lambda: child.proc.poll() is None) or {}
+
+    def summary_of(self, name: str, *keys: str) -> dict:
+        """:meth:`summary`, asserting that it has ``keys``; a failure says what the summary
+        held, the exit code and the end of the node's log."""
+        got = self.summary(name)
+        missing = [k for k in keys if k not in got]
+        assert not missing, (
+            f"{name} summary lacks {missing} (exit code {self.children[name].proc.poll()}): "
+            f"{got or 'no summary file'}\n--- end of {name}'s log ---\n{self.log(name)[-1500:]}")
+        return got
 
     def log(self, name: str) -> str:
         return "\n".join(c.log_path.read_text(errors="replace")

@@ -115,7 +115,8 @@ def test_kill_and_restart(victim: str, domain_id: int, tmp_path) -> None:
           f"-> {window[0]:.3f} -> {post[-1]:.3f} at the end")
     assert post[-1] < post[0], f"rho after restart {post[0]:.3f} -> {post[-1]:.3f}"
     assert pre[-1] < pre[0], "no convergence before the fault either"
-    summary = {n: graph.summary(n) for n in graph.children}
+    summary = {n: graph.summary_of(n, "time_jumps") if n != "plant" else graph.summary_of(
+        n, "max_applied_effort", "exit_code", "command_timeouts") for n in graph.children}
     if victim == "plant":
         # Restarted plant: stamps jump by > time_jump (1 s) -> controllers reset.
         assert summary["adaptive_tracker"]["time_jumps"] >= 1, summary["adaptive_tracker"]
@@ -154,6 +155,9 @@ def test_replayed_stamps_reset_the_controllers(domain_id: int, capfd) -> None:
                              and stamp_ns(fake.diagnostics[-1].msg.header.stamp) == s, 2)
 
         run(t0, 200)
+        # The replay starts after the live stream stopped for longer than time_jump_confirm
+        # (0.5 s): a jump while the old time base is still live is rejected, not a reset.
+        g.spin_for(0.6)
         norms_before = fake.diagnostics[-1].msg.f_norm
         peak_before = max(abs(a) for r in fake.diagnostics for a in r.msg.effort)
         n = len(fake.diagnostics)

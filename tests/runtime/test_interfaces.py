@@ -202,7 +202,7 @@ def test_type_hash_matches_rosbags_except_char() -> None:
 
 def message_definition_text(name: str) -> str:
     """The recorder's schema: rosbag2 layout (bag package) over the runtime's .msg texts."""
-    from nh_bringup.bag.message_definition import message_definition_text as assemble
+    from nh_bag.message_definition import message_definition_text as assemble
 
     return assemble(name, typestore(), definition_text)
 

@@ -27,7 +27,7 @@ first message.
 
 Names are the graph's relative ones (``graph_topics``): ``__ns:=/robot1`` records
 ``/robot1/joint_states`` etc. The bag (``bag_path``, a directory unless it ends in
-``.mcap``) is written by :class:`nh_bringup.bag.BagWriter`; chunks are closed at least
+``.mcap``) is written by :class:`nh_bag.BagWriter`; chunks are closed at least
 every ``flush_every`` seconds, so a killed run leaves a bag readable up to the last chunk.
 """
 
@@ -39,6 +39,8 @@ import time
 from pathlib import Path
 
 import yaml
+from nh_bag.qos import INFINITE, QosProfile, offered_qos_profiles_yaml
+from nh_bag.writer import BagWriter
 from nh_dds_runtime.seam import (
     BACKEND,
     DurabilityPolicy,
@@ -50,8 +52,6 @@ from nh_dds_runtime.seam import (
 )
 from nh_node_tools.node_tools import ParameterError, declare_from_schema, process_stats, run_node
 
-from nh_bringup.bag.qos import INFINITE, QosProfile, offered_qos_profiles_yaml
-from nh_bringup.bag.writer import BagWriter
 from nh_bringup.graph_topics import GRAPH_TOPICS
 from nh_bringup.topic_schemas import definition_source
 

@@ -47,6 +47,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from nh_bag.reader import BagDamage, BagError, open_bag
 from nh_dds_runtime.seam import Duration, Node, QoSProfile, import_message
 from nh_kinematics.ros_messages import NS_PER_S, set_stamp
 from nh_node_tools.node_tools import (
@@ -57,7 +58,6 @@ from nh_node_tools.node_tools import (
 )
 
 from nh_bringup.analysis.timeline import message_stamp, publication_order, topic_ranks
-from nh_bringup.bag.reader import BagDamage, BagError, open_bag
 
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from nh_bringup.bag.message_definition import ament_msg_text, message_definition_text
+from nh_bag.message_definition import ament_msg_text, message_definition_text
 
 
 def definition_source(backend: str) -> Callable[[str], tuple[str, str]]:

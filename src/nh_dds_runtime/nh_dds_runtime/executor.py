@@ -7,29 +7,47 @@ thread or a signal); the wait timeout is the nearest timer deadline. After a wak
 all due timers and all samples of all readers are taken at once and queued, so a burst
 costs one wait, not one per message. ``spin_once`` still runs one queued callback per
 call, as rclpy does; ``spin`` drains the queue.
+
+Callback groups (``callback_groups``) are honoured as rclpy does. The single-threaded
+hot path (the 500 Hz control loop) calls a queued callback directly: one thread runs
+one callback at a time, so the built-in groups cannot be violated there unless a
+coroutine callback is suspended while holding a mutually exclusive group, or a node
+uses a custom group; only then ("gated") does each callback ask its group first, and
+a refused callback waits until the group is released. ``MultiThreadedExecutor`` runs
+callbacks in a thread pool, always through the groups. A callback that returns a
+coroutine (``async def``) becomes a ``Task`` resumed when the future it awaits is done.
 """
 
 from __future__ import annotations
 
+import inspect
+import os
 import threading
 import time
+import warnings
 import weakref
 from collections import deque
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from functools import partial
 from typing import Any
 
 from cyclonedds.core import DDSException, GuardCondition, WaitSet
 from cyclonedds.internal import dds_infinity
 
+from .callback_groups import BUILTIN_GROUPS, ReentrantCallbackGroup
+from .callback_task import Task
 from .context import Context, NotInitializedException, delete_entity, get_default_context
+from .entities import Timer
 
 __all__ = [
+    "ConditionReachedException",
     "Executor",
     "ExternalShutdownException",
     "ShutdownException",
     "SingleThreadedExecutor",
     "MultiThreadedExecutor",
+    "TimeoutException",
 ]
 
 
@@ -39,6 +57,22 @@ class ExternalShutdownException(Exception):
 
 class ShutdownException(Exception):
     """The executor itself was shut down."""
+
+
+class TimeoutException(Exception):
+    """``wait_for_ready_callbacks`` found no work within its timeout."""
+
+
+class ConditionReachedException(Exception):
+    """``wait_for_ready_callbacks``' condition became true."""
+
+
+def _entity_of(fn: Any) -> Any:
+    """The timer, subscription, service, client or guard a queued callback belongs to
+    (None for a task)."""
+    if type(fn) is partial:
+        fn = fn.func
+    return getattr(fn, "__self__", None)
 
 
 class Executor:
@@ -59,6 +93,12 @@ class Executor:
         self._timers: list[Any] = []
         self._guards: list[Any] = []
         self._session: Any = None
+        # callback groups and tasks (see the module docstring)
+        self._deferred: list[Callable[[], Any]] = []  # refused by their group, for now
+        self._holding: set[Task] = set()  # suspended tasks holding an exclusive group
+        self._polling: list[Task] = []  # suspended on an awaitable we cannot watch
+        self._custom_groups = False
+        self._gated = False
         me = weakref.ref(self)
 
         def on_shutdown() -> None:
@@ -152,7 +192,16 @@ class Executor:
         self.shutdown()
 
     # ------------------------------------------------------------------ spinning
+    def _custom_spin_once(self) -> bool:
+        """A subclass written for rclpy overrides ``spin_once`` (the only method rclpy
+        requires of a custom executor): ``spin`` must then go through it."""
+        return type(self).spin_once is not Executor.spin_once
+
     def spin(self) -> None:
+        if self._custom_spin_once():
+            while self._context.ok() and not self._is_shutdown:
+                self.spin_once()
+            return
         while self._context.ok() and not self._is_shutdown:
             self._spin_once_impl(None, drain=True)
 
@@ -161,22 +210,168 @@ class Executor:
 
     def spin_until_future_complete(self, future: Any, timeout_sec: float | None = None) -> None:
         end = None if timeout_sec is None or timeout_sec < 0 else time.monotonic() + timeout_sec
+        if not future.done():
+            future.add_done_callback(lambda _: self.wake())  # completed by another thread
+        step = self.spin_once if self._custom_spin_once() else partial(
+            self._spin_once_impl, drain=False)
         while self._context.ok() and not self._is_shutdown and not future.done():
             left = None if end is None else max(0.0, end - time.monotonic())
-            self._spin_once_impl(left, drain=False)
+            step(left)
             if end is not None and time.monotonic() >= end:
                 return
 
+    def spin_once_until_future_complete(
+        self, future: Any, timeout_sec: float | None = None
+    ) -> None:
+        if not future.done():
+            future.add_done_callback(lambda _: self.wake())
+            self.spin_once(timeout_sec)
+
+    def create_task(self, callback: Callable[..., Any], *args: Any, **kwargs: Any) -> Task:
+        """Run ``callback`` (a function or coroutine) in this executor; returns its Task."""
+        task = Task(callback, args, kwargs, executor=self)
+        self._ready.append(task)
+        self.wake()
+        return task
+
     def _spin_once_impl(self, timeout_sec: float | None, drain: bool) -> None:
         self._spin_thread = threading.get_ident()
+        if self._polling:
+            self._ready.extend(self._polling)
+            self._polling.clear()
         if not self._ready:
             self._wait_for_work(timeout_sec)
+        if self._gated:
+            self._run_gated(drain)
+            return
         ready = self._ready
-        if drain:
+        while ready:
+            fn = ready.popleft()
+            result = fn()
+            if result is not None and inspect.iscoroutine(result):
+                self._start_coroutine(fn, result)
+                if drain and self._gated:
+                    self._run_gated(drain)
+                    return
+            if not drain:
+                return
+
+    # ------------------------------------------------------------------ groups and tasks
+    def _group_of(self, entity: Any) -> Any:
+        return None if entity is None else getattr(entity, "callback_group", None)
+
+    def _next_runnable(self) -> tuple[Callable[[], Any], Any, Any] | None:
+        """Pop the first queued callback its group lets run now (its group has then
+        granted ``beginning_execution``); refused ones are deferred."""
+        with self._lock:
+            ready = self._ready
             while ready:
-                ready.popleft()()
-        elif ready:
-            ready.popleft()()
+                fn = ready.popleft()
+                entity = _entity_of(fn)
+                group = self._group_of(entity)
+                if group is None or (group.can_execute(entity)
+                                     and group.beginning_execution(entity)):
+                    return fn, entity, group
+                if isinstance(entity, Timer) and any(
+                        _entity_of(d) is entity for d in self._deferred):
+                    continue  # a timer waiting for its group is called once (as rcl)
+                self._deferred.append(fn)
+        return None
+
+    def _requeue_deferred(self) -> None:
+        with self._lock:
+            if self._deferred:
+                self._ready.extendleft(reversed(self._deferred))
+                self._deferred.clear()
+
+    def _task_for(self, fn: Callable[[], Any], entity: Any, group: Any) -> Task:
+        if type(fn) is Task:
+            return fn  # a suspended task being resumed (it holds its own group)
+        return Task(fn, executor=self, entity=entity, group=group)
+
+    def _run_gated(self, drain: bool) -> None:
+        """The single-threaded loop when groups must be asked (see the module docstring)."""
+        while True:
+            found = self._next_runnable()
+            if found is None:
+                return
+            task = self._task_for(*found)
+            task()
+            if self._custom_groups:
+                self._requeue_deferred()  # a custom group may allow more now
+            if task.done() and task.exception() is not None:
+                raise task.exception()
+            if not drain:
+                return
+
+    def _start_coroutine(self, fn: Callable[[], Any], coro: Any) -> None:
+        """A callback returned a coroutine (hot path): run it as a task holding the group."""
+        entity = _entity_of(fn)
+        group = self._group_of(entity)
+        if group is not None and not group.beginning_execution(entity):
+            group = None  # cannot happen with built-in groups when not gated
+        task = Task(coro, executor=self, entity=entity, group=group)
+        task()
+        if task.done() and task.exception() is not None:
+            raise task.exception()
+
+    def _task_suspended(self, task: Task, future: Any) -> None:
+        """A task awaits ``future``: resume it when the future is done."""
+        group = task._group
+        if group is not None and not isinstance(group, ReentrantCallbackGroup):
+            with self._lock:
+                if task not in self._holding:
+                    self._holding.add(task)
+                    self._gated = True
+        if future is None:
+            self._polling.append(task)
+            return
+        me = weakref.ref(self)
+
+        def resume(_: Any) -> None:
+            executor = me()
+            if executor is not None and not executor._is_shutdown:
+                executor._ready.append(task)
+                executor.wake()
+
+        future.add_done_callback(resume)
+
+    def _task_finished(self, task: Task) -> None:
+        with self._lock:
+            if task in self._holding:
+                self._holding.discard(task)
+                self._update_gated()
+        if self._deferred:
+            self._requeue_deferred()
+            self.wake()
+
+    def _update_gated(self) -> None:
+        self._gated = self._custom_groups or bool(self._holding)
+
+    def wait_for_ready_callbacks(
+        self, timeout_sec: float | None = None, nodes: Any = None,
+        condition: Callable[[], bool] | None = None,
+    ) -> tuple[Task, Any, Any]:
+        """rclpy's: wait for the next callback its group lets run and return it as
+        ``(handler, entity, node)``; calling ``handler()`` (in any thread) runs it."""
+        end = None if timeout_sec is None or timeout_sec < 0 else time.monotonic() + timeout_sec
+        while True:
+            if self._is_shutdown:
+                raise ShutdownException()
+            if condition is not None and condition():
+                raise ConditionReachedException()
+            self._spin_thread = threading.get_ident()
+            if self._polling:
+                self._ready.extend(self._polling)
+                self._polling.clear()
+            found = self._next_runnable()
+            if found is not None:
+                task = self._task_for(*found)
+                return task, found[1], getattr(found[1], "_node", None)
+            left = None if end is None else end - time.monotonic()
+            if left is not None and left <= 0:
+                raise TimeoutException()
+            self._wait_for_work(left)
 
     def _ensure_waitset(self) -> None:
         session = self._context.session

@@ -486,7 +486,7 @@ def definition_text(name: str | type) -> str:
     rosbags drops restored).
 
     Recording assembles rosbag2's concatenated schema from these texts
-    (nh_bringup.bag.message_definition); the runtime itself needs no schema.
+    (nh_bag.message_definition); the runtime itself needs no schema.
     """
     name = import_message(name)._TYPE_NAME
     text = source_text(name)

@@ -35,7 +35,7 @@ from nh_dds_runtime.seam import (
     rclpy,
 )
 
-from nh_node_tools import files
+from nh_node_tools import dds_log, files
 from nh_node_tools.schema import ParamSpec, load_schema, override_warnings
 
 EXIT_BAD_PARAMETER = 2
@@ -185,6 +185,7 @@ def run_nodes(factories: Sequence[Callable[[], Any]], name: str,
     reaches ``t_final``); the exit code is the largest of the nodes' ``exit_code``.
     """
     argv = list(args if args is not None else sys.argv)
+    dds_log.install()  # Cyclone DDS's own log lines: at most one of a kind per second
     try:
         # The project's reader first (rcl's rules, one-line errors, duplicate keys refused)
         # on both backends; rclpy's own parse then sees only what this one accepted.
@@ -378,6 +379,8 @@ def process_stats(active: ActiveCpu | None = None) -> dict[str, float | str | No
         "cpu_fraction": cpu / wall if wall else 0.0, "max_rss_mb": usage.ru_maxrss / 1024.0}
     if active is not None:
         out["active_cpu_fraction"] = active.fraction()
+    if dds_log.suppressed() is not None:
+        out["dds_log_lines_suppressed"] = dds_log.suppressed()
     return out
 
 

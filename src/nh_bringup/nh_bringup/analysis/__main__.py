@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from nh_bringup.bag.reader import BagError
+from nh_bag.reader import BagError
 
 from .metrics import DEFAULT_DISTANCES, compute_metrics
 from .report import format_comparison, format_run
@@ -65,7 +65,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def _beside(bag: Path) -> Path:
     """The directory next to a bag: a run directory for ``<run>/bag`` or a run directory
     itself, the file's directory otherwise (figures never go inside a bag directory)."""
-    from nh_bringup.bag.layout import bag_directory, resolve_mcap
+    from nh_bag.layout import bag_directory, resolve_mcap
 
     try:
         bag_dir = bag_directory(bag)

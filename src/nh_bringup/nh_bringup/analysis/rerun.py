@@ -37,11 +37,10 @@ from typing import Any
 
 import numpy as np
 from nh_adaptive_tracker.sampled import CommandSample, SampledTracker
+from nh_bag.reader import BagError
 from nh_kinematic_stabilizer.laws import LAW_NAMES
 from nh_kinematic_stabilizer.sampled import DesiredSample, SampledStabilizer
 from nh_kinematics.ros_interface import LAYOUTS
-
-from nh_bringup.bag.reader import BagError
 
 from .node_config import (
     TRACKER_NODE_LAWS,

@@ -23,6 +23,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from nh_bag.layout import bag_label
+from nh_bag.reader import BagDamage, open_bag
 from nh_kinematic_stabilizer.sampled import (  # noqa: F401 - re-exported for the analysis
     STATUS_INVALID_STATE,
     STATUS_OK,
@@ -32,8 +34,7 @@ from nh_kinematics.errors import NhInputError
 from nh_kinematics.ros_interface import LAYOUTS
 from nh_kinematics.ros_messages import NS_PER_S, StateInput, stamp_ns
 
-from nh_bringup.bag.layout import bag_label
-from nh_bringup.bag.reader import BagDamage, open_bag
+from nh_bringup.graph_topics import detect_namespace
 from nh_kinematics import SYSTEM_NAMES, KinematicSystem
 
 from .node_config import ConfigError, StabilizerConfig, TrackerConfig, stabilizer_config
@@ -344,7 +345,9 @@ def load_run(path: str | os.PathLike[str], label: str | None = None,
     ``params`` replaces the parameters stored in the bag (e.g. with overrides).
     """
     path = Path(path)
-    with open_bag(path, strip_namespace=True) as bag:  # /robot1/odom is read as /odom
+    with open_bag(path) as bag:
+        # A namespaced robot's bag is read under the graph's own names (/robot1/odom as /odom).
+        bag.strip_topic_prefix(detect_namespace({ch.topic for ch in bag.channels.values()}))
         if params is None:
             params = RunParameters.from_metadata(bag.metadata())
         name = params.system if params.system in SYSTEM_NAMES else _guess_system(bag)

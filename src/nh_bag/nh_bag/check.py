@@ -1,4 +1,4 @@
-"""Independent structural validation of a rosbag2 MCAP file (``python -m nh_bringup.bag.check``).
+"""Independent structural validation of a rosbag2 MCAP file (``python -m nh_bag.check``).
 
 Parses every byte with our own spec-level parser (``mcap_records``), never with the
 ``mcap`` package that wrote the file, and checks: magic at both ends; record framing and
@@ -136,60 +136,58 @@ class _Checker:
         return self.report
 
     def walk(self, pos: int, end: int) -> None:
-        section = "start"
+        """Every top-level record, checked for its section (the shared RecordStream
+        frames them); stops at the first place the stream cannot be framed."""
         last_chunk: _ChunkFacts | None = None
-        while pos < end:
-            try:
-                rec = mr.read_record(self.buf, pos, end)
-            except mr.TruncatedRecord as exc:
-                self.err("truncated", pos, f"{exc}; the file stops at byte {end}")
+        stream = mr.RecordStream(self.buf, pos, end)
+        for event in stream:
+            if isinstance(event, mr.Unframed):
+                at = event.offset
+                if event.kind == "truncated":
+                    self.err("truncated", at, f"{event.error}; the file stops at byte {end}")
+                    return
+                if stream.section == "start":  # not even the first record frames
+                    self.err("header", at, f"first record is {mr.op_name(event.opcode)}, "
+                             "not Header")
+                self.err("framing", at, f"invalid opcode 0x{event.opcode:02x}; cannot frame "
+                         "further")
                 return
-            op = rec.opcode
+            rec, section = event
+            op, at = rec.opcode, rec.offset
             if section == "start":
-                if op != mr.Op.HEADER:
-                    self.err("header", pos, f"first record is {mr.op_name(op)}, not Header")
-                else:
-                    self.take_header(rec)
-                section = "data"
                 if op == mr.Op.HEADER:
-                    pos = rec.end
+                    self.take_header(rec)
                     continue
-            if op == 0 or mr.Op.DATA_END < op < 0x80:
-                self.err("framing", pos, f"invalid opcode 0x{op:02x}; cannot frame further")
-                return
+                self.err("header", at, f"first record is {mr.op_name(op)}, not Header")
+                section = "data"
             if op >= 0x80:
-                self.warn("opcode", pos, f"private opcode 0x{op:02x} skipped")
+                self.warn("opcode", at, f"private opcode 0x{op:02x} skipped")
             elif section == "data":
                 if op == mr.Op.MESSAGE_INDEX:
                     if last_chunk is None:
-                        self.err("message_index", pos, "MessageIndex not preceded by a Chunk")
+                        self.err("message_index", at, "MessageIndex not preceded by a Chunk")
                     else:
                         self.take_message_index(rec, last_chunk)
-                    pos = rec.end
                     continue
                 last_chunk = None
                 if op == mr.Op.DATA_END:
                     self.take_data_end(rec)
-                    section = "summary"
                 elif op == mr.Op.FOOTER:
-                    self.err("data_end", pos, "Footer reached without a DataEnd record")
+                    self.err("data_end", at, "Footer reached without a DataEnd record")
                     self.take_footer(rec, end)
-                    section = "done"
                 elif op not in mr.DATA_SECTION_OPS:
-                    self.err("placement", pos, f"{mr.op_name(op)} in the data section")
+                    self.err("placement", at, f"{mr.op_name(op)} in the data section")
                 else:
                     last_chunk = self.take_data(rec)
             elif section == "summary":
                 if op == mr.Op.FOOTER:
                     self.take_footer(rec, end)
-                    section = "done"
                 elif op not in mr.SUMMARY_OPS:
-                    self.err("placement", pos, f"{mr.op_name(op)} in the summary section")
+                    self.err("placement", at, f"{mr.op_name(op)} in the summary section")
                 else:
                     self.summary.append(rec)
             else:
-                self.err("placement", pos, f"{mr.op_name(op)} after the Footer")
-            pos = rec.end
+                self.err("placement", at, f"{mr.op_name(op)} after the Footer")
 
     def parse(self, rec: mr.RawRecord, where: int | None = None):
         try:
@@ -699,7 +697,7 @@ def main(argv: list[str] | None = None) -> int:
     """CLI: print the report of each FILE; exit 1 if any has errors."""
     args = sys.argv[1:] if argv is None else argv
     if not args or args[0] in ("-h", "--help"):
-        print("usage: python -m nh_bringup.bag.check BAG [BAG ...]  (bag directories, run "
+        print("usage: python -m nh_bag.check BAG [BAG ...]  (bag directories, run "
               "directories or .mcap files)")
         return 0 if args else 2
     status = 0

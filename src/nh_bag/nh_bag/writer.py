@@ -48,7 +48,7 @@ from .message_definition import message_definition_text
 from .qos import parse_offered_qos_profiles, qos_profiles_yaml
 
 DEFAULT_CHUNK_SIZE = 768 * 1024  # mcap C++ DefaultChunkSize, which rosbag2 uses
-LIBRARY = f"nh_bringup.bag; {LIBRARY_IDENTIFIER}"
+LIBRARY = f"nh_bag; {LIBRARY_IDENTIFIER}"
 _COMPRESSION = {
     "zstd": CompressionType.ZSTD,
     "lz4": CompressionType.LZ4,

@@ -1,7 +1,11 @@
 """MCAP record framing and field layouts, parsed straight from the spec (https://mcap.dev/spec).
 
 Deliberately independent of the ``mcap`` package that writes our files, so that
-``check.py`` and the recovering reader validate the bytes rather than trust the writer.
+``check.py`` and the recovering reader validate the bytes rather than trust the writer:
+``mcap.records`` declares the same records, but decoding with the library that encoded
+them would accept whatever that library gets wrong (and its readers raise on the
+damaged files the reader must recover). :class:`RecordStream` is the one walk over a
+file's records; the reader and the checker consume it with their own policies.
 Every record is ``opcode:u8 | length:u64 | content``; integers are little-endian,
 strings are ``u32 length + UTF-8``, maps and arrays are ``u32 byte length + entries``.
 """
@@ -125,6 +129,65 @@ def iter_records(buf: bytes | memoryview, pos: int, end: int):
         rec = read_record(buf, pos, end)
         yield rec
         pos = rec.end
+
+
+@dataclass(frozen=True, slots=True)
+class Unframed:
+    """A place where the record stream cannot be framed: a record cut off by the end of
+    the bytes (``kind`` "truncated", ``error`` says how) or an opcode no record has
+    (``kind`` "opcode"). The stream stops there unless the consumer resumes it."""
+
+    kind: str
+    offset: int
+    opcode: int
+    error: TruncatedRecord | None = None
+
+
+class RecordStream:
+    """The one walk over an MCAP file's top-level records, shared by the recovering
+    reader and the checker: framing, the invalid-opcode rule and the sections.
+
+    Iterating gives, in file order, each :class:`RawRecord` together with the section
+    it stands in -- "start" (the first record, which must be the Header), "data",
+    "summary" (after DataEnd) or "after_footer" -- or an :class:`Unframed` event.
+    After an ``Unframed`` the stream is exhausted; :meth:`resume` continues it at
+    another offset (the reader resynchronises on the next good chunk; the checker
+    reports and stops). What each consumer makes of a record stays with it.
+    """
+
+    def __init__(self, buf: bytes | memoryview, pos: int, end: int) -> None:
+        self.buf, self.pos, self.end = buf, pos, end
+        self.section = "start"
+
+    def resume(self, pos: int) -> None:
+        """Continue at ``pos`` (a record boundary the consumer found)."""
+        self.pos = pos
+
+    def __iter__(self) -> RecordStream:
+        return self
+
+    def __next__(self) -> tuple[RawRecord, str] | Unframed:
+        pos = self.pos
+        if pos >= self.end:
+            raise StopIteration
+        try:
+            rec = read_record(self.buf, pos, self.end)
+        except TruncatedRecord as exc:
+            self.pos = self.end
+            return Unframed("truncated", pos, exc.opcode, exc)
+        op = rec.opcode
+        if op == 0 or Op.DATA_END < op < 0x80:
+            self.pos = self.end
+            return Unframed("opcode", pos, op)
+        self.pos = rec.end
+        section = self.section
+        if section == "start":
+            self.section = "data"
+        elif op == Op.DATA_END and section == "data":
+            self.section = "summary"
+        elif op == Op.FOOTER:
+            self.section = "after_footer"
+        return rec, section
 
 
 class Cursor:

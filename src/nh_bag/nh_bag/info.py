@@ -1,4 +1,4 @@
-"""``python -m nh_bringup.bag.info FILE``: a ``ros2 bag info`` style summary of one bag.
+"""``python -m nh_bag.info FILE``: a ``ros2 bag info`` style summary of one bag.
 
 Layout follows rosbag2_py ``format_bag_metadata.cpp`` (Jazzy): 19-column labels, sizes
 in KiB/MiB, times as local date + seconds; then the ``nh_run`` parameters and any damage.
@@ -71,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     """CLI entry; exit 1 when the bag is damaged or unreadable."""
     args = sys.argv[1:] if argv is None else argv
     if len(args) != 1 or args[0] in ("-h", "--help"):
-        print("usage: python -m nh_bringup.bag.info BAG  (a bag directory, run directory or .mcap)")
+        print("usage: python -m nh_bag.info BAG  (a bag directory, run directory or .mcap)")
         return 0 if args and args[0] in ("-h", "--help") else 2
     try:
         with open_bag(args[0]) as bag:

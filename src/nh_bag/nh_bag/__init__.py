@@ -5,7 +5,7 @@
 list); ``check.check_structure`` validates a file byte by byte;
 ``message_definition.message_definition_text`` builds the ``ros2msg`` schema text;
 ``qos.qos_profiles_yaml`` builds ``offered_qos_profiles``.  CLIs:
-``python -m nh_bringup.bag.check FILE``, ``python -m nh_bringup.bag.info FILE``,
-``python -m nh_bringup.bag.bench``.  (Submodules are not imported here, so the CLIs run
-cleanly under ``python -m``.)
+``python -m nh_bag.check BAG``, ``python -m nh_bag.info BAG`` (a bag directory, run
+directory or ``.mcap``); the throughput benchmark is ``benchmarks/bag_bench.py``.
+(Submodules are not imported here, so the CLIs run cleanly under ``python -m``.)
 """

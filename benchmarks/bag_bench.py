@@ -1,4 +1,4 @@
-"""Recorder throughput: ``python -m nh_bringup.bag.bench [--seconds 60] [--rate 500]``.
+"""Recorder throughput: ``./nh python benchmarks/bag_bench.py [--seconds 60] [--rate 500]``.
 
 Writes 5 topics x ``rate`` Hz x ``seconds`` of simulated traffic (``samples.sim_messages``)
 as fast as possible and prints sustained messages/s and MB/s, separately for the writer
@@ -9,18 +9,22 @@ how long the recovering reader and the structural check take on the result.
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-from .check import check_structure
-from .reader import open_bag
-from .samples import TOPICS, make_typestore, nh_msgs_sources, sim_messages
-from .writer import BagWriter
+from nh_bag.check import check_structure
+from nh_bag.reader import open_bag
+from nh_bag.writer import BagWriter
+
+# The synthetic traffic is the bag tests' own (one generator for tests and benchmark).
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from bag_samples import TOPICS, make_typestore, nh_msgs_sources, sim_messages  # noqa: E402
 
 
 def _writer(path: Path, store: object, compression: str) -> BagWriter:
-    writer = BagWriter(path, metadata={"benchmark": "nh_bringup.bag.bench"},
+    writer = BagWriter(path, metadata={"benchmark": "benchmarks/bag_bench.py"},
                        compression=compression, flush_every_s=1.0)
     for topic, type_name in TOPICS.items():
         writer.add_topic_from_typestore(topic, type_name, store, sources=nh_msgs_sources())

@@ -95,8 +95,7 @@ class _Group:
 class Bag:
     """A bag opened by ``open_bag``; iterate it for ``(topic, type, log_time_ns, cdr)``."""
 
-    def __init__(self, path: str | os.PathLike[str], typestore: object | None = None,
-                 strip_namespace: bool = False) -> None:
+    def __init__(self, path: str | os.PathLike[str], typestore: object | None = None) -> None:
         try:
             self.path = resolve_mcap(path)  # a file, a bag directory or a run directory
         except FileNotFoundError as exc:
@@ -130,21 +129,21 @@ class Bag:
             self.close()
             raise
         self.namespace = ""
-        if strip_namespace:
-            self._strip_namespace()
 
-    def _strip_namespace(self) -> None:
-        """A namespaced robot's bag (``/robot1/odom``) read under the graph's own names
-        (``/odom``); ``namespace`` says which one was stripped."""
+    def strip_topic_prefix(self, prefix: str) -> None:
+        """Read the topics under ``prefix`` without it (``/robot1/odom`` as ``/odom``):
+        a namespaced robot's bag under the graph's own names; ``namespace`` says which
+        prefix was stripped. The caller decides the prefix (the bag knows no graph)."""
         from dataclasses import replace as dc_replace
 
-        from nh_bringup.graph_topics import detect_namespace, unqualified
-
-        ns = detect_namespace({ch.topic for ch in self.channels.values()})
-        if ns:
-            self.namespace = ns
-            self.channels = {cid: dc_replace(ch, topic=unqualified(ch.topic, ns))
-                             for cid, ch in self.channels.items()}
+        prefix = "/" + prefix.strip("/") if prefix.strip("/") else ""
+        if not prefix:
+            return
+        self.namespace = prefix
+        self.channels = {
+            cid: dc_replace(ch, topic=ch.topic[len(prefix):])
+            if ch.topic.startswith(prefix + "/") else ch
+            for cid, ch in self.channels.items()}
 
     # ------------------------------------------------------------------ open-time walk
     def _hurt(self, kind: str, offset: int, detail: str, lost: int | None = None) -> None:
@@ -205,65 +204,61 @@ class Bag:
         return True
 
     def _walk(self, pos: int, limit: int) -> None:
-        buf = self._buf
+        """The data section's records (the shared RecordStream frames them); where the
+        framing breaks, resume at the next chunk that decompresses with a good CRC."""
         loose: _Group | None = None
-        first = True
-        while pos < limit:
-            try:
-                rec = mr.read_record(buf, pos, limit)
-            except mr.TruncatedRecord as exc:
-                nxt = self._resync(pos + 1, limit)
-                if nxt is None:
-                    ends = "file" if limit == self.size else "data section"
-                    self._hurt("partial_record", pos, f"{exc} (the {ends} ends at byte {limit})"
-                               "; dropped")
-                    return
-                self._hurt("framing", pos, f"record at byte {pos} has a corrupt length; bytes "
-                           f"{pos}..{nxt} skipped, resumed at the chunk at byte {nxt}")
-                pos, loose = nxt, None
+        stream = mr.RecordStream(self._buf, pos, limit)
+        for event in stream:
+            if isinstance(event, mr.Unframed):
+                at = event.offset
+                nxt = self._resync(at + 1, limit)
+                if event.kind == "truncated":
+                    if nxt is None:
+                        ends = "file" if limit == self.size else "data section"
+                        self._hurt("partial_record", at, f"{event.error} (the {ends} ends at "
+                                   f"byte {limit}); dropped")
+                        return
+                    self._hurt("framing", at, f"record at byte {at} has a corrupt length; "
+                               f"bytes {at}..{nxt} skipped, resumed at the chunk at byte {nxt}")
+                else:
+                    end = limit if nxt is None else nxt
+                    self._hurt("framing", at, f"invalid opcode 0x{event.opcode:02x} at byte "
+                               f"{at}; bytes {at}..{end} skipped" + (
+                                   "" if nxt is None else f", resumed at the chunk at byte {nxt}"))
+                    if nxt is None:
+                        return
+                stream.resume(nxt)
+                loose = None
                 continue
-            op = rec.opcode
-            if op == 0 or (op > mr.Op.DATA_END and op < 0x80):
-                nxt = self._resync(pos + 1, limit)
-                end = limit if nxt is None else nxt
-                self._hurt("framing", pos, f"invalid opcode 0x{op:02x} at byte {pos}; bytes "
-                           f"{pos}..{end} skipped" + ("" if nxt is None else
-                                                     f", resumed at the chunk at byte {nxt}"))
-                if nxt is None:
-                    return
-                pos, loose = nxt, None
-                continue
-            if first:
-                first = False
+            rec, section = event
+            op, at = rec.opcode, rec.offset
+            if section == "start":
                 if op == mr.Op.HEADER:
                     self._take_header(rec)
-                    pos = rec.end
                     continue
-                self._hurt("header", pos, f"first record at byte {pos} is {mr.op_name(op)}, "
+                self._hurt("header", at, f"first record at byte {at} is {mr.op_name(op)}, "
                            "not Header")
             if op == mr.Op.HEADER:
-                self._hurt("header", pos, f"second Header record at byte {pos}; ignored")
+                self._hurt("header", at, f"second Header record at byte {at}; ignored")
             elif op == mr.Op.CHUNK:
                 loose = None
                 self._take_chunk(rec)
             elif op == mr.Op.MESSAGE:
                 if loose is None:
-                    loose = _Group(pos, rec.end, None)
+                    loose = _Group(at, rec.end, None)
                     self._groups.append(loose)
                 self._take_loose(rec, loose)
             elif op in (mr.Op.SCHEMA, mr.Op.CHANNEL):
-                self._take_definition(rec, pos)
+                self._take_definition(rec, at)
             elif op == mr.Op.METADATA:
                 self._take_metadata(rec)
-            elif op == mr.Op.DATA_END:
-                self._take_data_end(rec)
-                return
-            elif op == mr.Op.FOOTER:
+            elif op in (mr.Op.DATA_END, mr.Op.FOOTER):
+                if op == mr.Op.DATA_END:
+                    self._take_data_end(rec)
                 return
             elif op in _SUMMARY_ONLY:
-                self._hurt("placement", pos, f"{mr.op_name(op)} record at byte {pos} inside "
+                self._hurt("placement", at, f"{mr.op_name(op)} record at byte {at} inside "
                            "the data section (a damaged record?); ignored")
-            pos = rec.end
 
     def _take_header(self, rec: mr.RawRecord) -> None:
         try:
@@ -621,10 +616,8 @@ class Bag:
         self.close()
 
 
-def open_bag(path: str | os.PathLike[str], typestore: object | None = None, *,
-             strip_namespace: bool = False) -> Bag:
+def open_bag(path: str | os.PathLike[str], typestore: object | None = None) -> Bag:
     """Open a bag (an ``.mcap`` file, a rosbag2 bag directory or a run directory, see
     ``layout.resolve_mcap``); ``typestore`` (rosbags) defaults to Jazzy plus the bag's
-    own schemas. ``strip_namespace``: a namespaced robot's topics under the graph's own
-    names (``/robot1/odom`` -> ``/odom``, see ``Bag.namespace``)."""
-    return Bag(path, typestore, strip_namespace)
+    own schemas."""
+    return Bag(path, typestore)
