@@ -54,7 +54,9 @@ from nh_bringup.experiments.sweep import BETAS, theorem1_sweep
 
 SYSTEMS = ("two_wheel", "car", "hopping", "space")
 #: Modules imported at start-up that may :func:`register` more sections.
-EXTRA_SECTION_MODULES: tuple[str, ...] = ("nh_bringup.graph_bench",)
+EXTRA_SECTION_MODULES: tuple[str, ...] = ("graph_bench",)  # benchmarks/graph_bench.py
+#: The repository's benchmarks/ tree (not part of any shipped package).
+BENCHMARKS_DIR = Path(__file__).resolve().parents[3] / "benchmarks"
 #: Betas of the Theorem 1 sweep (eps^2 ~ 1/beta), one sweep per gain set and sample period.
 THEOREM1_BETAS: tuple[float, ...] = (*BETAS, 3e3, 1e4)
 #: Sample periods of the Theorem 1 sweep.
@@ -491,6 +493,8 @@ def default_results_dir() -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
+    if str(BENCHMARKS_DIR) not in sys.path:
+        sys.path.insert(0, str(BENCHMARKS_DIR))
     for mod in EXTRA_SECTION_MODULES:
         # The module hands its section over (it must not import this module back:
         # run as ``-m nh_bringup.bench`` this module is ``__main__``).

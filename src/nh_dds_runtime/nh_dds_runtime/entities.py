@@ -115,6 +115,7 @@ class Subscription:
         self._deserialize = msg_type.deserialize
         self._with_info = _wants_info(callback)
         self._destroyed = False
+        self.callback_group: Any = None  # set by the node
         # Samples that could not be deserialized (malformed bytes on the wire):
         # dropped, counted and logged (at most once a second per subscription),
         # never raised into spin.
@@ -130,8 +131,9 @@ class Subscription:
         """All valid samples currently in the reader (serialized bytes, sample info)."""
         return take_all(self._ref, self.topic_name, quiet=self._destroyed)
 
-    def dispatch(self, data: bytes, info: Any) -> None:
-        """Run the callback for one sample (deserializing it unless raw)."""
+    def dispatch(self, data: bytes, info: Any) -> Any:
+        """Run the callback for one sample (deserializing it unless raw); returns what
+        the callback returns (a coroutine for an ``async def`` callback)."""
         if self._destroyed:
             return
         if self.raw:
@@ -143,10 +145,9 @@ class Subscription:
                 self._decode_failed(data, exc)
                 return
         if self._with_info:
-            self.callback(msg, MessageInfo(source_timestamp=info.source_timestamp,
-                                           received_timestamp=time.time_ns()))
-        else:
-            self.callback(msg)
+            return self.callback(msg, MessageInfo(source_timestamp=info.source_timestamp,
+                                                  received_timestamp=time.time_ns()))
+        return self.callback(msg)
 
     def _decode_failed(self, data: bytes, exc: Exception) -> None:
         self.decode_errors += 1
@@ -197,6 +198,7 @@ class Timer:
         self._last_call: int | None = None
         self._next = self._now() + self.timer_period_ns
         self._destroyed = False
+        self.callback_group: Any = None  # set by the node
         if isinstance(clock, ROSClock):
             clock.add_jump_listener(self._on_jump)
 
@@ -243,9 +245,10 @@ class Timer:
             self._last_call = now
         return True
 
-    def execute(self) -> None:
+    def execute(self) -> Any:
         if not self._destroyed:
-            self.callback()
+            return self.callback()
+        return None
 
     def cancel(self) -> None:
         self._canceled = True
@@ -291,6 +294,7 @@ class GuardCondition:
         self.callback = callback
         self._triggered = False
         self._destroyed = False
+        self.callback_group: Any = None  # set by the node
 
     def trigger(self) -> None:
         self._triggered = True
@@ -301,9 +305,10 @@ class GuardCondition:
         triggered, self._triggered = self._triggered, False
         return triggered and not self._destroyed
 
-    def execute(self) -> None:
+    def execute(self) -> Any:
         if self.callback is not None and not self._destroyed:
-            self.callback()
+            return self.callback()
+        return None
 
     def destroy(self) -> None:
         self._node.destroy_guard_condition(self)

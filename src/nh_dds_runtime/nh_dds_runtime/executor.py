@@ -230,15 +230,20 @@ class Executor:
     def create_task(self, callback: Callable[..., Any], *args: Any, **kwargs: Any) -> Task:
         """Run ``callback`` (a function or coroutine) in this executor; returns its Task."""
         task = Task(callback, args, kwargs, executor=self)
-        self._ready.append(task)
+        self._ready.append(partial(self._resume_task, task))
         self.wake()
         return task
+
+    def _resume_task(self, task: Task) -> None:
+        """Run or resume ``task``; its exception (if it ends with one) propagates."""
+        task()
+        if task.done() and task.exception() is not None:
+            raise task.exception()
 
     def _spin_once_impl(self, timeout_sec: float | None, drain: bool) -> None:
         self._spin_thread = threading.get_ident()
         if self._polling:
-            self._ready.extend(self._polling)
-            self._polling.clear()
+            self._resume_polling()
         if not self._ready:
             self._wait_for_work(timeout_sec)
         if self._gated:
@@ -285,8 +290,6 @@ class Executor:
                 self._deferred.clear()
 
     def _task_for(self, fn: Callable[[], Any], entity: Any, group: Any) -> Task:
-        if type(fn) is Task:
-            return fn  # a suspended task being resumed (it holds its own group)
         return Task(fn, executor=self, entity=entity, group=group)
 
     def _run_gated(self, drain: bool) -> None:
@@ -331,10 +334,14 @@ class Executor:
         def resume(_: Any) -> None:
             executor = me()
             if executor is not None and not executor._is_shutdown:
-                executor._ready.append(task)
+                executor._ready.append(partial(executor._resume_task, task))
                 executor.wake()
 
         future.add_done_callback(resume)
+
+    def _resume_polling(self) -> None:
+        polling, self._polling = self._polling, []
+        self._ready.extend(partial(self._resume_task, task) for task in polling)
 
     def _task_finished(self, task: Task) -> None:
         with self._lock:
@@ -355,6 +362,7 @@ class Executor:
         """rclpy's: wait for the next callback its group lets run and return it as
         ``(handler, entity, node)``; calling ``handler()`` (in any thread) runs it."""
         end = None if timeout_sec is None or timeout_sec < 0 else time.monotonic() + timeout_sec
+        waited = False
         while True:
             if self._is_shutdown:
                 raise ShutdownException()
@@ -362,16 +370,16 @@ class Executor:
                 raise ConditionReachedException()
             self._spin_thread = threading.get_ident()
             if self._polling:
-                self._ready.extend(self._polling)
-                self._polling.clear()
+                self._resume_polling()
             found = self._next_runnable()
             if found is not None:
                 task = self._task_for(*found)
                 return task, found[1], getattr(found[1], "_node", None)
             left = None if end is None else end - time.monotonic()
-            if left is not None and left <= 0:
+            if left is not None and left <= 0 and waited:
                 raise TimeoutException()
-            self._wait_for_work(left)
+            self._wait_for_work(None if left is None else max(left, 0.0))
+            waited = True
 
     def _ensure_waitset(self) -> None:
         session = self._context.session
@@ -396,6 +404,11 @@ class Executor:
                 subs.extend(node._clients)
                 timers.extend(node._timers)
                 guards.extend(node._guards)
+            self._custom_groups = any(
+                type(getattr(e, "callback_group", None)) not in BUILTIN_GROUPS
+                for e in (*subs, *timers, *guards) if getattr(e, "callback_group", None)
+            )
+            self._update_gated()
             wanted = {id(s.read_condition): s.read_condition for s in subs}
             for key in list(self._attached):
                 if key not in wanted:
@@ -469,14 +482,88 @@ class SingleThreadedExecutor(Executor):
     """Runs callbacks in the thread that calls spin."""
 
 
-class MultiThreadedExecutor(SingleThreadedExecutor):
-    """Accepted for compatibility; callbacks still run in the spinning thread.
-
-    (rclpy's MultiThreadedExecutor is known to stall at 500 Hz, rclpy issue 1223.)
+class MultiThreadedExecutor(Executor):
+    """Runs callbacks in a pool of ``num_threads`` threads, as rclpy's, respecting the
+    callback groups: the spinning thread waits and hands each callback its group allows
+    to the pool; one refused waits until the group is free again. An exception raised
+    by a callback is raised again in the spinning thread. (The project's control loop
+    uses the SingleThreadedExecutor: rclpy's multi-threaded one is known to stall at
+    500 Hz, rclpy issue 1223.)
     """
 
     def __init__(self, num_threads: int | None = None, *, context: Context | None = None) -> None:
         super().__init__(context=context)
+        if num_threads is None:
+            if hasattr(os, "sched_getaffinity"):
+                num_threads = len(os.sched_getaffinity(0))
+            else:  # pragma: no cover - not Linux
+                num_threads = os.cpu_count()
+            num_threads = num_threads or 2
+        if num_threads == 1:
+            warnings.warn("MultiThreadedExecutor is used with a single thread.\n"
+                          "Use the SingleThreadedExecutor instead.", stacklevel=2)
+        self._pool = ThreadPoolExecutor(num_threads, thread_name_prefix="nh_executor")
+        self._inflight = 0
+        self._idle = threading.Condition(threading.Lock())
+        self._errors: deque[BaseException] = deque()
+
+    def _spin_once_impl(self, timeout_sec: float | None, drain: bool) -> None:
+        self._spin_thread = threading.get_ident()
+        if self._errors:
+            raise self._errors.popleft()
+        if self._polling:
+            self._resume_polling()
+        if not self._ready:
+            self._wait_for_work(timeout_sec)
+        while not self._is_shutdown:
+            found = self._next_runnable()
+            if found is None:
+                return
+            task = self._task_for(*found)
+            with self._idle:
+                self._inflight += 1
+            try:
+                self._pool.submit(self._work, task)
+            except RuntimeError:  # the pool was shut down meanwhile
+                with self._idle:
+                    self._inflight -= 1
+                if found[2] is not None:
+                    found[2].ending_execution(found[1])
+                return
+            if not drain:
+                return
+
+    def _work(self, task: Task) -> None:
+        try:
+            task()
+            if task.done() and task.exception() is not None:
+                self._errors.append(task.exception())
+        finally:
+            with self._idle:
+                self._inflight -= 1
+                self._idle.notify_all()
+            self._requeue_deferred()
+            self.wake()
+
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        """Stop; wait (``timeout_sec``, None = forever) for running callbacks to end."""
+        self._is_shutdown = True
+        self.wake(force=True)
+        end = None if timeout_sec is None or timeout_sec < 0 else time.monotonic() + timeout_sec
+        finished = True
+        with self._idle:
+            while self._inflight and threading.get_ident() not in self._worker_idents():
+                left = None if end is None else end - time.monotonic()
+                if left is not None and left <= 0:
+                    finished = False
+                    break
+                self._idle.wait(left)
+        self._pool.shutdown(wait=False)
+        super().shutdown(timeout_sec)
+        return finished
+
+    def _worker_idents(self) -> set[int]:
+        return {t.ident for t in getattr(self._pool, "_threads", ()) if t.ident is not None}
 
 
 _global_executor: Executor | None = None

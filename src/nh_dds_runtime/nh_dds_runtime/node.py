@@ -19,6 +19,11 @@ from cyclonedds.sub import DataReader
 
 from . import rosout
 from .arguments import RosArgs, parse_ros_args
+from .callback_groups import (
+    CallbackGroup,
+    MutuallyExclusiveCallbackGroup,
+    ReentrantCallbackGroup,
+)
 from .clock import Clock, ROSClock
 from .context import Context, NotInitializedException, get_default_context
 from .entities import GuardCondition, Publisher, Subscription, Timer
@@ -80,6 +85,8 @@ class Node:
         self._clients: list[Client] = []
         self._executors: set = set()
         self._destroyed = False
+        self._default_callback_group = MutuallyExclusiveCallbackGroup()
+        self._callback_groups: list[CallbackGroup] = [self._default_callback_group]
 
         overrides = {}
         if use_global_arguments:
@@ -139,6 +146,37 @@ class Node:
     @property
     def executor(self) -> Any:
         return next(iter(self._executors), None)
+
+    @executor.setter
+    def executor(self, new_executor: Any) -> None:
+        current = self.executor
+        if current is new_executor:
+            return
+        if current is not None:
+            current.remove_node(self)
+        if new_executor is not None:
+            new_executor.add_node(self)
+
+    @property
+    def default_callback_group(self) -> CallbackGroup:
+        """The group of every entity created without ``callback_group=`` (mutually
+        exclusive, as in rclpy)."""
+        return self._default_callback_group
+
+    @property
+    def callback_groups(self) -> list[CallbackGroup]:
+        return list(self._callback_groups)
+
+    def _join_group(self, entity: Any, group: CallbackGroup | None) -> Any:
+        """Put ``entity`` in ``group`` (the default group if None), before any executor
+        sees the entity."""
+        group = self._default_callback_group if group is None else group
+        with self._lock:
+            if all(g is not group for g in self._callback_groups):
+                self._callback_groups.append(group)
+        group.add_entity(entity)
+        entity.callback_group = group
+        return entity
 
     def get_logger(self) -> RcutilsLogger:
         return self._logger
@@ -242,7 +280,8 @@ class Node:
     ) -> Subscription:
         cls, profile, fqn, dds_topic, qos = self._endpoint(msg_type, topic, qos_profile, False)
         reader = DataReader(self._context.session.subscriber, dds_topic, qos=qos)
-        sub = Subscription(self, cls, fqn, callback, profile, reader, raw)
+        sub = self._join_group(Subscription(self, cls, fqn, callback, profile, reader, raw),
+                               callback_group)
         with self._lock:
             self._subscriptions.append(sub)
         self._entities_changed()
@@ -258,8 +297,8 @@ class Node:
         autostart: bool = True,
     ) -> Timer:
         self._check_alive()
-        timer = Timer(self, callback, int(float(timer_period_sec) * 1e9),
-                      clock or self._clock, autostart)
+        timer = self._join_group(Timer(self, callback, int(float(timer_period_sec) * 1e9),
+                                       clock or self._clock, autostart), callback_group)
         with self._lock:
             self._timers.append(timer)
         self._entities_changed()
@@ -276,7 +315,9 @@ class Node:
     ) -> Service:
         """A service answering ``callback(request, response) -> response``."""
         self._check_alive()
-        service = Service(self, import_service(srv_type), srv_name, callback, qos_profile)
+        service = self._join_group(
+            Service(self, import_service(srv_type), srv_name, callback, qos_profile),
+            callback_group)
         with self._lock:
             self._services.append(service)
         self._entities_changed()
@@ -292,7 +333,8 @@ class Node:
         callback_group: Any = None,
     ) -> Client:
         self._check_alive()
-        client = Client(self, import_service(srv_type), srv_name, qos_profile)
+        client = self._join_group(Client(self, import_service(srv_type), srv_name, qos_profile),
+                                  callback_group)
         with self._lock:
             self._clients.append(client)
         self._entities_changed()
@@ -300,13 +342,23 @@ class Node:
         return client
 
     def create_rate(self, frequency: float, clock: Clock | None = None) -> Any:
-        raise NotImplementedError("Rate is not provided by nh_dds_runtime; use a timer")
+        """rclpy's Rate: ``sleep()`` blocks until its timer fires (spin in another thread)."""
+        from .rate import Rate
+
+        if frequency <= 0:
+            raise ValueError("frequency must be > 0")
+        with self._lock:
+            group = getattr(self, "_rate_group", None)
+            if group is None:  # rates get their own group, as in rclpy
+                group = self._rate_group = ReentrantCallbackGroup()
+        timer = self.create_timer(1.0 / frequency, None, group, clock)
+        return Rate(timer, context=self._context)
 
     def create_guard_condition(
         self, callback: Callable[[], Any] | None, callback_group: Any = None
     ) -> GuardCondition:
         self._check_alive()
-        guard = GuardCondition(self, callback)
+        guard = self._join_group(GuardCondition(self, callback), callback_group)
         with self._lock:
             self._guards.append(guard)
         self._entities_changed()

@@ -1,4 +1,4 @@
-"""Benchmark of the plant core: ``./nh python -m nh_plant.bench_core``.
+"""Benchmark of the plant core: ``./nh python benchmarks/plant_bench.py``.
 
 Prints, per system, the median and 99th-percentile wall time of one
 single-state ``Plant.step`` (dt = 2 ms, 4 RK4 substeps) and the median / p99
@@ -13,8 +13,7 @@ from collections.abc import Callable
 from functools import partial
 
 import numpy as np
-
-from .dynamics import SYSTEM_NAMES, make_plant
+from nh_plant.dynamics import SYSTEM_NAMES, make_plant
 
 _STATES = {
     "two_wheel": ([0.5, -0.3, 0.4], [0.3, -0.2]),

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import os
 
-from nh_bringup import graph_bench
+import graph_bench
 
 
 def test_machine_floor_measures_a_500hz_loop_and_splits_gaps() -> None:

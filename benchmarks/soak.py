@@ -1,6 +1,6 @@
 """Soak benchmark: one long real-time graph run, watched for slow degradation.
 
-``./nh python -m nh_bringup.soak --minutes 10`` runs plant, stabilizer and
+``./nh python benchmarks/soak.py --minutes 10`` runs plant, stabilizer and
 tracker (realtime mode, the system's shipped params) for that long and
 reports what a short run cannot show:
 
@@ -30,7 +30,6 @@ from pathlib import Path
 
 import numpy as np
 import psutil
-
 from nh_bringup.graph import (
     CONFIG_DIR,
     GraphRun,

@@ -1,6 +1,6 @@
 """Benchmark of the runtime through its rclpy API (figures are printed, nothing asserted).
 
-    ./nh python -m nh_dds_runtime.bench [--samples 2000] [--rate 500]
+    ./nh python benchmarks/runtime_bench.py [--samples 2000] [--rate 500]
 
 * ping-pong: this process publishes sensor_msgs/JointState on ``/bench/ping`` from a
   timer at ``--rate`` Hz, a child process echoes each sample on ``/bench/pong`` with its
@@ -35,7 +35,7 @@ def _set_stamp(stamp: Any, ns: int) -> None:
 
 
 def role_echo(seconds: float) -> None:
-    from .seam import ExternalShutdownException, Node, import_message, rclpy
+    from nh_dds_runtime.seam import ExternalShutdownException, Node, import_message, rclpy
 
     joint_state = import_message("sensor_msgs/msg/JointState")
     rclpy.init(args=[])
@@ -56,7 +56,7 @@ def role_echo(seconds: float) -> None:
 
 
 def role_idle(seconds: float) -> None:
-    from .seam import ExternalShutdownException, Node, import_message, rclpy
+    from nh_dds_runtime.seam import ExternalShutdownException, Node, import_message, rclpy
 
     rclpy.init(args=[])
     node = Node("bench_idle")
@@ -71,7 +71,7 @@ def role_idle(seconds: float) -> None:
 
 
 def role_pub500(seconds: float) -> None:
-    from .seam import ExternalShutdownException, Node, import_message, rclpy
+    from nh_dds_runtime.seam import ExternalShutdownException, Node, import_message, rclpy
 
     joint_state = import_message("sensor_msgs/msg/JointState")
     rclpy.init(args=[])
@@ -99,7 +99,7 @@ def role_pub500(seconds: float) -> None:
 
 def _child(role: str, seconds: float, env: dict[str, str]) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "nh_dds_runtime.bench", "--role", role, "--seconds", str(seconds)],
+        [sys.executable, __file__, "--role", role, "--seconds", str(seconds)],
         env=env,
     )
 
@@ -119,7 +119,7 @@ def _pct(values: list[float], q: float) -> float:
 
 
 def ping_pong(samples: int, rate: float, env: dict[str, str]) -> dict[str, float]:
-    from .seam import ExternalShutdownException, Node, import_message, rclpy
+    from nh_dds_runtime.seam import ExternalShutdownException, Node, import_message, rclpy
 
     joint_state = import_message("sensor_msgs/msg/JointState")
     duration = samples / rate + 8.0
@@ -183,7 +183,7 @@ def cpu_figures(env: dict[str, str], window: float = 4.0) -> dict[str, float]:
     out["idle_node_cpu_pct"] = _cpu_percent(idle, 1.5, window)
     idle.wait(timeout=15)
 
-    from .seam import ExternalShutdownException, Node, import_message, rclpy
+    from nh_dds_runtime.seam import ExternalShutdownException, Node, import_message, rclpy
 
     arrivals: list[float] = []
     rclpy.init(args=[])

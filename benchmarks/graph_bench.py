@@ -12,7 +12,7 @@ Figures, not pass/fail tests (the machine is shared and noisy). Three runs:
   latency p50/p99, plant period jitter p99, missed deadlines, late
   commands and CPU per node.
 - ``live view``: the realtime graph with ``--live`` and one Foxglove WebSocket
-  viewer on every topic: the bridge's CPU (``nh_bringup.live_view_bench``).
+  viewer on every topic: the bridge's CPU (``benchmarks/live_view_bench.py``).
 
 Plus what the machine itself allows, measured in the same run (the figures
 above are only meaningful next to it):
@@ -25,7 +25,8 @@ above are only meaningful next to it):
   without cross-CPU interrupts), and a node with only a 100 Hz timer
   (the issue's yardstick: stock rclpy needs about 16% of a core for it).
 
-Usage: ``./nh python -m nh_bringup.graph_bench [--seconds 20] [--json FILE]``.
+Usage: ``./nh python benchmarks/graph_bench.py [--seconds 20] [--json FILE]``; ``./nh bench
+--only graph`` runs it into ``results/graph.md``.
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ RING = ("relay_a", "relay_b", "relay_c")
 
 
 def _relay_role(role: str, loops: int) -> None:
-    """One process of the ring (run as ``python -m nh_bringup.graph_bench --relay ROLE``)."""
+    """One process of the ring (run as ``python benchmarks/graph_bench.py --relay ROLE``)."""
     from nh_dds_runtime.seam import (
         ExternalShutdownException,
         Node,
@@ -104,7 +105,7 @@ def relay_benchmark(loops: int = 5000, domain_id: int = 210,
     """Round trips per second of the three-hop ring (the lockstep transport limit),
     optionally with all three processes pinned to ``cpus``."""
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain_id), "NH_ROS_BACKEND": backend}
-    cmd = [sys.executable, "-m", "nh_bringup.graph_bench", "--relay"]
+    cmd = [sys.executable, __file__, "--relay"]
 
     def pin() -> None:
         if cpus:
@@ -223,7 +224,7 @@ def timer_node_cpu(hz: float = 100.0, seconds: float = 5.0, domain_id: int = 211
                    backend: str = "dds") -> float:
     """CPU fraction of a node that only runs an empty ``hz`` timer."""
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain_id), "NH_ROS_BACKEND": backend}
-    out = subprocess.run([sys.executable, "-m", "nh_bringup.graph_bench", "--timer-node",
+    out = subprocess.run([sys.executable, __file__, "--timer-node",
                           str(hz), str(seconds)], env=env, capture_output=True, text=True,
                          timeout=120, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])["cpu_fraction"]
@@ -344,7 +345,7 @@ def run_all(seconds: float = 20.0, repeats: int = 3, with_rclpy: bool = True) ->
             runs[config.label].append(graph_benchmark(config, seconds, base + 4 + i % 8))
     table = {label: {key: spread([_figures(r)[key] for r in rs])
                      for key in _figures(rs[0])} for label, rs in runs.items()}
-    from nh_bringup.live_view_bench import live_view_benchmark
+    from live_view_bench import live_view_benchmark
 
     live = [live_view_benchmark(seconds, base + 13) for _ in range(repeats)]
     lock3 = table.get(GraphConfig("dds", False, "lockstep").label, {})
@@ -463,7 +464,6 @@ def four_system_runs(t_final: float = 60.0, run_root: Path | None = None) -> lis
     """Each seed system through the recorded lockstep graph, compared with the
     in-process simulator for the same parameters (the README's first table)."""
     import numpy as np
-
     from nh_bringup.closed_loop import simulate
     from nh_bringup.params import closed_loop_config
 
@@ -509,7 +509,7 @@ def _runs_section(ctx):  # noqa: ANN001 - BenchContext
 
 
 def bench_sections() -> list[tuple[str, str, object]]:
-    """(name, title, run) of the graph sections of ``./nh bench`` (nh_bringup.bench
+    """(name, title, run) of the graph sections of ``./nh bench`` (benchmarks/run.py
     registers them)."""
     return [
         ("graph", "Node graph: lockstep throughput, real-time latency, CPU", _bench_section),
