@@ -6,8 +6,10 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    # Jazzy's own definitions of the interfaces the runtime serves without ROS
-    package_data={package_name: ["ros_interfaces/*/*/*.msg", "ros_interfaces/*/*/*.srv"]},
+    # Jazzy's own definitions of the interfaces the runtime serves without ROS, and the
+    # sitecustomize that makes unmodified rclpy programs import the runtime (rclpy_shim)
+    package_data={package_name: ["ros_interfaces/*/*/*.msg", "ros_interfaces/*/*/*.srv",
+                                 "shim/*.py"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),

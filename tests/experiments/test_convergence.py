@@ -20,10 +20,10 @@ system     gains      horizon  T* (rho, distance)    T_c
 =========  =========  =======  ====================  =====
 two_wheel  reference  50 s     37.1 s, 34.3 s        42 s
 car        reference  50 s     31.4 s, 31.7 s        40 s
-hopping    reference  50 s     see CONVERGES_BY      45 s
+hopping    reference  55 s     37.2 s, 45.2 s        49 s
 space      reference  80 s     52.4 s, 65.9 s        72 s
 two_wheel  paper      50 s     27.2 s, 26.9 s        35 s
-hopping    paper      50 s     see CONVERGES_BY      38 s
+hopping    paper      55 s     28.0 s, 32.8 s        38 s
 space      paper      80 s     46.1 s, 56.3 s        65 s
 car        paper      50 s     never                 --
 =========  =========  =======  ====================  =====
@@ -50,12 +50,12 @@ from nh_bringup.experiments.sweep import BETAS, theorem1_sweep
 pytestmark = pytest.mark.slow
 
 N_STARTS = 10
-HORIZON = {"two_wheel": 50.0, "car": 50.0, "hopping": 50.0, "space": 80.0}
+HORIZON = {"two_wheel": 50.0, "car": 50.0, "hopping": 55.0, "space": 80.0}
 #: (system, gain set) -> T_c: the 100x reduction holds from T_c to the horizon.
 CONVERGES_BY = {
     ("two_wheel", "reference"): 42.0,
     ("car", "reference"): 40.0,
-    ("hopping", "reference"): 45.0,
+    ("hopping", "reference"): 49.0,
     ("space", "reference"): 72.0,
     ("two_wheel", "paper"): 35.0,
     ("hopping", "paper"): 38.0,

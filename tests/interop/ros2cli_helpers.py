@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import os
 import re
+import shutil
 import subprocess
 import tempfile
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from dds_domains import claim_domain
 
@@ -35,6 +36,7 @@ class Graph:
     lock_fd: int
     logs: Path
     nodes: dict[str, subprocess.Popen] = field(default_factory=dict)
+    _outputs: list[IO[str]] = field(default_factory=list)
 
     @classmethod
     def start(cls, session: Any, backend: str, nodes: dict[str, list[str]],
@@ -45,6 +47,7 @@ class Graph:
                     Path(tempfile.mkdtemp(prefix=f"nh_ros2cli_{backend}_")))
         for name, args in nodes.items():
             out = open(graph.logs / f"{name}.log", "w")  # noqa: SIM115 - closed in stop()
+            graph._outputs.append(out)
             graph.nodes[name] = subprocess.Popen(
                 [session.python, "-m", NODE_MODULES[name], "--ros-args", *args],
                 env=graph.ros2.env(backend), stdout=out, stderr=subprocess.STDOUT)
@@ -80,6 +83,9 @@ class Graph:
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
+        for out in self._outputs:
+            out.close()
+        shutil.rmtree(self.logs, ignore_errors=True)
         os.close(self.lock_fd)
 
 

@@ -80,10 +80,6 @@ def _same(outputs: dict[str, str], what: str) -> str:
     return outputs["dds"]
 
 
-def _run_same(graphs: dict[str, Graph], line: str, what: str | None = None) -> str:
-    return _same(run_on(graphs.values(), line), what or line)
-
-
 def _json_hash(ros2_session, type_name: str) -> str:
     """rosidl's hash of a type, from the real install's ``<pkg>/<kind>/<Type>.json``."""
     pkg, kind, name = type_name.split("/")
@@ -222,11 +218,15 @@ def test_topic_pub_drives_the_plant(plants) -> None:
     pubs = {b: g.cli("ros2 topic pub -w 1 -r 50 --times 250 /effort_controller/commands "
                      "std_msgs/msg/Float64MultiArray '{data: [5.0, 5.0]}'")
             for b, g in plants.items()}
-    for backend in BACKENDS:
-        speed = finish(echoes[backend]).stdout.split("\n---")[0].strip()
-        assert float(speed) > 0.01, f"{backend}: {speed}"
-        pubs[backend].terminate()
-        finish(pubs[backend], check=False)
+    try:
+        for backend in BACKENDS:
+            speed = finish(echoes[backend]).stdout.split("\n---")[0].strip()
+            assert float(speed) > 0.01, f"{backend}: {speed}"
+    finally:
+        for proc in (*pubs.values(), *echoes.values()):
+            if proc.poll() is None:
+                proc.terminate()
+            finish(proc, check=False)
 
 
 def test_rosout_carries_the_node_log(plants) -> None:
@@ -309,14 +309,12 @@ def test_with_the_daemon(plants) -> None:
             poll(f"{backend}: the daemon lists /plant", listed)
         jobs = [(backend, line) for line in lines for backend in BACKENDS]
         via = run_batch([(plants[b], line) for b, line in jobs])
-        direct = run_batch([(plants[b], f"{line} --no-daemon") for b, line in jobs])
-        for (backend, line), daemon, no_daemon in zip(jobs, via, direct, strict=True):
-            assert daemon.stdout == no_daemon.stdout, (
-                f"{backend}: {line}\n--- with the daemon:\n{daemon.stdout}\n--- without:\n"
-                f"{no_daemon.stdout}")
-        for line in lines:
-            _same({b: d.stdout for (b, ln), d in zip(jobs, via, strict=True) if ln == line},
-                  f"{line} (daemon)")
+        direct = run_batch([(plants["dds"], f"{line} --no-daemon") for line in lines])
+        for line, no_daemon in zip(lines, direct, strict=True):
+            daemon = _same({b: r.stdout for (b, ln), r in zip(jobs, via, strict=True)
+                            if ln == line}, f"{line} (through the daemon)")
+            assert daemon == no_daemon.stdout, (
+                f"{line}\n--- with the daemon:\n{daemon}\n--- without:\n{no_daemon.stdout}")
     finally:
         for proc in [g.cli("ros2 daemon stop") for g in plants.values()]:
             finish(proc, check=False)

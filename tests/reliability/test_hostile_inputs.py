@@ -120,8 +120,13 @@ def test_huge_finite_values_are_rejected_before_the_math(domain_id, tmp_path):
     print(f"\n{sent:.0f} huge states + v_d: stabilizer rejected {stab['rejected']}, tracker "
           f"{trk['rejected_by_reason']}, resets {trk['nonfinite_resets']} non-finite, "
           f"{trk['time_jump_resets']} time jump")
-    assert stab["rejected"].get("outside_envelope", 0) >= 0.9 * sent
-    assert trk["rejected_by_reason"].get("state.outside_envelope", 0) >= 0.9 * sent
+    # Each hostile pair is refused: by the envelope once paired, or (a half whose stamp
+    # is behind the plant's latest) by the stamp order; none reaches the math.
+    for name, got in (("stabilizer", stab["rejected"]), ("tracker", {
+            k.removeprefix("state."): n for k, n in trk["rejected_by_reason"].items()
+            if k.startswith("state.")})):
+        assert got.get("outside_envelope", 0) >= 0.5 * sent, (name, got)
+        assert got["outside_envelope"] + got.get("stamp_not_increasing", 0) >= 0.9 * sent
     assert trk["rejected_by_reason"].get("outside_envelope", 0) >= 0.9 * sent  # the v_d
     assert trk["nonfinite_resets"] == 0 and trk["time_jump_resets"] == 0
     assert plant["max_applied_effort"] <= LIMIT

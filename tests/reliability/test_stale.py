@@ -148,4 +148,5 @@ def test_age_checks_are_off_in_lockstep(domain_id: int) -> None:
         trk = g.add(TrackerNode())
         stab = g.add(StabilizerNode())
         assert not trk.check_age and not stab.check_age
-        assert not trk.timers  # no stale timer publishing unsolicited zero efforts
+        # No stale timer publishing unsolicited zero efforts (only the publisher watch's).
+        assert [t for t in trk.timers if t is not trk.publisher_watch.timer] == []

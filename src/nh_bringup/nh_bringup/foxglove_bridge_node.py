@@ -21,10 +21,8 @@ for a recorded bag alike.
 
 from __future__ import annotations
 
-import json
 import threading
 import time
-from pathlib import Path
 
 from nh_dds_runtime.seam import (
     BACKEND,
@@ -41,6 +39,7 @@ from nh_node_tools.node_tools import (
     declare_from_schema,
     process_stats,
     run_node,
+    write_node_summary,
 )
 
 from nh_bringup.graph_topics import GRAPH_TOPICS
@@ -172,8 +171,7 @@ class FoxgloveBridgeNode(Node):
                    "received": {t.fqn: t.received for t in self.topics.values()},
                    "sent": {t.fqn: t.sent for t in self.topics.values()},
                    **process_stats(self.active)}
-        if self.summary_file:
-            Path(self.summary_file).write_text(json.dumps(summary, indent=2))
+        write_node_summary(self, self.summary_file, summary)  # atomic
 
 
 def main(args: list[str] | None = None) -> None:

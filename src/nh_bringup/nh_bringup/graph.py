@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import NoReturn
 
 import numpy as np
-from nh_node_tools.files import EXIT_DISK_FULL, read_summary, write_summary
+from nh_node_tools.files import EXIT_DISK_FULL, describe_os_error, read_summary, write_summary
 from nh_node_tools.schema import load_schema
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "config"
@@ -407,6 +407,9 @@ def run_graph(run: GraphRun) -> tuple[int, dict]:
     except KeyboardInterrupt:
         failure = "interrupted (Ctrl-C)"
         code = 130
+    except OSError as exc:  # e.g. the run directory full before the start
+        failure = f"{describe_os_error(exc)}: {exc.filename or run.run_dir}"
+        code = 1
     finally:
         # Producers first; the recorder last, after a short drain, so that it
         # receives everything that was published.

@@ -29,11 +29,14 @@ Names are the graph's relative ones (``graph_topics``): ``__ns:=/robot1`` record
 ``/robot1/joint_states`` etc. The bag (``bag_path``, a directory unless it ends in
 ``.mcap``) is written by :class:`nh_bag.BagWriter`; chunks are closed at least
 every ``flush_every`` seconds, so a killed run leaves a bag readable up to the last chunk.
+A write that fails (disk full: ENOSPC, quota, file-size limit) stops the recording with one
+ERROR line and exit code ``EXIT_DISK_FULL`` (4; other write errors 3): the bag stays
+readable up to its last complete chunk and the graph runner stops the graph naming the
+cause. The summary is written atomically (``nh_node_tools.files``).
 """
 
 from __future__ import annotations
 
-import json
 import re
 import time
 from pathlib import Path
@@ -50,7 +53,15 @@ from nh_dds_runtime.seam import (
     ReliabilityPolicy,
     import_message,
 )
-from nh_node_tools.node_tools import ParameterError, declare_from_schema, process_stats, run_node
+from nh_node_tools.files import EXIT_DISK_FULL, describe_os_error, is_disk_full
+from nh_node_tools.node_tools import (
+    EXIT_RUNTIME_FAILURE,
+    ParameterError,
+    declare_from_schema,
+    process_stats,
+    run_node,
+    write_node_summary,
+)
 
 from nh_bringup.graph_topics import GRAPH_TOPICS
 from nh_bringup.topic_schemas import definition_source
@@ -159,6 +170,7 @@ class RecorderNode(Node):
         self.topics = {name: _Topic(name, self.resolve_topic_name(name), type_name)
                        for name, type_name in GRAPH_TOPICS.items()}
         self._started = time.monotonic()
+        self.write_error: str | None = None  # set when a write failed: recording stopped
         self._timer = self.create_timer(DISCOVERY_PERIOD_S, self._discover)
         self.get_logger().info(f"recorder: {len(self.topics)} topics -> {self.bag_path}")
 
@@ -188,12 +200,17 @@ class RecorderNode(Node):
             for gid, info in new.items():
                 topic.offers[gid] = offered_profile(info.qos_profile)
             offers = list(topic.offers.values())
-            if topic.subscription is None:
-                hash_ = str(next(iter(new.values())).topic_type_hash)
-                self._add_topic(topic, hash_)
-            else:
-                self.writer.set_offered_qos_profiles(topic.fqn, offered_qos_profiles_yaml(offers))
-                self._adapt(topic)
+            try:
+                if topic.subscription is None:
+                    hash_ = str(next(iter(new.values())).topic_type_hash)
+                    self._add_topic(topic, hash_)
+                else:
+                    self.writer.set_offered_qos_profiles(topic.fqn,
+                                                         offered_qos_profiles_yaml(offers))
+                    self._adapt(topic)
+            except OSError as exc:
+                self._stop_writing(exc)
+                return
 
     def _add_topic(self, topic: _Topic, type_hash: str) -> None:
         text, own_hash = self._definitions(topic.type_name)
@@ -239,6 +256,8 @@ class RecorderNode(Node):
         fqn = topic.fqn
 
         def on_message(data: bytes, info) -> None:
+            if self.write_error is not None:
+                return
             received = int(info.get("received_timestamp") or 0) or time.time_ns()
             source = int(info.get("source_timestamp") or 0) or received
             data = bytes(data)
@@ -248,13 +267,33 @@ class RecorderNode(Node):
                     topic.duplicates += 1
                     return
                 topic.seen.add(key)
-            write(fqn, data, received, source)
+            try:
+                write(fqn, data, received, source)
+            except OSError as exc:
+                self._stop_writing(exc)
+                return
             topic.count += 1
 
         return on_message
 
+    def _stop_writing(self, exc: OSError) -> None:
+        """A write failed (disk full, ...): stop recording and end the node, once."""
+        if self.write_error is not None:
+            return
+        self.write_error = f"{describe_os_error(exc)} writing {self.bag_path}"
+        self.exit_code = EXIT_DISK_FULL if is_disk_full(exc) else EXIT_RUNTIME_FAILURE
+        self.done = True
+        self.get_logger().error(f"recorder: {self.write_error}: recording stopped; the bag "
+                                "is readable up to its last complete chunk")
+
     def on_shutdown(self) -> None:
-        self.writer.close()
+        try:
+            self.writer.close()
+        except OSError as exc:  # the footer did not fit: readable up to the last chunk
+            self._stop_writing(exc)
+        except Exception:  # noqa: BLE001 - after a failed write the writer may be broken
+            if self.write_error is None:
+                raise
         per_topic = {t.fqn: t.count for t in self.topics.values()}
         total = sum(per_topic.values())
         summary = {
@@ -265,9 +304,9 @@ class RecorderNode(Node):
             "resubscribed": {t.fqn: t.resubscribed for t in self.topics.values()
                              if t.resubscribed},
             "duplicates_dropped": sum(t.duplicates for t in self.topics.values()),
+            "write_error": self.write_error,
             **process_stats()}
-        if self.summary_file:
-            Path(self.summary_file).write_text(json.dumps(summary, indent=2))
+        write_node_summary(self, self.summary_file, summary)
         self.get_logger().info(f"recorder: {total} messages -> {self.bag_path}")
 
 

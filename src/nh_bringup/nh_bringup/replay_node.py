@@ -42,10 +42,8 @@ published (and, with flow control, answered).
 from __future__ import annotations
 
 import inspect
-import json
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 from nh_bag.reader import BagDamage, BagError, open_bag
 from nh_dds_runtime.seam import Duration, Node, QoSProfile, import_message
@@ -55,6 +53,7 @@ from nh_node_tools.node_tools import (
     ParameterError,
     declare_from_schema,
     run_node,
+    write_node_summary,
 )
 
 from nh_bringup.analysis.timeline import message_stamp, publication_order, topic_ranks
@@ -287,8 +286,7 @@ class ReplayNode(Node):
                 "wall_time_s": wall}
 
     def on_shutdown(self) -> None:
-        if self.summary_file:
-            Path(self.summary_file).write_text(json.dumps(self.summary(), indent=2))
+        write_node_summary(self, self.summary_file, self.summary())  # atomic
 
 
 def _wait_acked(pub: object, seconds: float) -> None:

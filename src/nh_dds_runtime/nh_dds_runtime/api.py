@@ -3,6 +3,8 @@
 ``rclpy.init``, ``rclpy.spin``, ``rclpy.executors.SingleThreadedExecutor``,
 ``rclpy.utilities.remove_ros_args``, ``rclpy.qos.QoSProfile`` ... resolve to the
 implementations in this package, so node code written against rclpy runs unchanged.
+``nh_dds_runtime.rclpy_shim`` registers these module objects as ``rclpy``,
+``rclpy.node``, ``rclpy.executors`` ... so that unmodified programs can ``import rclpy``.
 """
 
 from __future__ import annotations
@@ -11,18 +13,23 @@ import types
 from collections.abc import Sequence
 from typing import Any
 
+from . import callback_groups as _groups
+from . import callback_task as _callback_task
 from . import clock as _clock
 from . import context as _context
+from . import entities as _entities
 from . import executor as _executor
 from . import logger as _logger
 from . import names as _names
 from . import parameters as _parameters
 from . import qos as _qos
+from . import rate as _rate
 from . import services as _services
 from . import task as _task
 from .arguments import RosArgsError, remove_ros_args
 from .interfaces import import_message
 from .node import Node
+from .wait_for_message import wait_for_message as _wait_for_message
 
 __all__ = ["rclpy"]
 
@@ -61,8 +68,7 @@ def spin(node: Node, executor: _executor.Executor | None = None) -> None:
     """Run callbacks until the context is shut down (raises ExternalShutdownException)."""
     executor = executor or _executor.get_global_executor()
     executor.add_node(node)
-    while executor.context.ok() and not executor._is_shutdown:
-        executor._spin_once_impl(None, drain=True)
+    executor.spin()
 
 
 def spin_once(
@@ -87,8 +93,15 @@ def get_rmw_implementation_identifier() -> str:
     return "nh_dds_runtime_cyclonedds"
 
 
-def _module(name: str, doc: str, **attrs: Any) -> types.ModuleType:
-    mod = types.ModuleType(f"nh_dds_runtime.rclpy.{name}", doc)
+class _CallableModule(types.ModuleType):
+    """``rclpy.wait_for_message``: the module, and callable like its function."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        return self.wait_for_message(*args, **kwargs)
+
+
+def _module(name: str, doc: str, *, cls: type = types.ModuleType, **attrs: Any) -> Any:
+    mod = cls(f"nh_dds_runtime.rclpy.{name}", doc)
     for key, value in attrs.items():
         setattr(mod, key, value)
     return mod
@@ -110,6 +123,14 @@ _exceptions = _module(
     InvalidParameterValueException=_parameters.InvalidParameterValueException,
     ParameterImmutableException=_parameters.ParameterImmutableException,
     ParameterUninitializedException=_parameters.ParameterUninitializedException,
+    ROSInterruptException=_rate.ROSInterruptException,
+)
+
+_callback_groups = _module(
+    "callback_groups", "rclpy.callback_groups",
+    CallbackGroup=_groups.CallbackGroup,
+    MutuallyExclusiveCallbackGroup=_groups.MutuallyExclusiveCallbackGroup,
+    ReentrantCallbackGroup=_groups.ReentrantCallbackGroup,
 )
 
 rclpy = _module(
@@ -136,7 +157,23 @@ rclpy = _module(
         MultiThreadedExecutor=_executor.MultiThreadedExecutor,
         ExternalShutdownException=_executor.ExternalShutdownException,
         ShutdownException=_executor.ShutdownException,
+        TimeoutException=_executor.TimeoutException,
+        ConditionReachedException=_executor.ConditionReachedException,
+        Task=_callback_task.Task,
     ),
+    callback_groups=_callback_groups,
+    wait_for_message=_module(
+        "wait_for_message", "rclpy.wait_for_message", cls=_CallableModule,
+        wait_for_message=_wait_for_message,
+    ),
+    timer=_module("timer", "rclpy.timer", Timer=_entities.Timer, Rate=_rate.Rate),
+    guard_condition=_module("guard_condition", "rclpy.guard_condition",
+                            GuardCondition=_entities.GuardCondition),
+    subscription=_module("subscription", "rclpy.subscription",
+                         Subscription=_entities.Subscription),
+    publisher=_module("publisher", "rclpy.publisher", Publisher=_entities.Publisher),
+    Parameter=_parameters.Parameter,
+    Future=_task.Future,
     utilities=_module(
         "utilities",
         "rclpy.utilities",
@@ -170,7 +207,7 @@ rclpy = _module(
         PARAMETER_SEPARATOR_STRING=_parameters.PARAMETER_SEPARATOR_STRING,
         parameter_value_to_python=_parameters.parameter_value_to_python,
     ),
-    task=_module("task", "rclpy.task", Future=_task.Future),
+    task=_module("task", "rclpy.task", Future=_task.Future, Task=_callback_task.Task),
     service=_module("service", "rclpy.service", Service=_services.Service),
     client=_module("client", "rclpy.client", Client=_services.Client),
     logging=_module(

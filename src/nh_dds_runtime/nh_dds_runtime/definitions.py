@@ -6,7 +6,8 @@ from its definition file, found on ``NH_INTERFACE_PATH``, the repository's ``src
 machine) and, last, ``ros_interfaces/`` beside this file: verbatim Jazzy copies of the
 few interfaces the runtime itself needs without ROS (``ros_discovery_info``'s
 rmw_dds_common messages, the rcl_interfaces parameter services,
-``~/get_type_description``).
+``~/get_type_description``) and of those stock rclpy programs use (example_interfaces
+without ``WString``, whose wstring the runtime lacks, and std_srvs).
 
 A service ``pkg/srv/Foo`` becomes three structures, as rosidl generates them:
 ``pkg/srv/Foo_Request`` and ``pkg/srv/Foo_Response`` (the two halves of the .srv)

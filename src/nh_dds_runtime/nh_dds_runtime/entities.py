@@ -61,8 +61,15 @@ class Publisher:
     def get_subscription_count(self) -> int:
         return self._writer.get_publication_matched_status().current_count
 
-    def wait_for_all_acked(self, timeout_sec: float | None = None) -> bool:
-        ns = -1 if timeout_sec is None else int(timeout_sec * 1e9)
+    def wait_for_all_acked(self, timeout: Any = None) -> bool:
+        """rclpy's: wait until every reliable subscription acknowledged everything;
+        ``timeout`` a Duration as in rclpy (or seconds; None / negative: forever)."""
+        if timeout is None:
+            ns = -1
+        elif hasattr(timeout, "nanoseconds"):
+            ns = int(timeout.nanoseconds)
+        else:
+            ns = int(float(timeout) * 1e9)
         return bool(self._writer.wait_for_acks(ns if ns >= 0 else 2**63 - 1))
 
     def destroy(self) -> None:

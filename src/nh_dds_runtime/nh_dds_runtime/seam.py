@@ -60,8 +60,15 @@ def _requested() -> str:
     return choice
 
 
+class _ShimmedRclpy(ImportError):
+    """``rclpy`` is this runtime itself, through ``rclpy_shim``'s import hook."""
+
+
 def _rclpy_names() -> dict[str, Any]:
     import rclpy
+
+    if getattr(rclpy, "__nh_dds_runtime__", False):
+        raise _ShimmedRclpy("'rclpy' is nh_dds_runtime's rclpy shim, not a real rclpy")
     import rclpy.executors
     import rclpy.utilities
     from rclpy.clock import Clock, ClockType
@@ -166,6 +173,8 @@ def _select() -> dict[str, Any]:
     try:
         return _rclpy_names()
     except ImportError as exc:
+        if isinstance(exc, _ShimmedRclpy) and choice == "auto":
+            return _dds_names()
         if choice == "rclpy":
             raise ImportError(
                 f"NH_ROS_BACKEND=rclpy but rclpy cannot be imported ({exc}); source a ROS 2 "

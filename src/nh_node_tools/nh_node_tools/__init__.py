@@ -6,7 +6,11 @@
 - :mod:`nh_node_tools.node_tools`: ``run_node`` / ``run_nodes`` (a node's ``main()``:
   refusals as one line and exit code 2, warnings about ignored overrides),
   ``declare_from_schema`` (descriptors with ranges, read-only), scheduling
-  (``thread_priority``, ``cpu_affinity``), topic QoS, CPU and memory statistics.
+  (``thread_priority``, ``cpu_affinity``), topic QoS, CPU and memory statistics,
+  ``write_node_summary`` and ``PublisherWatch`` (publishers matched to each input).
+- :mod:`nh_node_tools.files`: summaries written atomically (temp + rename), read once
+  finished; ``EXIT_DISK_FULL``. ROS-free (the graph runner uses it).
+- :mod:`nh_node_tools.dds_log`: Cyclone DDS's own log lines, one of a kind per second.
 - :mod:`nh_node_tools.readme_tables`: the README's parameter tables from the schemas.
 
 Nothing here is imported by this ``__init__``: the ROS-free parts are usable

@@ -419,7 +419,7 @@ class PublisherWatch:
         self.contested: set[str] = set()
         self.events = 0
         self.first_event_wall: float | None = None
-        self._timer = node.create_timer(self.PERIOD, self.check) if self.subscriptions else None
+        self.timer = node.create_timer(self.PERIOD, self.check) if self.subscriptions else None
 
     @property
     def refusing(self) -> bool:

@@ -1,0 +1,5 @@
+# This is an example message of using a primitive datatype, uint32.
+# If you want to test with this that's fine, but if you are deploying
+# it into a system you should create a semantically meaningful message type.
+# If you want to embed it in another message, use the primitive data type instead.
+uint32 data

@@ -1,0 +1,60 @@
+"""Summaries on disk (``nh_node_tools.files``) and the graph runner's summary figures.
+
+- a summary is written atomically (temp file + rename): a reader never sees a partial
+  file, a failure is one line (returned and logged), never an exception;
+- a reader waits for the finished file while its writer runs;
+- the graph summary's distance to the goal wraps headings, as the experiments do (the
+  issue's 93.9 rad heading is 93.9 - 30 pi = -0.35 rad from the goal).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import threading
+import time
+from types import SimpleNamespace
+
+from nh_bringup.graph import Child, GraphRun, collect_summary
+from nh_node_tools.files import read_summary, write_json_atomic, write_summary
+
+
+def test_summary_write_is_atomic_and_failures_are_reported(tmp_path) -> None:
+    target = tmp_path / "node.summary.json"
+    write_json_atomic(target, {"a": 1})
+    assert json.loads(target.read_text()) == {"a": 1}
+    lines: list[str] = []
+    missing = tmp_path / "no_such_dir" / "x.json"
+    why = write_summary(missing, {"a": 2}, lines.append)
+    assert why is not None and lines == [why] and "not written" in why
+    assert not missing.exists()
+    assert [p.name for p in tmp_path.iterdir()] == [target.name]  # no temp file left
+
+
+def test_a_reader_waits_for_the_finished_summary(tmp_path) -> None:
+    target = tmp_path / "late.summary.json"
+    writer = threading.Timer(0.5, write_json_atomic, (target, {"done": True}))
+    writer.start()
+    started = time.monotonic()
+    assert read_summary(target, wait=5.0) == {"done": True}
+    assert 0.4 < time.monotonic() - started < 5.0
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()
+    # The writer's process is gone and nothing was written: no waiting, None.
+    assert read_summary(tmp_path / "never.json", wait=30.0,
+                        running=lambda: proc.poll() is None) is None
+
+
+def test_graph_summary_wraps_the_heading(tmp_path) -> None:
+    plant = {"node": "plant", "x_final": [0.01, -0.02, 93.9], "goal": [0.0, 0.0, 0.0]}
+    path = tmp_path / "plant.summary.json"
+    path.write_text(json.dumps(plant))
+    child = Child("plant", SimpleNamespace(poll=lambda: 0), tmp_path / "plant.log",
+                  {"plant": path}, exit_code=0)
+    run = GraphRun(system="two_wheel", run_dir=tmp_path, params_file=tmp_path / "x.yaml",
+                   record=False)
+    summary = collect_summary(run, [child], 1.0)
+    heading = summary["final_error"][2]
+    assert abs(heading - (93.9 - 30 * math.pi)) < 1e-9 and abs(heading) < math.pi
