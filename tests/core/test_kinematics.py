@@ -309,7 +309,7 @@ def test_symbolic_constraints_and_actuators() -> None:
     Rh = sp.Matrix([[-mu * rr**2 / (1 + mu * rr**2), 0], [1 / (1 + mu * rr**2), 0], [0, 1]])
     Mh = sp.Matrix([[-1, 0], [1, 0], [0, 1]])
     assert sp.simplify(Rh.T * Mh - sp.eye(2)) == sp.zeros(2, 2)
-    assert sp.simplify((sp.Matrix([[1, mu * rr**2, 0]]) * Rh)) == sp.zeros(1, 2)
+    assert sp.simplify(sp.Matrix([[1, mu * rr**2, 0]]) * Rh) == sp.zeros(1, 2)
     hop = make_system("hopping", mass_ratio=0.7)
     xh = np.array([0.2, -0.4, 1.3])
     np.testing.assert_allclose(hop.constraint_map(xh),

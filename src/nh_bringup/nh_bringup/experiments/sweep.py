@@ -7,7 +7,7 @@ the same starts for every beta in :data:`BETAS` with
 gains fixed, undisturbed or with the paper's disturbance, and reports the
 **final error bound** per start: the max over the last ``window`` seconds
 of rho and of the max-abs distance to the goal (inf for a start whose loop
-diverged, which happens at 2 ms beyond beta ~ 1e4: a discrete-time effect,
+diverged, which happens at 2 ms from beta ~ 3e3: a discrete-time effect,
 the continuous-time Lemma 3 holds for every beta).
 
 Disturbance: the scale F_max of each start is measured once, from an
@@ -15,9 +15,9 @@ undisturbed run of the *base* controller (beta = BETA_REF, eps = EPS, same
 k and sigma), and then held for every beta -- the environment does not
 change with the controller.  Bias F_max/2, noise std F_max/10 per axis,
 resampled every 2 ms, stream keyed by the start (identical for every beta).
-Two-wheel: F_max = peak |F_1| (the paper's rule); hopping and space robot:
-the plant takes the disturbance on the efforts and F_max is the peak |T|
-(see :func:`nh_bringup.closed_loop.disturbance_scale`).
+F_max is the "maximum undisturbed control force" as defined once in
+:func:`nh_bringup.closed_loop.disturbance_scale`: the peak of |F_i| over all
+samples and all components of the reduced force of the undisturbed run.
 """
 
 from __future__ import annotations
