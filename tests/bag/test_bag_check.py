@@ -151,3 +151,40 @@ def test_cli_exit_codes(tmp_path, sample, good):
     assert f"Damage:            file ends at byte {len(good) - 100} without a valid footer" in (
         damaged.stdout
     )
+
+
+def test_valid_cdr_that_does_not_decode_is_reported(tmp_path, store):
+    """Bag poisoning: a JointState whose joint name is not UTF-8 is valid CDR (Cyclone
+    passes it, rosbag2 records raw bytes, so does our recorder); the check decodes every
+    message with the bag's own schema and names it -- mcap_ros2's decoder raises on it."""
+    from bag_samples import JOINTS, TOPICS, nh_msgs_sources
+    from nh_bag.writer import BagWriter
+
+    js = store.types["sensor_msgs/msg/JointState"]
+    header = store.types["std_msgs/msg/Header"]
+    stamp = store.types["builtin_interfaces/msg/Time"]
+    empty = __import__("numpy").zeros(3)
+    good_js = js(header=header(stamp=stamp(sec=1, nanosec=0), frame_id=""), name=JOINTS,
+                 position=empty, velocity=empty, effort=empty)
+    data = bytes(store.serialize_cdr(good_js, TOPICS["/joint_states"]))
+    poisoned = data.replace(JOINTS[0].encode(), b"\xff\xfe" + JOINTS[0].encode()[2:])
+    path = tmp_path / "poisoned.mcap"
+    with BagWriter(path) as writer:
+        writer.add_topic_from_typestore("/joint_states", TOPICS["/joint_states"], store,
+                                        sources=nh_msgs_sources())
+        for k in range(10):
+            writer.write("/joint_states", poisoned if k in (3, 7) else data, 10**9 * (k + 1))
+    report = check_structure(path)
+    assert not report.ok
+    hits = [f for f in report.errors() if f.kind == "undecodable"]
+    assert len(hits) == 1 and "2 of 10 messages on /joint_states" in hits[0].message, (
+        report.format())
+    assert "'utf-8' codec can't decode" in hits[0].message
+    assert report.facts["decoded"] == 8 and report.facts["undecodable"] == 2
+    # The claim, with the reader that crashed on such a bag:
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(path, "rb") as f, pytest.raises(UnicodeDecodeError):
+        for _ in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            pass

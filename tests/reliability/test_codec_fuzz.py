@@ -242,3 +242,23 @@ def test_dispatch_turns_decode_failures_into_counted_drops(cls) -> None:
         lines = sub._node.logger.lines
         assert lines and f"malformed {cls.__name__} sample on /fuzz" in lines[0]
         assert len(lines) <= 2 + sub.decode_errors // 1000  # rate-limited (1/s)
+
+
+@pytest.mark.parametrize("field", ["name", "position"])
+def test_a_sequence_count_beyond_the_sample_is_refused_before_allocating(field: str) -> None:
+    """A 60-byte JointState that declares 2**32-1 names (or doubles): refused at once by
+    the count check, not after a loop of 4e9 iterations or a 32 GiB allocation."""
+    import time
+
+    js = JointState(name=["a"], position=[1.0])
+    data = bytearray(js.serialize())
+    # header: stamp (8) + frame_id (4 + 1, padded to 4) -> the name count at offset 4+16
+    at = 4 + 8 + 8 if field == "name" else None
+    if at is None:  # the position count follows the one name ("a\0", padded)
+        at = 4 + 8 + 8 + 4 + 4 + 2 + 2
+    assert struct.unpack_from("<I", data, at)[0] == 1
+    struct.pack_into("<I", data, at, 2**32 - 1)
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match="beyond the end of the sample"):
+        JointState.deserialize(bytes(data))
+    assert time.perf_counter() - t0 < 0.01

@@ -49,6 +49,45 @@ def test_config_selection() -> None:
         plan_network({"ROS_AUTOMATIC_DISCOVERY_RANGE": "LAN"})
 
 
+@pytest.mark.parametrize("env", [
+    {}, {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}, {"ROS_AUTOMATIC_DISCOVERY_RANGE": "OFF"},
+    {"NH_DDS_NETWORK": "lo"}])
+def test_every_built_config_bounds_the_sample_size(env: dict) -> None:
+    """Cyclone drops a sample larger than MaxSampleSize before reassembling or delivering
+    it; an option Cyclone did not know would make domain creation fail."""
+    from cyclonedds.domain import Domain
+    from nh_dds_runtime.network import MAX_SAMPLE_SIZE
+
+    xml = plan_network(env).config_xml
+    size = ET.fromstring(xml).find(".//Internal/MaxSampleSize").text
+    assert size == f"{MAX_SAMPLE_SIZE}B" and MAX_SAMPLE_SIZE == 1 << 20
+    Domain(231, xml)  # accepted by this Cyclone (11.0.1)
+
+
+def test_loopback_sockets_are_pinned_to_lo() -> None:
+    """Cyclone binds its receive sockets to 0.0.0.0; the runtime restricts them to lo
+    (tests/reliability/test_network_exposure.py sends from another network namespace)."""
+    import socket
+
+    from nh_dds_runtime.network import pin_sockets_to_loopback, udp_socket_fds
+
+    before = udp_socket_fds()
+    wild, local = socket.socket(socket.AF_INET, socket.SOCK_DGRAM), socket.socket(
+        socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        wild.bind(("0.0.0.0", 0))
+        local.bind(("127.0.0.1", 0))
+        pinned, errors = pin_sockets_to_loopback(udp_socket_fds() - before)
+        assert (pinned, errors) == (1, [])
+        assert wild.getsockopt(socket.SOL_SOCKET, socket.SO_BINDTODEVICE, 16).rstrip(
+            b"\0") == b"lo"
+        assert local.getsockopt(socket.SOL_SOCKET, socket.SO_BINDTODEVICE, 16).rstrip(
+            b"\0") == b""
+    finally:
+        wild.close()
+        local.close()
+
+
 @pytest.mark.parametrize(("value", "needle"), [
     ("abc", "ROS_DOMAIN_ID='abc' is not an integer; expected 0..232"),
     ("300", "ROS_DOMAIN_ID=300 is out of range; expected 0..232"),

@@ -231,6 +231,7 @@ class TrackerNode(Node):
             self._reject("stamp_not_increasing",
                          f"state/v_d pair at {stamp} ns is not after the last used pair")
             return
+        self.pairer.discard_older(stamp)
         self.compute(done["state"], done["v_d"])
 
     def _reset(self, why: str) -> None:

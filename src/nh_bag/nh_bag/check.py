@@ -9,10 +9,13 @@ statistics against the real counts; chunk, metadata and attachment indexes again
 records they point at; summary offsets against the summary groups; schema/channel
 records (ros2 profile: ``ros2msg`` schemas named ``pkg/msg/Type``, ``cdr`` channels with
 ``offered_qos_profiles`` and ``topic_type_hash``); and the ``rosbag2`` metadata record's
-YAML against the actual contents.  Given a rosbag2 bag directory (or a run directory),
-the ``.mcap`` it lists is checked and so is ``metadata.yaml`` (rosbag2's format, the
-same counts, topics, QoS, times and ``files`` as the file).  Exit status 1 when any
-error is found.
+YAML against the actual contents; and every message decoded with its channel's own
+schema (rosbags' CDR deserializer, strict UTF-8): a message that is valid CDR but does not
+decode (bad UTF-8, a length beyond the end) is an ``undecodable`` error naming its topic,
+count and first offset -- readers such as ``mcap_ros2`` raise on it.  Given a rosbag2
+bag directory (or a run directory), the ``.mcap`` it lists is checked and so is
+``metadata.yaml`` (rosbag2's format, the same counts, topics, QoS, times and ``files`` as
+the file).  Exit status 1 when any error is found.
 """
 
 from __future__ import annotations
@@ -108,6 +111,11 @@ class _Checker:
         self.counts: Counter[int] = Counter()
         self.times: list[int] = []
         self.bad_cdr = 0
+        self.decoded = 0
+        self.undecodable: Counter[int] = Counter()  # channel id -> messages
+        self.first_undecodable: dict[int, tuple[int, str]] = {}  # channel -> (offset, why)
+        self._decoders: dict[int, object] = {}  # schema id -> deserialize(bytes) or None
+        self._typestore = None
 
     def err(self, kind: str, offset: int | None, message: str) -> None:
         self.report.findings.append(Finding("error", kind, offset, message))
@@ -257,6 +265,8 @@ class _Checker:
                      "without) its Channel record")
         if len(payload) < 4 or payload[0] != 0 or payload[1] > 0x0B:
             self.bad_cdr += 1
+        else:
+            self.decode(head.channel_id, payload, where)
         self.counts[head.channel_id] += 1
         self.times.append(head.log_time)
         if chunk is not None:
@@ -264,6 +274,49 @@ class _Checker:
             chunk.messages[rec.offset] = (head.channel_id, head.log_time)
             chunk.start = head.log_time if chunk.start is None else min(chunk.start, head.log_time)
             chunk.end = head.log_time if chunk.end is None else max(chunk.end, head.log_time)
+
+    def _decoder(self, schema_id: int):
+        """deserialize(payload) for a schema (rosbags, the schema's own text), or None when
+        the schema does not parse (reported by ``check_ros2``/here once)."""
+        if schema_id in self._decoders:
+            return self._decoders[schema_id]
+        schema = self.schemas.get(schema_id)
+        decoder = None
+        if schema is not None and schema.encoding in ("ros2msg", "ros2idl"):
+            from rosbags.typesys import Stores, get_typestore
+
+            from .message_definition import register_schema_types
+
+            if self._typestore is None:
+                self._typestore = get_typestore(Stores.EMPTY)
+            store = self._typestore
+            try:
+                register_schema_types(store, schema.name, schema.encoding,
+                                      schema.data.decode())
+                name = schema.name
+
+                def decoder(payload: bytes, store=store, name=name) -> object:
+                    return store.deserialize_cdr(payload, name)
+            except Exception as exc:  # noqa: BLE001 - any unparsable schema text
+                self.err("schema", None, f"schema {schema.name}: its definition does not "
+                         f"parse, its messages are not decoded: {exc}")
+                decoder = None
+        self._decoders[schema_id] = decoder
+        return decoder
+
+    def decode(self, channel_id: int, payload: bytes, where: int) -> None:
+        ch = self.channels.get(channel_id)
+        decoder = self._decoder(ch.schema_id) if ch is not None else None
+        if decoder is None:
+            return
+        try:
+            decoder(bytes(payload))
+        except Exception as exc:  # noqa: BLE001 - whatever the bytes make the decoder raise
+            self.undecodable[channel_id] += 1
+            self.first_undecodable.setdefault(channel_id, (where, f"{type(exc).__name__}: "
+                                                                  f"{exc}"[:200]))
+            return
+        self.decoded += 1
 
     def check_chunk(self, facts: _ChunkFacts) -> None:
         rec = facts.record
@@ -561,6 +614,13 @@ class _Checker:
                           "RIHS01_<64 hex>")
         if self.bad_cdr:
             self.err("cdr", None, f"{self.bad_cdr} message payloads lack a CDR header")
+        for cid, n in sorted(self.undecodable.items()):
+            ch = self.channels[cid]
+            where, why = self.first_undecodable[cid]
+            schema = self.schemas.get(ch.schema_id)
+            self.err("undecodable", where, f"{n} of {self.counts[cid]} messages on {ch.topic} "
+                     f"do not decode as {schema.name if schema else '?'} (first at offset "
+                     f"{where}: {why})")
 
     def check_rosbag2_metadata(self) -> None:
         records = [(at, m) for at, (m, _) in sorted(self.metadata.items())]
@@ -675,6 +735,8 @@ class _Checker:
             "chunks": len(self.chunks),
             "compression": ",".join(compressions) or "-",
             "messages": sum(self.counts.values()),
+            "decoded": self.decoded,
+            "undecodable": sum(self.undecodable.values()),
             "topics": dict(topics),
             "metadata records": [m.name for m, _ in self.metadata.values()],
             "summary": "present" if self.summary else "absent",

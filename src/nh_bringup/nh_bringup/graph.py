@@ -421,6 +421,14 @@ def run_graph(run: GraphRun) -> tuple[int, dict]:
         if monitor is not None:
             monitor.close()
     summary = collect_summary(run, children, time.monotonic() - started)
+    if not failure and "recording" in summary:
+        rec = summary["nodes"].get("recorder", {})
+        # A best_effort graph may lose messages (reported, not a failure); nothing else.
+        lossy = any("best_effort" in q for q in rec.get("requested_qos", {}).values())
+        problem = recording_problem(summary["recording"], allow_drops=lossy)
+        if problem:
+            failure = f"recording check: {problem}"
+            code = 1
     if failure:
         summary["failure"] = failure
         print(f"[graph] FAILED: {failure}", file=sys.stderr, flush=True)
@@ -473,13 +481,30 @@ def collect_summary(run: GraphRun, children: list[Child], wall: float) -> dict:
     return out
 
 
+#: The node whose own counter says how many messages it published on each topic.
+_OWNERS = {"/clock": "plant", "/joint_states": "plant", "/odom": "plant",
+           "/desired_velocity": "kinematic_stabilizer",
+           "/effort_controller/commands": "adaptive_tracker",
+           "/adaptive_tracker/diagnostics": "adaptive_tracker"}
+
+
 def recording_check(nodes: dict, recorded: dict[str, int], namespace: str = "") -> dict:
     """Published (from the nodes' own counters) vs recorded, per topic (the bag's names:
-    ``/robot1/odom`` in a namespaced run)."""
+    ``/robot1/odom`` in a namespaced run) and per publisher.
+
+    When the recorder knows each message's writer (``per_publisher``, the runtime) and the
+    publishing node its writers' GUIDs (``publisher_gids``), a topic's ``dropped`` counts
+    only that node's messages, and any other writer's are listed under ``foreign``:
+    another process publishing on the topic can no longer hide a drop (it used to make
+    ``dropped`` negative). Without that (a node on real rclpy, whose MessageInfo and
+    Publisher carry no GUID) a topic with more publishers than its node is marked
+    ``unattributed`` instead. ``ok`` is False on a drop, a foreign or unattributed
+    publisher."""
     ns = "/" + namespace.strip("/") if namespace.strip("/") else ""
     plant = nodes.get("plant", {})
     stab = nodes.get("kinematic_stabilizer", {})
     trk = nodes.get("adaptive_tracker", {})
+    rec = nodes.get("recorder", {})
     states = plant.get("states_published")
     published = {
         "/clock": states if plant.get("mode") == "lockstep" else 0,
@@ -489,14 +514,59 @@ def recording_check(nodes: dict, recorded: dict[str, int], namespace: str = "") 
         "/effort_controller/commands": trk.get("commands"),
         "/adaptive_tracker/diagnostics": trk.get("diagnostics_published"),
     }
-    table = {}
+    per_publisher = rec.get("per_publisher", {})
+    seen = rec.get("publishers_seen", {})
+    table, foreign_all, unattributed = {}, {}, []
     for topic, n in published.items():
+        owner = nodes.get(_OWNERS[topic], {})
         topic = ns + topic
         got = recorded.get(topic, 0)
-        table[topic] = {"published": n, "recorded": got,
-                        "dropped": None if n is None else n - got}
+        row: dict = {"published": n, "recorded": got}
+        own_gids = set(owner.get("publisher_gids", {}).get(topic, []))
+        by_gid = per_publisher.get(topic)
+        if by_gid is not None and own_gids and "unknown" not in by_gid:
+            own = sum(c for g, c in by_gid.items() if g in own_gids)
+            foreign = {g: c for g, c in by_gid.items() if g not in own_gids}
+            row["recorded_from_node"] = own
+            if foreign:
+                row["foreign"] = foreign
+                foreign_all[topic] = foreign
+        else:
+            own = got
+            if seen.get(topic, 0) > 1:
+                row["unattributed"] = seen[topic]
+                unattributed.append(topic)
+        row["dropped"] = None if n is None else n - own
+        table[topic] = row
     dropped = [t["dropped"] for t in table.values() if t["dropped"] is not None]
-    return {"per_topic": table, "dropped": sum(dropped) if dropped else None}
+    total = sum(dropped) if dropped else None
+    out = {"per_topic": table, "dropped": total,
+           "ok": not any(dropped) and not foreign_all and not unattributed}
+    if foreign_all:
+        out["foreign_publishers"] = foreign_all
+    if unattributed:
+        out["unattributed"] = unattributed
+    if rec.get("undecodable"):
+        out["undecodable"] = rec["undecodable"]
+    return out
+
+
+def recording_problem(check: dict, allow_drops: bool = False) -> str | None:
+    """One line naming what the recording check found, or None when all is well
+    (``allow_drops``: messages lost by a best_effort graph are not a problem)."""
+    parts = []
+    drops = {t: r["dropped"] for t, r in check.get("per_topic", {}).items() if r.get("dropped")}
+    if drops and not (allow_drops and all(d > 0 for d in drops.values())):
+        parts.append(f"published but not recorded: {drops}")
+    for topic, gids in check.get("foreign_publishers", {}).items():
+        parts.append(f"{sum(gids.values())} messages on {topic} from {len(gids)} publisher(s) "
+                     f"not in the graph ({', '.join(sorted(gids))})")
+    if check.get("unattributed"):
+        parts.append(f"more publishers than the graph's on {check['unattributed']} (not "
+                     "attributable per publisher on this backend)")
+    if check.get("undecodable"):
+        parts.append(f"undecodable messages recorded: {check['undecodable']}")
+    return "; ".join(parts) or None
 
 
 def format_summary(summary: dict) -> str:
@@ -539,6 +609,9 @@ def format_summary(summary: dict) -> str:
         dropped = summary.get("recording", {}).get("dropped")
         lines.append(f"recorded          {rec['recorded']} messages, dropped "
                      f"{'n/a' if dropped is None else dropped} -> {summary.get('bag')}")
+        problem = recording_problem(summary.get("recording", {}))
+        if problem:
+            lines.append(f"recording check   {problem}")
     for name, n in summary["nodes"].items():
         if n.get("extra_publisher_events"):
             extra = {t: e["seen"] for t, e in n.get("publishers", {}).items()

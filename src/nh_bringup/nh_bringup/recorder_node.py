@@ -16,6 +16,13 @@ rosbag2_storage ``qos.cpp``, Jazzy):
   installed ``.msg`` files (ament index ``share/<pkg>/msg``) on real rclpy, as rosbag2's
   LocalMessageDefinitionSource reads them; on the project's runtime from its interfaces.
 
+Per publisher: each message is counted under its writer's GUID (``per_publisher``; the
+runtime's MessageInfo carries ``publisher_gid``, rclpy's has none: ``unknown``), so the
+graph runner's check compares each node's own count with its own writers' messages and
+lists any other writer. Each message is also decoded as a subscriber would (the backend's
+deserializer); one that does not decode (valid CDR, bad UTF-8) is still written as received
+-- rosbag2 records raw bytes too -- but counted (``undecodable``) and warned about once.
+
 Beyond rosbag2: a publisher that joins later and that the subscription cannot match
 (it offers best_effort while the recorder requested reliable, or volatile against
 transient_local) makes the recorder subscribe again with the QoS adapted to all offers
@@ -144,6 +151,9 @@ class _Topic:
         self.count = 0
         self.duplicates = 0
         self.resubscribed = 0
+        self.per_publisher: dict[str, int] = {}  # writer GUID (hex) or "unknown" -> written
+        self.undecodable = 0  # written as received (as rosbag2), but not decodable
+        self.first_undecodable = ""
 
 
 class RecorderNode(Node):
@@ -254,6 +264,8 @@ class RecorderNode(Node):
     def _callback(self, topic: _Topic):
         write = self.writer.write
         fqn = topic.fqn
+        decode = _decoder(import_message(topic.type_name))
+        per_publisher = topic.per_publisher
 
         def on_message(data: bytes, info) -> None:
             if self.write_error is not None:
@@ -273,6 +285,19 @@ class RecorderNode(Node):
                 self._stop_writing(exc)
                 return
             topic.count += 1
+            gid = info.get("publisher_gid")
+            key = bytes(gid).hex() if gid else "unknown"
+            per_publisher[key] = per_publisher.get(key, 0) + 1
+            try:
+                decode(data)
+            except Exception as exc:  # noqa: BLE001 - any sample the decoder refuses
+                topic.undecodable += 1
+                if not topic.first_undecodable:
+                    topic.first_undecodable = f"{type(exc).__name__}: {exc}"[:200]
+                    self.get_logger().warn(
+                        f"recorder: a {topic.type_name} sample on {fqn} does not decode "
+                        f"({topic.first_undecodable}); recorded as received, as rosbag2 "
+                        "does (counted in undecodable)")
 
         return on_message
 
@@ -304,10 +329,24 @@ class RecorderNode(Node):
             "resubscribed": {t.fqn: t.resubscribed for t in self.topics.values()
                              if t.resubscribed},
             "duplicates_dropped": sum(t.duplicates for t in self.topics.values()),
+            "per_publisher": {t.fqn: dict(t.per_publisher) for t in self.topics.values()
+                              if t.per_publisher},
+            "undecodable": {t.fqn: t.undecodable for t in self.topics.values()
+                            if t.undecodable},
             "write_error": self.write_error,
             **process_stats()}
         write_node_summary(self, self.summary_file, summary)
         self.get_logger().info(f"recorder: {total} messages -> {self.bag_path}")
+
+
+def _decoder(msg_type: type):
+    """bytes -> message with the backend's own deserializer (the runtime's generated codec,
+    or rclpy's ``deserialize_message``): what a subscriber of the topic would do."""
+    if BACKEND == "rclpy":
+        from rclpy.serialization import deserialize_message
+
+        return lambda data: deserialize_message(data, msg_type)
+    return msg_type.deserialize
 
 
 def main(args: list[str] | None = None) -> None:

@@ -28,6 +28,7 @@ _CODE = {
 }
 _ARRAY_CODE = {"b": "b", "B": "B", "h": "h", "H": "H", "i": "i", "I": "I", "q": "q",
                "Q": "Q", "f": "f", "d": "d"}
+_TRUNC = "sequence length beyond the end of the sample"
 _LITTLE = sys.byteorder == "little"
 _ZEROS = tuple(b"\0" * n for n in range(8))
 for _code, _size in (("i", 4), ("I", 4), ("q", 8), ("Q", 8), ("h", 2), ("H", 2)):
@@ -219,6 +220,8 @@ class _Decoder(_Gen):
         self.scalar("I", n)
         self.flush()
         pad = self.static_pad(size)
+        # A count larger than the bytes left is refused before anything is allocated.
+        self.line(f"if {size} * {n} > len(data) - pos: raise ValueError({_TRUNC!r})")
         self.line(f"if {n}:")
         self.depth += 1
         if pad is None:
@@ -346,6 +349,10 @@ def _decode_value(gen: _Decoder, desc: tuple, var: str, fielddefs: Callable,
     else:
         count = str(size)
     gen.flush()
+    if kind == Nodetype.SEQUENCE:
+        # every element takes at least one byte (a string four): a count beyond the
+        # bytes left is refused before the loop allocates anything
+        gen.line(f"if {n} > len(data) - pos: raise ValueError({_TRUNC!r})")
     gen.line(f"{var} = []")
     gen.line(f"for _ in range({count}):")
     gen.depth += 1

@@ -26,7 +26,13 @@ from . import logger, signals
 from .arguments import RosArgs, parse_ros_args
 from .graph_info import DISCOVERY_TOPIC, DISCOVERY_TYPE, GraphInfo, NodeEntities
 from .interfaces import import_message
-from .network import NetworkPlan, domain_id_from_env, plan_network
+from .network import (
+    NetworkPlan,
+    domain_id_from_env,
+    pin_sockets_to_loopback,
+    plan_network,
+    udp_socket_fds,
+)
 
 __all__ = ["Context", "NotInitializedException", "delete_entity", "get_default_context"]
 
@@ -53,8 +59,9 @@ _domains_lock = threading.Lock()
 _domains: dict[int, list] = {}  # domain id -> [Domain entity, users]
 
 
-def _acquire_domain(domain_id: int, config_xml: str | None) -> None:
-    """Create the configured Cyclone domain once per process (shared by contexts)."""
+def _acquire_domain(domain_id: int, config_xml: str | None, loopback_only: bool = False) -> None:
+    """Create the configured Cyclone domain once per process (shared by contexts); with
+    ``loopback_only`` its wildcard-bound receive sockets are pinned to ``lo``."""
     with _domains_lock:
         entry = _domains.get(domain_id)
         if entry is not None:
@@ -62,10 +69,17 @@ def _acquire_domain(domain_id: int, config_xml: str | None) -> None:
             return
         domain = None
         if config_xml is not None:
+            before = udp_socket_fds() if loopback_only else set()
             try:
                 domain = Domain(domain_id, config_xml)
             except DDSException:
                 domain = None  # a participant already created it with another config
+            if loopback_only and domain is not None:
+                _, errors = pin_sockets_to_loopback(udp_socket_fds() - before)
+                if errors:
+                    print(f"nh_dds_runtime: could not restrict DDS receive sockets to lo "
+                          f"({'; '.join(errors)}): they accept packets from every interface",
+                          file=sys.stderr, flush=True)
         _domains[domain_id] = [domain, 1]
 
 
@@ -85,7 +99,7 @@ class DdsSession:
 
     def __init__(self, domain_id: int, plan: NetworkPlan, enclave: str) -> None:
         self.domain_id = domain_id
-        _acquire_domain(domain_id, plan.config_xml)
+        _acquire_domain(domain_id, plan.config_xml, plan.loopback_only)
         try:
             self.participant = DomainParticipant(
                 domain_id, qos=Qos(Policy.Userdata(data=f"enclave={enclave};".encode()))

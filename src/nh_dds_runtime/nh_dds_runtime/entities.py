@@ -153,8 +153,25 @@ class Subscription:
                 return
         if self._with_info:
             return self.callback(msg, MessageInfo(source_timestamp=info.source_timestamp,
-                                                  received_timestamp=time.time_ns()))
+                                                  received_timestamp=time.time_ns(),
+                                                  publisher_gid=self._writer_gid(info)))
         return self.callback(msg)
+
+    def _writer_gid(self, info: Any) -> bytes | None:
+        """The 16-byte GUID of the writer of a sample (beyond rclpy's MessageInfo, which
+        has no publisher), from its publication handle; None if it is gone already."""
+        handle = info.publication_handle
+        gids = self.__dict__.setdefault("_writer_gids", {})
+        gid = gids.get(handle)
+        if gid is None:
+            try:
+                data = self._reader.get_matched_publication_data(handle)
+            except Exception:  # noqa: BLE001 - unmatched meanwhile: unknown
+                data = None
+            if data is None:
+                return None
+            gid = gids[handle] = data.key.bytes
+        return gid
 
     def _decode_failed(self, data: bytes, exc: Exception) -> None:
         self.decode_errors += 1

@@ -2,7 +2,11 @@
 
 The default keeps every packet on the loopback interface (the equivalent of
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, but stricter: rmw_cyclonedds only disables
-multicast, we also bind to ``lo``), so a test or demo never talks to the LAN.
+multicast, we also select interface ``lo``), so a test or demo never talks to the LAN.
+Cyclone still binds its receive sockets to 0.0.0.0; the context pins them to ``lo``
+(:func:`pin_sockets_to_loopback`), so nothing arriving on another interface reaches
+Cyclone's parser. Every configuration built here also bounds the sample size
+(:data:`MAX_SAMPLE_SIZE`, Cyclone's ``Internal/MaxSampleSize``).
 
 Selection, first match wins:
   * ``CYCLONEDDS_URI`` set by the user: used as is (Cyclone reads it itself).
@@ -19,9 +23,18 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
-__all__ = ["NetworkConfigError", "NetworkPlan", "domain_id_from_env", "plan_network"]
+__all__ = [
+    "MAX_SAMPLE_SIZE", "NetworkConfigError", "NetworkPlan", "domain_id_from_env",
+    "pin_sockets_to_loopback", "plan_network", "udp_socket_fds",
+]
 
 MAX_DOMAIN_ID = 232
+#: Largest serialized sample (bytes) Cyclone accepts or sends in every configuration the
+#: runtime builds: a larger one is dropped by Cyclone's receive path (``drop_oversize``)
+#: before it is reassembled, delivered or decoded. The graph's messages are < 1 KiB; the
+#: largest the runtime itself sends (type descriptions, parameter lists) are a few KiB.
+MAX_SAMPLE_SIZE = 1 << 20
+_LIMITS_XML = f"<Internal><MaxSampleSize>{MAX_SAMPLE_SIZE}B</MaxSampleSize></Internal>"
 
 
 class NetworkConfigError(ValueError):
@@ -81,7 +94,7 @@ def localhost_config(extra_peers: list[str] | None = None) -> str:
         "<AllowMulticast>false</AllowMulticast></General>"
         "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
         "<MaxAutoParticipantIndex>32</MaxAutoParticipantIndex>"
-        f"{_peers_xml(peers)}</Discovery>"
+        f"{_peers_xml(peers)}</Discovery>{_LIMITS_XML}"
         "</Domain></CycloneDDS>"
     )
 
@@ -92,7 +105,7 @@ def subnet_config(peers: list[str] | None = None) -> str:
     return (
         "<CycloneDDS><Domain id='any'><Discovery><ParticipantIndex>auto</ParticipantIndex>"
         f"<MaxAutoParticipantIndex>32</MaxAutoParticipantIndex>{_peers_xml(peers or [])}"
-        "</Discovery></Domain></CycloneDDS>"
+        f"</Discovery>{_LIMITS_XML}</Domain></CycloneDDS>"
     )
 
 
@@ -102,7 +115,7 @@ def _off_config() -> str:
         "<CycloneDDS><Domain id='any'>"
         "<General><AllowMulticast>false</AllowMulticast></General>"
         "<Discovery><ParticipantIndex>none</ParticipantIndex>"
-        f"<Tag>ros_discovery_off_{os.getpid()}</Tag></Discovery>"
+        f"<Tag>ros_discovery_off_{os.getpid()}</Tag></Discovery>{_LIMITS_XML}"
         "</Domain></CycloneDDS>"
     )
 
@@ -112,7 +125,7 @@ def _interface_config(name: str) -> str:
     return (
         "<CycloneDDS><Domain id='any'><General><Interfaces>"
         f"<NetworkInterface {attr}={quoteattr(name)}/>"
-        "</Interfaces></General></Domain></CycloneDDS>"
+        f"</Interfaces></General>{_LIMITS_XML}</Domain></CycloneDDS>"
     )
 
 
@@ -144,3 +157,54 @@ def plan_network(env: Mapping[str, str] | None = None) -> NetworkPlan:
         f"ROS_AUTOMATIC_DISCOVERY_RANGE={rng!r} is not one of LOCALHOST, SUBNET, OFF, "
         "SYSTEM_DEFAULT"
     )
+
+
+def udp_socket_fds() -> set[int]:
+    """The file descriptors of this process that are sockets (Linux ``/proc``; else empty)."""
+    out = set()
+    try:
+        names = os.listdir("/proc/self/fd")
+    except OSError:
+        return out
+    for name in names:
+        try:
+            if os.readlink(f"/proc/self/fd/{name}").startswith("socket:"):
+                out.add(int(name))
+        except OSError:
+            continue
+    return out
+
+
+def pin_sockets_to_loopback(fds: set[int]) -> tuple[int, list[str]]:
+    """Restrict the wildcard-bound UDP sockets among ``fds`` to interface ``lo``.
+
+    Cyclone DDS 11.0.1 binds its unicast (and multicast) *receive* sockets to 0.0.0.0
+    whatever the interface selection (``ddsi_udp.c``: ``bind_to_any`` for
+    ``DDSI_TRAN_QOS_RECV_UC``; no option changes it), so a packet from another host sent
+    to any of this host's addresses would reach its RTPS parser. ``SO_BINDTODEVICE``
+    ``lo`` on those sockets (allowed unprivileged on Linux >= 5.7 for a socket not yet
+    bound to a device) makes the kernel deliver to them only what arrives on ``lo``:
+    this host's own traffic. Returns (sockets pinned, errors)."""
+    import socket
+
+    pinned, errors = 0, []
+    opt = getattr(socket, "SO_BINDTODEVICE", 25)
+    for fd in sorted(fds):
+        try:
+            sock = socket.socket(fileno=os.dup(fd))
+        except OSError:
+            continue
+        try:
+            if sock.type != socket.SOCK_DGRAM or sock.family not in (
+                    socket.AF_INET, socket.AF_INET6):
+                continue
+            if sock.getsockname()[0] not in ("0.0.0.0", "::"):
+                continue  # Cyclone's transmit socket: bound to 127.0.0.1 already
+            try:
+                sock.setsockopt(socket.SOL_SOCKET, opt, b"lo\0")
+                pinned += 1
+            except OSError as exc:
+                errors.append(f"port {sock.getsockname()[1]}: {exc.strerror or exc}")
+        finally:
+            sock.close()
+    return pinned, errors

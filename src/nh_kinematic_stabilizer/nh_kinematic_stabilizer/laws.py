@@ -32,11 +32,15 @@ dilation, ``w(t, Delta_l z) = l w(t, z)``, so the closed loop
 Delta_l f(z)``: trajectories from dilated starts are dilated trajectories and
 rho decays at one exponential rate from every scale.
 
-All laws are vectorised over leading batch dimensions; ``t`` is a scalar or
-broadcasts against them.  Jacobians are hand-derived.  At ``z = 0`` exactly
-the rho-laws return ``w = 0`` and the Jacobian of their smooth linear part
-(they are not differentiable there; the stabilizer never uses it: v_d = 0
-inside its ball).
+Each formula is written once, symbolically, in ``law_expressions.py``;
+``tools/generate_laws.py`` derives w, dw/dz, dw/dt, rho and drho/dz from it
+(sympy.diff, sympy.cse) into ``_generated_laws.py`` (committed; no sympy at
+run time): a numpy function per law, vectorised over leading batch
+dimensions (``t`` a scalar or broadcasting against them), and a ``math``
+function used for one state (z of shape [d], scalar t), the stabilizer
+node's hot path.  At ``z = 0`` exactly the rho-laws return ``w = 0`` and the
+Jacobian of their smooth linear part (they are not differentiable there;
+the stabilizer never uses it: v_d = 0 inside its ball).
 """
 
 from __future__ import annotations
@@ -48,6 +52,8 @@ from typing import NamedTuple
 import numpy as np
 from nh_kinematics.base import chained_vector_field, mat, split_last, vec
 from nh_kinematics.errors import NhInputError
+
+from . import _generated_laws
 
 Array = np.ndarray
 
@@ -162,100 +168,93 @@ def _shape(t: Array, z: Array) -> tuple[int, ...]:
     return np.broadcast_shapes(np.shape(t), z.shape[:-1])
 
 
-def _safe(r: Array) -> Array:
-    """``r`` with zeros replaced by 1 (so 0/0 terms vanish instead of NaN)."""
-    return r + (r == 0.0)
+def _scalar_terms(d: int, vals: tuple[float, ...]) -> LawTerms:
+    """LawTerms of one state from a generated scalar function's flat tuple (views of
+    one small array; the regions are disjoint, so in-place edits stay separate)."""
+    a = np.array(vals)
+    n = 2 * d
+    return LawTerms(a[0:2], a[2 : 2 + n].reshape(2, d), a[2 + n : 4 + n], a[4 + n], a[5 + n :])
 
 
-def _rho3(z: Array) -> Array:
-    z1, z2, z3 = split_last(z)
-    return (z1**4 + z2**4 + z3 * z3) ** 0.25
+class _GeneratedLaw(ChainedLaw):
+    """A law whose formulas are generated from law_expressions.py (_generated_laws.py).
+
+    ``_gen`` names the law's generated functions; :meth:`_gen_params` is the
+    parameter tuple in their argument order.  One state (``z`` of shape [d], scalar
+    ``t``, float parameters) takes the ``math`` functions; anything else the numpy
+    ones, broadcasting over leading dimensions.
+    """
+
+    _gen: str = ""
+
+    def __init_subclass__(cls, **kw: object) -> None:
+        super().__init_subclass__(**kw)
+        if cls._gen:
+            for kind in ("rho", "w", "full"):
+                for path in ("scalar", "numpy"):
+                    fn = getattr(_generated_laws, f"{cls._gen}_{kind}_{path}")
+                    setattr(cls, f"_g_{kind}_{path}", staticmethod(fn))
+
+    def _gen_params(self) -> tuple[float, ...]:
+        return ()
+
+    def _scalar_params(self) -> bool:
+        return True
+
+    def _rho(self, z: Array) -> Array:
+        if z.ndim == 1:
+            return np.float64(self._g_rho_scalar(*z.tolist())[0])
+        return self._g_rho_numpy(*split_last(z))[0]
+
+    def _w(self, t: Array, z: Array) -> Array:
+        if z.ndim == 1 and np.ndim(t) == 0 and self._scalar_params():
+            return np.array(self._g_w_scalar(float(t), *z.tolist(), *self._gen_params()))
+        t = t[()]
+        return vec(_shape(t, z), self._g_w_numpy(t, *split_last(z), *self._gen_params()))
+
+    def _full(self, t: Array, z: Array) -> LawTerms:
+        d = self.chained_dim
+        if z.ndim == 1 and np.ndim(t) == 0 and self._scalar_params():
+            vals = self._g_full_scalar(float(t), *z.tolist(), *self._gen_params())
+            return _scalar_terms(d, vals)
+        t = t[()]
+        v = self._g_full_numpy(t, *split_last(z), *self._gen_params())
+        shape = _shape(t, z)
+        n = 2 * d
+        return LawTerms(
+            vec(shape, v[0:2]),
+            mat(shape, [v[2 : 2 + d], v[2 + d : 2 + n]]),
+            vec(shape, v[2 + n : 4 + n]),
+            v[4 + n],
+            vec(z.shape[:-1], v[5 + n :]),
+        )
 
 
-def _rho3_full(z: Array) -> tuple[Array, Array, list[Array]]:
-    """rho, a safe rho (1 where rho = 0) and ``drho/dz = (z1^3, z2^3, z3/2)/rho^3``."""
-    z1, z2, z3 = split_last(z)
-    rho = (z1**4 + z2**4 + z3 * z3) ** 0.25
-    rs = _safe(rho)
-    q = 1.0 / rs**3
-    return rho, rs, [z1**3 * q, z2**3 * q, 0.5 * z3 * q]
-
-
-class SmoothTimeVarying(ChainedLaw):
+class SmoothTimeVarying(_GeneratedLaw):
     """Law (9): smooth, asymptotically (not exponentially) stabilizing."""
 
     name = "smooth_time_varying"
     chained_dim = 3
     dilation = (1, 1, 2)
-
-    def _rho(self, z: Array) -> Array:
-        return _rho3(z)
-
-    def _w(self, t: Array, z: Array) -> Array:
-        z1, z2, z3 = split_last(z)
-        t = t[()]
-        return vec(_shape(t, z), [-z1 + z3 * np.cos(t), -z2 + z3 * z3 * np.sin(t)])
-
-    def _full(self, t: Array, z: Array) -> LawTerms:
-        z1, z2, z3 = split_last(z)
-        t = t[()]
-        c, s = np.cos(t), np.sin(t)
-        shape = _shape(t, z)
-        w = vec(shape, [-z1 + z3 * c, -z2 + z3 * z3 * s])
-        J = mat(shape, [[-1.0, 0.0, c], [0.0, -1.0, 2.0 * z3 * s]])
-        dt = vec(shape, [-z3 * s, z3 * z3 * c])
-        rho, _, g = _rho3_full(z)
-        return LawTerms(w, J, dt, rho, vec(z.shape[:-1], g))
+    _gen = "smooth_time_varying"
 
 
-class RhoExponential(ChainedLaw):
+class RhoExponential(_GeneratedLaw):
     """Law (10): rho-exponentially stabilizing, smooth except at z = 0."""
 
     name = "rho_exponential"
     chained_dim = 3
     dilation = (1, 1, 2)
-
-    def _rho(self, z: Array) -> Array:
-        return _rho3(z)
-
-    def _w(self, t: Array, z: Array) -> Array:
-        z1, z2, z3 = split_last(z)
-        rs = _safe(_rho3(z))
-        t = t[()]
-        a = z3 / rs
-        return vec(_shape(t, z), [-z1 + a * np.cos(t), -z2 + a * a / rs * np.sin(t)])
-
-    def _full(self, t: Array, z: Array) -> LawTerms:
-        """``a = z3/rho, b = z3^2/rho^3``: ``da = e3/rho - a g/rho``,
-        ``db = 2 z3 e3/rho^3 - 3 b g/rho`` with ``g = drho/dz``."""
-        z1, z2, z3 = split_last(z)
-        t = t[()]
-        c, s = np.cos(t), np.sin(t)
-        rho, rs, (g1, g2, g3) = _rho3_full(z)
-        ir = 1.0 / rs
-        a = z3 * ir
-        b = a * a * ir
-        ca, sb = c * a * ir, 3.0 * s * b * ir
-        e3 = (rho > 0.0) * ir  # d(z3)/dz3 / rho, dropped at z = 0 (law not differentiable)
-        shape = _shape(t, z)
-        w = vec(shape, [-z1 + a * c, -z2 + b * s])
-        J = mat(
-            shape,
-            [
-                [-1.0 - ca * g1, -ca * g2, c * e3 - ca * g3],
-                [-sb * g1, -1.0 - sb * g2, 2.0 * s * a * ir * ir - sb * g3],
-            ],
-        )
-        dt = vec(shape, [-a * s, b * c])
-        return LawTerms(w, J, dt, rho, vec(z.shape[:-1], [g1, g2, g3]))
+    _gen = "rho_exponential"
 
 
-class RhoExponential4(ChainedLaw):
+class RhoExponential4(_GeneratedLaw):
     """Four-state rho-exponential law (module docstring); smooth off z = 0 if delta > 0."""
 
     name = "rho_exponential_4"
     chained_dim = 4
     dilation = (1, 1, 2, 3)
+    _gen = "rho_exponential_4"
 
     def __init__(
         self,
@@ -292,64 +291,15 @@ class RhoExponential4(ChainedLaw):
             "omega": self.omega,
         }
 
-    def _rho(self, z: Array) -> Array:
-        z1, z2, z3, z4 = split_last(z)
-        return (z1**12 + z2**12 + z3**6 + z4**4) ** (1 / 12)
+    def _gen_params(self) -> tuple[float, ...]:
+        # read on every call: subclasses (the car law search) set array coefficients
+        return (self.k1, self.alpha, self.omega, self.k2, self.k3, self.k4, self.delta)
 
-    def _core(self, t: Array, z: Array) -> tuple[Array, ...]:
-        z1, z2, z3, z4 = split_last(z)
-        E = z2**12 + z3**6 + z4**4
-        S = z1**12 + E
-        rho = S ** (1 / 12)
-        rs = _safe(rho)
-        rb = (E + self.delta**12 * S) ** (1 / 12)
-        w1 = -self.k1 * z1 + self.alpha * rb * np.sin(self.omega * t)
-        aw = np.sqrt(w1 * w1 + (self.delta * rho) ** 2)
-        ir = 1.0 / rs
-        A = self.k2 * z2 * ir  # coefficient of |w1|_d from the z2 term
-        B = self.k3 * z3 * ir * ir  # coefficient of w1
-        C = self.k4 * z4 * ir**3  # coefficient of |w1|_d from the z4 term
-        w2 = -((A + C) * aw + B * w1)
-        return w1, w2, aw, rho, rs, rb, A, B, C, ir
-
-    def _w(self, t: Array, z: Array) -> Array:
-        t = t[()]
-        w1, w2, *_ = self._core(t, z)
-        return vec(_shape(t, z), [w1, w2])
-
-    def _full(self, t: Array, z: Array) -> LawTerms:
-        """Product/quotient rule term by term (w2 = -((A + C)|w1|_d + B w1));
-        ``d|w1|_d = (w1 dw1 + delta^2 rho drho)/|w1|_d``."""
-        t = t[()]
-        z1, z2, z3, z4 = split_last(z)
-        w1, w2, aw, rho, rs, rb, A, B, C, ir = self._core(t, z)
-        st, ct = np.sin(self.omega * t), np.cos(self.omega * t)
-        d12 = self.delta**12
-        g = [12.0 * z1**11, 12.0 * z2**11, 6.0 * z3**5, 4.0 * z4**3]  # dS/dz
-        q = ir**11 / 12.0
-        drho = [gi * q for gi in g]
-        qb = 1.0 / (12.0 * _safe(rb) ** 11)
-        ast = self.alpha * st
-        dw1 = [ast * d12 * g[0] * qb - self.k1] + [ast * (1.0 + d12) * gi * qb for gi in g[1:]]
-        dw1_t = self.alpha * self.omega * rb * ct
-        iaw = 1.0 / _safe(aw)
-        dr2 = self.delta**2 * rho
-        daw = [(w1 * a + dr2 * b) * iaw for a, b in zip(dw1, drho, strict=True)]
-        daw_t = w1 * dw1_t * iaw
-        # d(A aw + B w1 + C aw) = (A + C) daw + B dw1 + aw dA + w1 dB + aw dC;
-        # dA = k2 (e2 - z2 drho/rho)/rho etc.: the drho parts sum to -H drho.
-        AC = A + C
-        H = (aw * A + 2.0 * w1 * B + 3.0 * aw * C) * ir
-        own = [0.0, self.k2 * aw * ir, self.k3 * w1 * ir * ir, self.k4 * aw * ir**3]
-        dw2 = [
-            -(AC * da + B * d1 - H * dr + o)
-            for da, d1, dr, o in zip(daw, dw1, drho, own, strict=True)
-        ]
-        shape = _shape(t, z)
-        w = vec(shape, [w1, w2])
-        J = mat(shape, [dw1, dw2])
-        dt = vec(shape, [dw1_t, -(AC * daw_t + B * dw1_t)])
-        return LawTerms(w, J, dt, rho, vec(z.shape[:-1], drho))
+    def _scalar_params(self) -> bool:
+        f = float
+        return (type(self.k1) is f and type(self.alpha) is f and type(self.omega) is f
+                and type(self.k2) is f and type(self.k3) is f and type(self.k4) is f
+                and type(self.delta) is f)
 
 
 _LAWS: dict[str, type[ChainedLaw]] = {

@@ -114,7 +114,9 @@ class StampPairer:
     """Pairs messages of several streams that carry the same stamp.
 
     Keeps at most ``depth`` incomplete stamps; older ones are dropped (and
-    counted) when newer pairs complete, so a lost message costs one sample.
+    counted) when the caller accepts a newer pair (:meth:`discard_older`), so a
+    lost message costs one sample -- and a completed pair that is then rejected
+    (a hostile publisher's) costs the live stream nothing.
     """
 
     def __init__(self, streams: tuple[str, ...], depth: int = 16) -> None:
@@ -133,11 +135,13 @@ class StampPairer:
                 self.dropped += 1
             return None
         del self._pending[stamp]
-        # Anything older than a completed stamp can no longer be used.
+        return entry
+
+    def discard_older(self, stamp: int) -> None:
+        """Drop the incomplete stamps before an accepted one: they can no longer be used."""
         for old in [s for s in self._pending if s < stamp]:
             del self._pending[old]
             self.dropped += 1
-        return entry
 
     def clear(self) -> None:
         self._pending.clear()
@@ -338,6 +342,7 @@ class StateInput:
         if jump:
             self.time_jumps += 1
             self.jumped = True
+        self.pairer.discard_older(stamp)
         self.last_stamp_ns = stamp
         self._base_seen = now
         return MeasuredState(stamp, x, v)

@@ -232,6 +232,13 @@ def run_nodes(factories: Sequence[Callable[[], Any]], name: str,
         code = exit_code()
     except (KeyboardInterrupt, ExternalShutdownException):
         code = exit_code()
+    except Exception:
+        # Ctrl-C under real rclpy: its signal handler shuts the context down while a
+        # callback runs, and the callback's publish then fails (RCLError). That is the
+        # requested stop, not a failure; an error with the context alive still raises.
+        if rclpy.ok():
+            raise
+        code = exit_code()
     finally:
         for node in nodes:
             shutdown = getattr(node, "on_shutdown", None)
@@ -389,7 +396,22 @@ def write_node_summary(node: Any, path: str, summary: Mapping[str, Any]) -> bool
     failure (disk full, ...) is one ERROR line in the node's log, never a traceback."""
     if not path:
         return True
+    gids = publisher_gids(node)
+    if gids and "publisher_gids" not in summary:
+        summary = {**summary, "publisher_gids": gids}
     return files.write_summary(path, summary, node.get_logger().error) is None
+
+
+def publisher_gids(node: Any) -> dict[str, list[str]]:
+    """Topic -> the GUIDs (hex) of the node's publishers, for the graph runner's
+    per-publisher recording check. The project's runtime knows them; rclpy's Publisher
+    exposes none (then {})."""
+    out: dict[str, list[str]] = {}
+    for pub in getattr(node, "publishers", []):
+        gid = getattr(pub, "_gid", None)
+        if isinstance(gid, bytes):
+            out.setdefault(pub.topic_name, []).append(gid.hex())
+    return out
 
 
 class PublisherWatch:

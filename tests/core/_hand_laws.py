@@ -1,0 +1,322 @@
+"""Independent reference for tests/core/test_generated_laws.py: the hand-derived laws
+(w and Jacobians written out by hand) that laws.py used before the formulas were
+generated from law_expressions.py.  Test-only; not imported by any package.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from typing import NamedTuple
+
+import numpy as np
+from nh_kinematics.base import chained_vector_field, mat, split_last, vec
+from nh_kinematics.errors import NhInputError
+
+# ruff: noqa: E501
+
+Array = np.ndarray
+
+
+class LawTerms(NamedTuple):
+    """A law and its first derivatives at (t, z)."""
+
+    w: Array  # [..., 2]
+    dw_dz: Array  # [..., 2, d]
+    dw_dt: Array  # [..., 2]
+    rho: Array  # [...]
+    drho_dz: Array  # [..., d]
+
+
+def _param(law: str, name: str, value: float, positive: bool = True) -> float:
+    try:
+        val = float(value)
+    except (TypeError, ValueError):
+        raise NhInputError(f"{law}: parameter {name}={value!r} is not a number") from None
+    if not math.isfinite(val) or (val <= 0.0 if positive else val < 0.0):
+        bound = "> 0" if positive else ">= 0"
+        raise NhInputError(f"{law}: parameter {name}={value!r} must be finite and {bound}")
+    return val
+
+
+class ChainedLaw(ABC):
+    """Feedback ``w(t, z)`` for the chained form with its homogeneous norm."""
+
+    name: str = ""
+    chained_dim: int = 3
+    dilation: tuple[int, ...] = (1, 1, 2)
+    #: gain of the -z2 term; the stabilizer's z2 saturation writes
+    #: ``w2 = z2_gain (target - z2)`` and limits the target.
+    z2_gain: float = 1.0
+
+    # ------------------------------------------------------------ validation
+    def _z(self, z: object) -> Array:
+        try:
+            za = np.asarray(z, dtype=float)
+        except (TypeError, ValueError):
+            raise NhInputError(f"{self.name}: z is not numeric: {z!r}") from None
+        if za.ndim == 0 or za.shape[-1] != self.chained_dim:
+            got = "a scalar" if za.ndim == 0 else f"length {za.shape[-1]}"
+            raise NhInputError(
+                f"{self.name}: z has {got}, expected {self.chained_dim} chained coordinates"
+            )
+        if not np.isfinite(za).all():
+            raise NhInputError(f"{self.name}: z must be finite, got {za}")
+        return za
+
+    def _t(self, t: object) -> Array:
+        if type(t) is float and math.isfinite(t):  # fast path for the common scalar time
+            return np.float64(t)  # type: ignore[return-value]
+        try:
+            ta = np.asarray(t, dtype=float)
+        except (TypeError, ValueError):
+            raise NhInputError(f"{self.name}: t is not numeric: {t!r}") from None
+        if not np.isfinite(ta).all():
+            raise NhInputError(f"{self.name}: t must be finite, got {ta}")
+        return ta
+
+    # ---------------------------------------------------------------- public
+    def rho(self, z: object) -> Array:
+        """Homogeneous norm of degree one for :attr:`dilation`."""
+        return self._rho(self._z(z))
+
+    def rho_gradient(self, z: object) -> Array:
+        """``d rho / dz`` [..., d] (0 at z = 0 by convention)."""
+        return self._full(np.zeros(()), self._z(z)).drho_dz
+
+    def evaluate(self, t: object, z: object) -> Array:
+        """``w(t, z)`` [..., 2]."""
+        return self._w(self._t(t), self._z(z))
+
+    def __call__(self, t: object, z: object) -> Array:
+        return self.evaluate(t, z)
+
+    def jacobian(self, t: object, z: object) -> tuple[Array, Array]:
+        """``(dw/dz [..., 2, d], dw/dt [..., 2])``, analytic."""
+        terms = self._full(self._t(t), self._z(z))
+        return terms.dw_dz, terms.dw_dt
+
+    def evaluate_full(self, t: object, z: object) -> LawTerms:
+        """w, its Jacobians, rho and its gradient in one pass."""
+        return self._full(self._t(t), self._z(z))
+
+    def closed_loop(self, t: object, z: object) -> Array:
+        """Chained vector field under the law: ``f(t, z) = w1 g1(z) + w2 g2``."""
+        za = self._z(z)
+        w = self._w(self._t(t), za)
+        return chained_vector_field(za, w)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.params})"
+
+    @property
+    def params(self) -> dict[str, float]:
+        return {}
+
+    # ----------------------------------------------------------------- hooks
+    @abstractmethod
+    def _rho(self, z: Array) -> Array: ...
+
+    @abstractmethod
+    def _w(self, t: Array, z: Array) -> Array: ...
+
+    @abstractmethod
+    def _full(self, t: Array, z: Array) -> LawTerms: ...
+
+
+def _shape(t: Array, z: Array) -> tuple[int, ...]:
+    return np.broadcast_shapes(np.shape(t), z.shape[:-1])
+
+
+def _safe(r: Array) -> Array:
+    """``r`` with zeros replaced by 1 (so 0/0 terms vanish instead of NaN)."""
+    return r + (r == 0.0)
+
+
+def _rho3(z: Array) -> Array:
+    z1, z2, z3 = split_last(z)
+    return (z1**4 + z2**4 + z3 * z3) ** 0.25
+
+
+def _rho3_full(z: Array) -> tuple[Array, Array, list[Array]]:
+    """rho, a safe rho (1 where rho = 0) and ``drho/dz = (z1^3, z2^3, z3/2)/rho^3``."""
+    z1, z2, z3 = split_last(z)
+    rho = (z1**4 + z2**4 + z3 * z3) ** 0.25
+    rs = _safe(rho)
+    q = 1.0 / rs**3
+    return rho, rs, [z1**3 * q, z2**3 * q, 0.5 * z3 * q]
+
+
+class SmoothTimeVarying(ChainedLaw):
+    """Law (9): smooth, asymptotically (not exponentially) stabilizing."""
+
+    name = "smooth_time_varying"
+    chained_dim = 3
+    dilation = (1, 1, 2)
+
+    def _rho(self, z: Array) -> Array:
+        return _rho3(z)
+
+    def _w(self, t: Array, z: Array) -> Array:
+        z1, z2, z3 = split_last(z)
+        t = t[()]
+        return vec(_shape(t, z), [-z1 + z3 * np.cos(t), -z2 + z3 * z3 * np.sin(t)])
+
+    def _full(self, t: Array, z: Array) -> LawTerms:
+        z1, z2, z3 = split_last(z)
+        t = t[()]
+        c, s = np.cos(t), np.sin(t)
+        shape = _shape(t, z)
+        w = vec(shape, [-z1 + z3 * c, -z2 + z3 * z3 * s])
+        J = mat(shape, [[-1.0, 0.0, c], [0.0, -1.0, 2.0 * z3 * s]])
+        dt = vec(shape, [-z3 * s, z3 * z3 * c])
+        rho, _, g = _rho3_full(z)
+        return LawTerms(w, J, dt, rho, vec(z.shape[:-1], g))
+
+
+class RhoExponential(ChainedLaw):
+    """Law (10): rho-exponentially stabilizing, smooth except at z = 0."""
+
+    name = "rho_exponential"
+    chained_dim = 3
+    dilation = (1, 1, 2)
+
+    def _rho(self, z: Array) -> Array:
+        return _rho3(z)
+
+    def _w(self, t: Array, z: Array) -> Array:
+        z1, z2, z3 = split_last(z)
+        rs = _safe(_rho3(z))
+        t = t[()]
+        a = z3 / rs
+        return vec(_shape(t, z), [-z1 + a * np.cos(t), -z2 + a * a / rs * np.sin(t)])
+
+    def _full(self, t: Array, z: Array) -> LawTerms:
+        """``a = z3/rho, b = z3^2/rho^3``: ``da = e3/rho - a g/rho``,
+        ``db = 2 z3 e3/rho^3 - 3 b g/rho`` with ``g = drho/dz``."""
+        z1, z2, z3 = split_last(z)
+        t = t[()]
+        c, s = np.cos(t), np.sin(t)
+        rho, rs, (g1, g2, g3) = _rho3_full(z)
+        ir = 1.0 / rs
+        a = z3 * ir
+        b = a * a * ir
+        ca, sb = c * a * ir, 3.0 * s * b * ir
+        e3 = (rho > 0.0) * ir  # d(z3)/dz3 / rho, dropped at z = 0 (law not differentiable)
+        shape = _shape(t, z)
+        w = vec(shape, [-z1 + a * c, -z2 + b * s])
+        J = mat(
+            shape,
+            [
+                [-1.0 - ca * g1, -ca * g2, c * e3 - ca * g3],
+                [-sb * g1, -1.0 - sb * g2, 2.0 * s * a * ir * ir - sb * g3],
+            ],
+        )
+        dt = vec(shape, [-a * s, b * c])
+        return LawTerms(w, J, dt, rho, vec(z.shape[:-1], [g1, g2, g3]))
+
+
+class RhoExponential4(ChainedLaw):
+    """Four-state rho-exponential law (module docstring); smooth off z = 0 if delta > 0."""
+
+    name = "rho_exponential_4"
+    chained_dim = 4
+    dilation = (1, 1, 2, 3)
+
+    def __init__(
+        self,
+        k1: float = 1.0,
+        alpha: float = 4.0,
+        k2: float = 6.0,
+        k3: float = 11.0,
+        k4: float = 6.0,
+        delta: float = 0.1,
+        omega: float = 1.0,
+    ) -> None:
+        self.k1 = _param(self.name, "k1", k1)
+        self.alpha = _param(self.name, "alpha", alpha)
+        self.k2 = _param(self.name, "k2", k2)
+        self.k3 = _param(self.name, "k3", k3)
+        self.k4 = _param(self.name, "k4", k4)
+        self.delta = _param(self.name, "delta", delta, positive=False)
+        self.omega = _param(self.name, "omega", omega)
+        if not self.k2 * self.k3 > self.k4:
+            raise NhInputError(
+                f"{self.name}: s^3 + k2 s^2 + k3 s + k4 must be Hurwitz (k2 k3 > k4), "
+                f"got k2={self.k2}, k3={self.k3}, k4={self.k4}"
+            )
+
+    @property
+    def params(self) -> dict[str, float]:
+        return {
+            "k1": self.k1,
+            "alpha": self.alpha,
+            "k2": self.k2,
+            "k3": self.k3,
+            "k4": self.k4,
+            "delta": self.delta,
+            "omega": self.omega,
+        }
+
+    def _rho(self, z: Array) -> Array:
+        z1, z2, z3, z4 = split_last(z)
+        return (z1**12 + z2**12 + z3**6 + z4**4) ** (1 / 12)
+
+    def _core(self, t: Array, z: Array) -> tuple[Array, ...]:
+        z1, z2, z3, z4 = split_last(z)
+        E = z2**12 + z3**6 + z4**4
+        S = z1**12 + E
+        rho = S ** (1 / 12)
+        rs = _safe(rho)
+        rb = (E + self.delta**12 * S) ** (1 / 12)
+        w1 = -self.k1 * z1 + self.alpha * rb * np.sin(self.omega * t)
+        aw = np.sqrt(w1 * w1 + (self.delta * rho) ** 2)
+        ir = 1.0 / rs
+        A = self.k2 * z2 * ir  # coefficient of |w1|_d from the z2 term
+        B = self.k3 * z3 * ir * ir  # coefficient of w1
+        C = self.k4 * z4 * ir**3  # coefficient of |w1|_d from the z4 term
+        w2 = -((A + C) * aw + B * w1)
+        return w1, w2, aw, rho, rs, rb, A, B, C, ir
+
+    def _w(self, t: Array, z: Array) -> Array:
+        t = t[()]
+        w1, w2, *_ = self._core(t, z)
+        return vec(_shape(t, z), [w1, w2])
+
+    def _full(self, t: Array, z: Array) -> LawTerms:
+        """Product/quotient rule term by term (w2 = -((A + C)|w1|_d + B w1));
+        ``d|w1|_d = (w1 dw1 + delta^2 rho drho)/|w1|_d``."""
+        t = t[()]
+        z1, z2, z3, z4 = split_last(z)
+        w1, w2, aw, rho, rs, rb, A, B, C, ir = self._core(t, z)
+        st, ct = np.sin(self.omega * t), np.cos(self.omega * t)
+        d12 = self.delta**12
+        g = [12.0 * z1**11, 12.0 * z2**11, 6.0 * z3**5, 4.0 * z4**3]  # dS/dz
+        q = ir**11 / 12.0
+        drho = [gi * q for gi in g]
+        qb = 1.0 / (12.0 * _safe(rb) ** 11)
+        ast = self.alpha * st
+        dw1 = [ast * d12 * g[0] * qb - self.k1] + [ast * (1.0 + d12) * gi * qb for gi in g[1:]]
+        dw1_t = self.alpha * self.omega * rb * ct
+        iaw = 1.0 / _safe(aw)
+        dr2 = self.delta**2 * rho
+        daw = [(w1 * a + dr2 * b) * iaw for a, b in zip(dw1, drho, strict=True)]
+        daw_t = w1 * dw1_t * iaw
+        # d(A aw + B w1 + C aw) = (A + C) daw + B dw1 + aw dA + w1 dB + aw dC;
+        # dA = k2 (e2 - z2 drho/rho)/rho etc.: the drho parts sum to -H drho.
+        AC = A + C
+        H = (aw * A + 2.0 * w1 * B + 3.0 * aw * C) * ir
+        own = [0.0, self.k2 * aw * ir, self.k3 * w1 * ir * ir, self.k4 * aw * ir**3]
+        dw2 = [
+            -(AC * da + B * d1 - H * dr + o)
+            for da, d1, dr, o in zip(daw, dw1, drho, own, strict=True)
+        ]
+        shape = _shape(t, z)
+        w = vec(shape, [w1, w2])
+        J = mat(shape, [dw1, dw2])
+        dt = vec(shape, [dw1_t, -(AC * daw_t + B * dw1_t)])
+        return LawTerms(w, J, dt, rho, vec(z.shape[:-1], drho))
+
+
+HAND_LAWS = {"smooth_time_varying": SmoothTimeVarying, "rho_exponential": RhoExponential,
+             "rho_exponential_4": RhoExponential4}

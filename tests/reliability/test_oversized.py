@@ -1,0 +1,54 @@
+"""Oversized samples from a separate process cost the graph nothing but a rejection.
+
+The realtime graph (plant, stabilizer, tracker: three processes) runs; ``hostile_publisher.py
+oversize`` -- a fourth process whose Cyclone has no sample size limit -- publishes on
+/joint_states, alternately, a JointState with 1e6 joint names (~15 MB) and one with 8 MB
+position arrays, two a second. Every runtime process's Cyclone is configured with
+``Internal/MaxSampleSize`` (``nh_dds_runtime.network.MAX_SAMPLE_SIZE``, 1 MiB): the
+receive path drops such a sample from its declared size, before reassembling its
+fragments, so nothing is allocated for it, delivered or decoded. Checked: Cyclone's
+``dropping oversize`` warning in the nodes' logs, no command timeout,
+the tracker's peak RSS as without the attack, and rho falling as without it.
+"""
+
+from __future__ import annotations
+
+import re
+
+from test_hostile_inputs import _rho, _run
+
+
+def _dds_wall(log: str, needle: str) -> float | None:
+    """The wall time of the first Cyclone log line (``<s.us> [thread] ...``) with ``needle``."""
+    for line in log.splitlines():
+        m = re.match(r"(\d+\.\d+) \[", line)
+        if m and needle in line:
+            return float(m[1])
+    return None
+
+
+def test_oversized_samples_are_dropped_before_decoding(domain_id, tmp_path):
+    graph, mon, times = _run(tmp_path, domain_id, "oversize", 5.0)
+    plant = graph.summary_of("plant", "command_timeouts", "zero_effort_steps")
+    trk = graph.summary_of("adaptive_tracker", "max_rss_mb")
+    stab = graph.summary_of("kinematic_stabilizer", "max_rss_mb")
+    sent = times["done"]
+    dropped = {n: _dds_wall(graph.log(n), "dropping oversize")
+               for n in ("kinematic_stabilizer", "adaptive_tracker")}
+    react = {n: (w - times["start"]) if w else None for n, w in dropped.items()}
+    rho = _rho(mon, times["start"], times["start"] + 5.0)
+    print(f"\n{sent:.0f} oversized samples: first Cyclone drop {react} s after the first "
+          f"was sent; plant {plant['command_timeouts']} command timeouts, "
+          f"{plant['zero_effort_steps']} zero-effort steps; peak RSS tracker "
+          f"{trk['max_rss_mb']:.0f} MB, stabilizer {stab['max_rss_mb']:.0f} MB; rho "
+          f"{rho[0]:.3g} -> {rho[-1]:.3g}")
+    assert sent >= 8
+    assert all(v is not None and v < 1.0 for v in react.values()), react
+    # (zero_effort_steps also counts the steps before the tracker's first command)
+    assert plant["command_timeouts"] == 0, plant
+    # A decoded 1e6-name JointState alone is > 100 MB of Python strings.
+    assert trk["max_rss_mb"] < 120 and stab["max_rss_mb"] < 120
+    assert stab.get("decode_errors", 0) == 0 and trk.get("decode_errors", 0) == 0
+    assert rho and rho[-1] < 0.8 * rho[0], (rho[0], rho[-1])
+    log = graph.log("adaptive_tracker") + graph.log("kinematic_stabilizer")
+    assert "Traceback" not in log
