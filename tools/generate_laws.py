@@ -10,7 +10,11 @@ every non-integer power ``P**(p/q)`` becomes a root symbol ``qk = P**(1/L)``
 rule through the roots (``d qk = dP iqk**(L-1)/L``, ``d iqk = -iqk**2 d qk``),
 so the generated code divides only by roots, and only through their
 pseudo-inverses (law_expressions.py's conventions).  ``sympy.cse`` then
-shares common subexpressions between all outputs.  Two functions per output
+shares common subexpressions between all outputs; integer powers ``b**n``
+of a symbol become products (n >= 5: from a chain of squares), faster than a
+general pow in numpy and, in the scalar code, inf on overflow as in numpy
+rather than Python's OverflowError (numpy's own fast square is kept for
+``b**2``).  Two functions per output
 set are written: ``<law>_<kind>_scalar`` (floats, ``math``) and
 ``<law>_<kind>_numpy`` (arrays broadcasting over leading dimensions), for the
 kinds ``rho`` -> ``(rho,)`` (arguments z only), ``w`` -> ``(w1, w2)`` and
@@ -145,6 +149,33 @@ def _printers(kind: str):
     return _Numpy({"standard": "python3"}), "numpy"
 
 
+def _power_chains(exprs: list[sp.Expr]) -> tuple[dict, list[tuple[sp.Symbol, sp.Symbol]]]:
+    """``b**n`` (b a symbol, n >= 5) as a product from the chain of squares
+    ``b_2 = b*b, b_4 = b_2*b_2, ...``: numpy's general pow is several times slower
+    than a multiplication, and a float ``**`` raises OverflowError where a product
+    gives inf as numpy does.  Returns the substitution and the chain ``(square, of)``."""
+    pows = {node for e in exprs for node in sp.preorder_traversal(e)
+            if node.is_Pow and node.base.is_Symbol and node.exp.is_Integer
+            and int(node.exp) >= 5}
+    top: dict[sp.Symbol, int] = {}
+    for p in pows:
+        top[p.base] = max(top.get(p.base, 0), int(p.exp))
+    squares: dict[tuple[sp.Symbol, int], sp.Symbol] = {}
+    chains: list[tuple[sp.Symbol, sp.Symbol]] = []
+    for b in sorted(top, key=str):
+        prev, k = b, 2
+        while k <= top[b]:
+            squares[(b, k)] = sq = sp.Symbol(f"{b}_{k}")
+            chains.append((sq, prev))
+            prev, k = sq, 2 * k
+    mapping = {}
+    for p in pows:
+        b, n = p.base, int(p.exp)
+        mapping[p] = sp.Mul(*[squares[(b, 1 << i)] if i else b
+                              for i in range(n.bit_length()) if n >> i & 1])
+    return mapping, chains
+
+
 def _function(name: str, law: LawExpressions, st: _Staged, outs: list[sp.Expr],
               kind: str, z_only: bool = False) -> str:
     printer, mod = _printers(kind)
@@ -152,7 +183,12 @@ def _function(name: str, law: LawExpressions, st: _Staged, outs: list[sp.Expr],
     reps, reduced = sp.cse([r[2] for r in st.roots] + outs, order="none",
                            symbols=sp.numbered_symbols("x"))
     bases, outs_r = reduced[:nb], reduced[nb:]
-    nodes: dict[sp.Symbol, tuple[int, str]] = {}
+    chains: list[tuple[sp.Symbol, sp.Symbol]] = []
+    mapping, chains = _power_chains([e for _, e in reps] + bases + outs_r)
+    reps = [(s, e.xreplace(mapping)) for s, e in reps]
+    bases = [e.xreplace(mapping) for e in bases]
+    outs_r = [e.xreplace(mapping) for e in outs_r]
+    nodes: dict[sp.Symbol, tuple[float, str]] = {}
     for i, (s, e) in enumerate(reps):
         nodes[s] = (i, printer.doprint(e))
     for k, (sym, inv, _, den) in enumerate(st.roots):
@@ -163,7 +199,11 @@ def _function(name: str, law: LawExpressions, st: _Staged, outs: list[sp.Expr],
         pinv = (f"1.0 / {sym} if {sym} > 0.0 else 0.0" if kind == "scalar"
                 else f"_pinv({sym})")
         nodes[inv] = (order + 1, pinv)
+    for sq, prev in chains:  # in chain order: prev is defined before sq
+        nodes[sq] = (nodes[prev][0] + 1e-3 if prev in nodes else -1.0, f"{prev}*{prev}")
     deps = {s: set() for s in nodes}
+    for sq, prev in chains:
+        deps[sq] = {prev} & nodes.keys()
     for s, (_, _) in nodes.items():
         if s in dict(reps):
             deps[s] = dict(reps)[s].free_symbols & nodes.keys()
@@ -177,12 +217,12 @@ def _function(name: str, law: LawExpressions, st: _Staged, outs: list[sp.Expr],
         if s in done:
             return
         done.add(s)
-        for d in sorted(deps[s], key=lambda d: nodes[d][0]):
+        for d in sorted(deps[s], key=lambda d: (nodes[d][0], str(d))):
             emit(d)
         lines.append(f"    {s} = {nodes[s][1]}")
 
     for o in outs_r:
-        for d in sorted(o.free_symbols & nodes.keys(), key=lambda d: nodes[d][0]):
+        for d in sorted(o.free_symbols & nodes.keys(), key=lambda d: (nodes[d][0], str(d))):
             emit(d)
     args = ", ".join(str(a) for a in (law.z if z_only else (law.t, *law.z, *law.params)))
     body = "\n".join(lines)

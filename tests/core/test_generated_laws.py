@@ -140,3 +140,21 @@ def test_array_coefficients_take_the_batched_path() -> None:
         ref = make_law("rho_exponential_4", k1=k1, omega=om).evaluate_full(1.1, z[i])
         np.testing.assert_allclose(got.w[i], ref.w, rtol=1e-14)
         np.testing.assert_allclose(got.dw_dz[i], ref.dw_dz, rtol=1e-13, atol=1e-15)
+
+
+@pytest.mark.parametrize("spec", SPECS, ids=IDS)
+def test_extreme_scales_do_not_raise(spec) -> None:
+    """The scalar path overflows to inf like numpy (no OverflowError from a float
+    ``**``): at rho = 1e-30 or 1e30 it returns, and agrees with numpy where both are
+    finite (which entries overflow may differ: the evaluation orders differ)."""
+    law, _ = _pair(spec)
+    u = np.array([0.3, -0.2, 0.5, 0.1][: law.chained_dim])
+    with np.errstate(all="ignore"):
+        for lam in (1e-30, 1e30):
+            z = u * lam ** np.array(law.dilation, float)
+            one = law.evaluate_full(0.7, z)
+            many = law.evaluate_full(np.array([0.7]), z[None])
+            for a, b in zip(one, many, strict=True):
+                a, b = np.asarray(a), np.asarray(b)[0]
+                both = np.isfinite(a) & np.isfinite(b)
+                np.testing.assert_allclose(a[both], b[both], rtol=1e-12)

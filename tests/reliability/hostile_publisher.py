@@ -11,7 +11,7 @@ MODE (two-wheel robot, ROS time stamps, on this process's ROS_DOMAIN_ID):
 - ``commands``: /effort_controller/commands [1e308, -1e308];
 - ``states``: valid but conflicting /joint_states + /odom (current stamps, the robot
   somewhere else) -- a rogue publisher no validation can refuse;
-- ``oversize``: /joint_states with 1e6 joint names (~11 MB) and with 8 MB position
+- ``oversize``: /joint_states with 1e6 joint names (19.6 MB) and with 8 MB position
   arrays, alternating, each serialized once; this process's own Cyclone has no sample
   size limit (``CYCLONEDDS_URI``), so the samples do go out;
 - ``foreign``: valid /adaptive_tracker/diagnostics (as if a second tracker) and /odom

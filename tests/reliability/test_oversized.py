@@ -2,7 +2,7 @@
 
 The realtime graph (plant, stabilizer, tracker: three processes) runs; ``hostile_publisher.py
 oversize`` -- a fourth process whose Cyclone has no sample size limit -- publishes on
-/joint_states, alternately, a JointState with 1e6 joint names (~15 MB) and one with 8 MB
+/joint_states, alternately, a JointState with 1e6 joint names (19.6 MB) and one with 8 MB
 position arrays, two a second. Every runtime process's Cyclone is configured with
 ``Internal/MaxSampleSize`` (``nh_dds_runtime.network.MAX_SAMPLE_SIZE``, 1 MiB): the
 receive path drops such a sample from its declared size, before reassembling its
@@ -37,15 +37,19 @@ def test_oversized_samples_are_dropped_before_decoding(domain_id, tmp_path):
                for n in ("kinematic_stabilizer", "adaptive_tracker")}
     react = {n: (w - times["start"]) if w else None for n, w in dropped.items()}
     rho = _rho(mon, times["start"], times["start"] + 5.0)
+    walls = [r.wall for r in mon.states if times["start"] <= r.wall <= times["start"] + 5.0]
+    gap = max((b - a for a, b in zip(walls, walls[1:], strict=False)), default=float("inf"))
     print(f"\n{sent:.0f} oversized samples: first Cyclone drop {react} s after the first "
           f"was sent; plant {plant['command_timeouts']} command timeouts, "
           f"{plant['zero_effort_steps']} zero-effort steps; peak RSS tracker "
           f"{trk['max_rss_mb']:.0f} MB, stabilizer {stab['max_rss_mb']:.0f} MB; rho "
-          f"{rho[0]:.3g} -> {rho[-1]:.3g}")
+          f"{rho[0]:.3g} -> {rho[-1]:.3g}; longest gap between plant states {gap:.3f} s")
     assert sent >= 8
     assert all(v is not None and v < 1.0 for v in react.values()), react
-    # (zero_effort_steps also counts the steps before the tracker's first command)
-    assert plant["command_timeouts"] == 0, plant
+    # Before, the graph stalled for seconds. (zero_effort_steps also counts the steps
+    # before the tracker's first command. One 0.2 s command timeout was seen in one of
+    # five runs, on a 2-core machine at load average ~6: tolerated, a stall is not.)
+    assert gap < 0.5 and plant["command_timeouts"] <= 1, (gap, plant)
     # A decoded 1e6-name JointState alone is > 100 MB of Python strings.
     assert trk["max_rss_mb"] < 120 and stab["max_rss_mb"] < 120
     assert stab.get("decode_errors", 0) == 0 and trk.get("decode_errors", 0) == 0

@@ -315,6 +315,31 @@ def replace_old_bag(bag_dir: Path) -> None:
             shutil.rmtree(bag_dir)
 
 
+def _cpu_ticks(pid: int) -> int | None:
+    """User + system clock ticks of a process so far (Linux /proc), None if it is gone."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return int(fields[11]) + int(fields[12])
+
+
+def wait_until_idle(pid: int, quiet_s: float = 0.5, limit_s: float = 30.0) -> None:
+    """Wait until a process has used (almost) no CPU for ``quiet_s``: a recorder that
+    has written the backlog its reliable readers still held (on a loaded machine it may
+    lag the producers by seconds). At least ``quiet_s``, at most ``limit_s``."""
+    tick = 1.0 / os.sysconf("SC_CLK_TCK")
+    deadline = time.monotonic() + limit_s
+    before = _cpu_ticks(pid)
+    while before is not None and time.monotonic() < deadline:
+        time.sleep(quiet_s)
+        now = _cpu_ticks(pid)
+        if now is None or (now - before) * tick < 0.05 * quiet_s:
+            return
+        before = now
+
+
 def rclpy_importable(env: dict[str, str]) -> bool:
     """Whether a child with this environment can import the real rclpy."""
     probe = subprocess.run([sys.executable, "-c", "import rclpy"], env=env,
@@ -411,12 +436,12 @@ def run_graph(run: GraphRun) -> tuple[int, dict]:
         failure = f"{describe_os_error(exc)}: {exc.filename or run.run_dir}"
         code = 1
     finally:
-        # Producers first; the recorder last, after a short drain, so that it
-        # receives everything that was published.
+        # Producers first; the recorder last, once it has written its backlog, so
+        # that it records everything that was published.
         stop_children([c for c in children if c.nodes != [RECORDER[0]]])
         recorder = [c for c in children if c.nodes == [RECORDER[0]]]
         if recorder:
-            time.sleep(0.5)
+            wait_until_idle(recorder[0].proc.pid)
             stop_children(recorder)
         if monitor is not None:
             monitor.close()

@@ -96,10 +96,12 @@ def rho_exponential_full_scalar(t, z1, z2, z3):
     x3 = iq0*iq0*iq0
     x4 = x0*x3
     x5 = z1*z1*z1
-    x6 = iq0**5*x1
+    iq0_2 = iq0*iq0
+    iq0_4 = iq0_2*iq0_2
+    x6 = iq0*iq0_4*x1
     x7 = x6*z3
     x8 = z2*z2*z2
-    x9 = iq0**7*x2
+    x9 = iq0*iq0_2*iq0_4*x2
     x10 = 3*x0*x9
     return (iq0*x1*z3 - z1, x2*x4 - z2, -x5*x7 - 1, -x7*x8, iq0*x1 - 1/2*x0*x6, -x10*x5, -x10*x8 - 1, 2*x2*x3*z3 - 3/2*x9*z3*z3*z3, -iq0*x2*z3, x1*x4, q0, x3*x5, x3*x8, (1/2)*x3*z3)
 
@@ -128,27 +130,48 @@ def rho_exponential_full_numpy(t, z1, z2, z3):
     x3 = iq0*iq0*iq0
     x4 = x0*x3
     x5 = z1*z1*z1
-    x6 = iq0**5*x1
+    iq0_2 = iq0*iq0
+    iq0_4 = iq0_2*iq0_2
+    x6 = iq0*iq0_4*x1
     x7 = x6*z3
     x8 = z2*z2*z2
-    x9 = iq0**7*x2
+    x9 = iq0*iq0_2*iq0_4*x2
     x10 = 3*x0*x9
     return (iq0*x1*z3 - z1, x2*x4 - z2, -x5*x7 - 1, -x7*x8, iq0*x1 - 1/2*x0*x6, -x10*x5, -x10*x8 - 1, 2*x2*x3*z3 - 3/2*x9*z3*z3*z3, -iq0*x2*z3, x1*x4, q0, x3*x5, x3*x8, (1/2)*x3*z3)
 
 
 def rho_exponential_4_rho_scalar(z1, z2, z3, z4):
     """rho_exponential_4: generated, see the module docstring."""
-    x0 = z2**12 + z3**6 + z4*z4*z4*z4
-    x1 = x0 + z1**12
+    z1_2 = z1*z1
+    z1_4 = z1_2*z1_2
+    z1_8 = z1_4*z1_4
+    z3_2 = z3*z3
+    z2_2 = z2*z2
+    z2_4 = z2_2*z2_2
+    z3_4 = z3_2*z3_2
+    z2_8 = z2_4*z2_4
+    x0 = z2_4*z2_8 + z3_2*z3_4 + z4*z4*z4*z4
+    x1 = x0 + z1_4*z1_8
     q0 = (x1) ** (1/12)
     return (q0,)
 
 
 def rho_exponential_4_w_scalar(t, z1, z2, z3, z4, k1, alpha, omega, k2, k3, k4, delta):
     """rho_exponential_4: generated, see the module docstring."""
-    x0 = z2**12 + z3**6 + z4*z4*z4*z4
-    x1 = x0 + z1**12
-    q1 = (delta**12*x1 + x0) ** (1/12)
+    delta_2 = delta*delta
+    delta_4 = delta_2*delta_2
+    delta_8 = delta_4*delta_4
+    z3_2 = z3*z3
+    z2_2 = z2*z2
+    z2_4 = z2_2*z2_2
+    z3_4 = z3_2*z3_2
+    z2_8 = z2_4*z2_4
+    x0 = z2_4*z2_8 + z3_2*z3_4 + z4*z4*z4*z4
+    z1_2 = z1*z1
+    z1_4 = z1_2*z1_2
+    z1_8 = z1_4*z1_4
+    x1 = x0 + z1_4*z1_8
+    q1 = (delta_4*delta_8*x1 + x0) ** (1/12)
     x2 = alpha*q1*math.sin(omega*t) - k1*z1
     q0 = (x1) ** (1/12)
     iq0 = 1.0 / q0 if q0 > 0.0 else 0.0
@@ -160,9 +183,20 @@ def rho_exponential_4_full_scalar(t, z1, z2, z3, z4, k1, alpha, omega, k2, k3, k
     """rho_exponential_4: generated, see the module docstring."""
     x3 = omega*t
     x4 = math.sin(x3)
-    x0 = z2**12 + z3**6 + z4*z4*z4*z4
-    x1 = x0 + z1**12
-    x2 = delta**12
+    z3_2 = z3*z3
+    z2_2 = z2*z2
+    z2_4 = z2_2*z2_2
+    z3_4 = z3_2*z3_2
+    z2_8 = z2_4*z2_4
+    x0 = z2_4*z2_8 + z3_2*z3_4 + z4*z4*z4*z4
+    z1_2 = z1*z1
+    z1_4 = z1_2*z1_2
+    z1_8 = z1_4*z1_4
+    x1 = x0 + z1_4*z1_8
+    delta_2 = delta*delta
+    delta_4 = delta_2*delta_2
+    delta_8 = delta_4*delta_4
+    x2 = delta_4*delta_8
     q1 = (x0 + x1*x2) ** (1/12)
     x5 = alpha*q1
     x6 = -k1*z1 + x4*x5
@@ -177,16 +211,19 @@ def rho_exponential_4_full_scalar(t, z1, z2, z3, z4, k1, alpha, omega, k2, k3, k
     x14 = x13*z4
     x7 = delta*delta
     q2 = math.sqrt(q0*q0*x7 + x6*x6)
-    x15 = z1**11
+    x15 = z1*z1_2*z1_8
     iq1 = 1.0 / q1 if q1 > 0.0 else 0.0
-    x16 = alpha*iq1**11*x4
+    iq1_2 = iq1*iq1
+    iq1_4 = iq1_2*iq1_2
+    iq1_8 = iq1_4*iq1_4
+    x16 = alpha*iq1*iq1_2*iq1_8*x4
     x17 = x15*x16*x2
-    x18 = z2**11
+    x18 = z2*z2_2*z2_8
     x19 = 12*x18
     x20 = x19*x2 + x19
     x21 = (1/12)*x16
     x22 = x20*x21
-    x23 = z3**5
+    x23 = z3*z3_4
     x24 = 6*x23
     x25 = x2*x24 + x24
     x26 = x21*x25
@@ -195,9 +232,12 @@ def rho_exponential_4_full_scalar(t, z1, z2, z3, z4, k1, alpha, omega, k2, k3, k
     x29 = x2*x28 + x28
     x30 = x21*x29
     x31 = 2*x6
-    x32 = iq0**13*(-iq0*k3*x31*z3 - 3*k4*q2*x10*z4 - q2*x8)
+    iq0_2 = iq0*iq0
+    iq0_4 = iq0_2*iq0_2
+    iq0_8 = iq0_4*iq0_4
+    x32 = iq0*iq0_4*iq0_8*(-iq0*k3*x31*z3 - 3*k4*q2*x10*z4 - q2*x8)
     x33 = -x14 - x9
-    x34 = iq0**11
+    x34 = iq0*iq0_2*iq0_8
     x35 = x15*x34
     x36 = q0*x7
     x37 = 2*x36
@@ -214,17 +254,36 @@ def rho_exponential_4_full_scalar(t, z1, z2, z3, z4, k1, alpha, omega, k2, k3, k
 
 def rho_exponential_4_rho_numpy(z1, z2, z3, z4):
     """rho_exponential_4: generated, see the module docstring."""
-    x0 = z2**12 + z3**6 + z4*z4*z4*z4
-    x1 = x0 + z1**12
+    z1_2 = z1*z1
+    z1_4 = z1_2*z1_2
+    z1_8 = z1_4*z1_4
+    z3_2 = z3*z3
+    z2_2 = z2*z2
+    z2_4 = z2_2*z2_2
+    z3_4 = z3_2*z3_2
+    z2_8 = z2_4*z2_4
+    x0 = z2_4*z2_8 + z3_2*z3_4 + z4*z4*z4*z4
+    x1 = x0 + z1_4*z1_8
     q0 = (x1) ** (1/12)
     return (q0,)
 
 
 def rho_exponential_4_w_numpy(t, z1, z2, z3, z4, k1, alpha, omega, k2, k3, k4, delta):
     """rho_exponential_4: generated, see the module docstring."""
-    x0 = z2**12 + z3**6 + z4*z4*z4*z4
-    x1 = x0 + z1**12
-    q1 = (delta**12*x1 + x0) ** (1/12)
+    delta_2 = delta*delta
+    delta_4 = delta_2*delta_2
+    delta_8 = delta_4*delta_4
+    z3_2 = z3*z3
+    z2_2 = z2*z2
+    z2_4 = z2_2*z2_2
+    z3_4 = z3_2*z3_2
+    z2_8 = z2_4*z2_4
+    x0 = z2_4*z2_8 + z3_2*z3_4 + z4*z4*z4*z4
+    z1_2 = z1*z1
+    z1_4 = z1_2*z1_2
+    z1_8 = z1_4*z1_4
+    x1 = x0 + z1_4*z1_8
+    q1 = (delta_4*delta_8*x1 + x0) ** (1/12)
     x2 = alpha*q1*numpy.sin(omega*t) - k1*z1
     q0 = (x1) ** (1/12)
     iq0 = _pinv(q0)
@@ -236,9 +295,20 @@ def rho_exponential_4_full_numpy(t, z1, z2, z3, z4, k1, alpha, omega, k2, k3, k4
     """rho_exponential_4: generated, see the module docstring."""
     x3 = omega*t
     x4 = numpy.sin(x3)
-    x0 = z2**12 + z3**6 + z4*z4*z4*z4
-    x1 = x0 + z1**12
-    x2 = delta**12
+    z3_2 = z3*z3
+    z2_2 = z2*z2
+    z2_4 = z2_2*z2_2
+    z3_4 = z3_2*z3_2
+    z2_8 = z2_4*z2_4
+    x0 = z2_4*z2_8 + z3_2*z3_4 + z4*z4*z4*z4
+    z1_2 = z1*z1
+    z1_4 = z1_2*z1_2
+    z1_8 = z1_4*z1_4
+    x1 = x0 + z1_4*z1_8
+    delta_2 = delta*delta
+    delta_4 = delta_2*delta_2
+    delta_8 = delta_4*delta_4
+    x2 = delta_4*delta_8
     q1 = (x0 + x1*x2) ** (1/12)
     x5 = alpha*q1
     x6 = -k1*z1 + x4*x5
@@ -253,16 +323,19 @@ def rho_exponential_4_full_numpy(t, z1, z2, z3, z4, k1, alpha, omega, k2, k3, k4
     x14 = x13*z4
     x7 = delta**2
     q2 = numpy.sqrt(q0**2*x7 + x6**2)
-    x15 = z1**11
+    x15 = z1*z1_2*z1_8
     iq1 = _pinv(q1)
-    x16 = alpha*iq1**11*x4
+    iq1_2 = iq1*iq1
+    iq1_4 = iq1_2*iq1_2
+    iq1_8 = iq1_4*iq1_4
+    x16 = alpha*iq1*iq1_2*iq1_8*x4
     x17 = x15*x16*x2
-    x18 = z2**11
+    x18 = z2*z2_2*z2_8
     x19 = 12*x18
     x20 = x19*x2 + x19
     x21 = (1/12)*x16
     x22 = x20*x21
-    x23 = z3**5
+    x23 = z3*z3_4
     x24 = 6*x23
     x25 = x2*x24 + x24
     x26 = x21*x25
@@ -271,9 +344,12 @@ def rho_exponential_4_full_numpy(t, z1, z2, z3, z4, k1, alpha, omega, k2, k3, k4
     x29 = x2*x28 + x28
     x30 = x21*x29
     x31 = 2*x6
-    x32 = iq0**13*(-iq0*k3*x31*z3 - 3*k4*q2*x10*z4 - q2*x8)
+    iq0_2 = iq0*iq0
+    iq0_4 = iq0_2*iq0_2
+    iq0_8 = iq0_4*iq0_4
+    x32 = iq0*iq0_4*iq0_8*(-iq0*k3*x31*z3 - 3*k4*q2*x10*z4 - q2*x8)
     x33 = -x14 - x9
-    x34 = iq0**11
+    x34 = iq0*iq0_2*iq0_8
     x35 = x15*x34
     x36 = q0*x7
     x37 = 2*x36
