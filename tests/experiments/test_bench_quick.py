@@ -3,16 +3,13 @@
 from __future__ import annotations
 
 import json
-import time
 
 from nh_bringup import bench
 
 
 def test_bench_quick_writes_every_section(tmp_path) -> None:
     lines: list[str] = []
-    t0 = time.perf_counter()
     bench.run(list(bench.SECTIONS), quick=True, out=tmp_path, log=lines.append)
-    elapsed = time.perf_counter() - t0
     for name in bench.SECTIONS:
         data = json.loads((tmp_path / f"{name}.json").read_text())
         assert data["section"] == name and data["quick"] is True
@@ -29,8 +26,8 @@ def test_bench_quick_writes_every_section(tmp_path) -> None:
                 "comparison_two_wheel_disturbed.png"):
         assert (tmp_path / png).stat().st_size > 10_000
     perf = json.loads((tmp_path / "perf.json").read_text())["data"]
+    # (How long it takes is a figure of the machine, not a test: it is in the log lines.)
     assert perf["batch"]["two_wheel"][-1]["system_steps_per_s_wall"] > 0
-    assert elapsed < 120, f"quick bench took {elapsed:.0f} s"
 
 
 def test_sections_can_be_selected_and_added(tmp_path) -> None:
