@@ -5,123 +5,17 @@ generated from law_expressions.py.  Test-only; not imported by any package.
 
 from __future__ import annotations
 
-import math
-from abc import ABC, abstractmethod
-from typing import NamedTuple
-
 import numpy as np
-from nh_kinematics.base import chained_vector_field, mat, split_last, vec
+from nh_kinematic_stabilizer.laws import ChainedLaw, LawTerms, _param
+from nh_kinematics.base import mat, split_last, vec
 from nh_kinematics.errors import NhInputError
 
 # ruff: noqa: E501
 
 Array = np.ndarray
 
-
-class LawTerms(NamedTuple):
-    """A law and its first derivatives at (t, z)."""
-
-    w: Array  # [..., 2]
-    dw_dz: Array  # [..., 2, d]
-    dw_dt: Array  # [..., 2]
-    rho: Array  # [...]
-    drho_dz: Array  # [..., d]
-
-
-def _param(law: str, name: str, value: float, positive: bool = True) -> float:
-    try:
-        val = float(value)
-    except (TypeError, ValueError):
-        raise NhInputError(f"{law}: parameter {name}={value!r} is not a number") from None
-    if not math.isfinite(val) or (val <= 0.0 if positive else val < 0.0):
-        bound = "> 0" if positive else ">= 0"
-        raise NhInputError(f"{law}: parameter {name}={value!r} must be finite and {bound}")
-    return val
-
-
-class ChainedLaw(ABC):
-    """Feedback ``w(t, z)`` for the chained form with its homogeneous norm."""
-
-    name: str = ""
-    chained_dim: int = 3
-    dilation: tuple[int, ...] = (1, 1, 2)
-    #: gain of the -z2 term; the stabilizer's z2 saturation writes
-    #: ``w2 = z2_gain (target - z2)`` and limits the target.
-    z2_gain: float = 1.0
-
-    # ------------------------------------------------------------ validation
-    def _z(self, z: object) -> Array:
-        try:
-            za = np.asarray(z, dtype=float)
-        except (TypeError, ValueError):
-            raise NhInputError(f"{self.name}: z is not numeric: {z!r}") from None
-        if za.ndim == 0 or za.shape[-1] != self.chained_dim:
-            got = "a scalar" if za.ndim == 0 else f"length {za.shape[-1]}"
-            raise NhInputError(
-                f"{self.name}: z has {got}, expected {self.chained_dim} chained coordinates"
-            )
-        if not np.isfinite(za).all():
-            raise NhInputError(f"{self.name}: z must be finite, got {za}")
-        return za
-
-    def _t(self, t: object) -> Array:
-        if type(t) is float and math.isfinite(t):  # fast path for the common scalar time
-            return np.float64(t)  # type: ignore[return-value]
-        try:
-            ta = np.asarray(t, dtype=float)
-        except (TypeError, ValueError):
-            raise NhInputError(f"{self.name}: t is not numeric: {t!r}") from None
-        if not np.isfinite(ta).all():
-            raise NhInputError(f"{self.name}: t must be finite, got {ta}")
-        return ta
-
-    # ---------------------------------------------------------------- public
-    def rho(self, z: object) -> Array:
-        """Homogeneous norm of degree one for :attr:`dilation`."""
-        return self._rho(self._z(z))
-
-    def rho_gradient(self, z: object) -> Array:
-        """``d rho / dz`` [..., d] (0 at z = 0 by convention)."""
-        return self._full(np.zeros(()), self._z(z)).drho_dz
-
-    def evaluate(self, t: object, z: object) -> Array:
-        """``w(t, z)`` [..., 2]."""
-        return self._w(self._t(t), self._z(z))
-
-    def __call__(self, t: object, z: object) -> Array:
-        return self.evaluate(t, z)
-
-    def jacobian(self, t: object, z: object) -> tuple[Array, Array]:
-        """``(dw/dz [..., 2, d], dw/dt [..., 2])``, analytic."""
-        terms = self._full(self._t(t), self._z(z))
-        return terms.dw_dz, terms.dw_dt
-
-    def evaluate_full(self, t: object, z: object) -> LawTerms:
-        """w, its Jacobians, rho and its gradient in one pass."""
-        return self._full(self._t(t), self._z(z))
-
-    def closed_loop(self, t: object, z: object) -> Array:
-        """Chained vector field under the law: ``f(t, z) = w1 g1(z) + w2 g2``."""
-        za = self._z(z)
-        w = self._w(self._t(t), za)
-        return chained_vector_field(za, w)
-
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}({self.params})"
-
-    @property
-    def params(self) -> dict[str, float]:
-        return {}
-
-    # ----------------------------------------------------------------- hooks
-    @abstractmethod
-    def _rho(self, z: Array) -> Array: ...
-
-    @abstractmethod
-    def _w(self, t: Array, z: Array) -> Array: ...
-
-    @abstractmethod
-    def _full(self, t: Array, z: Array) -> LawTerms: ...
+# The interface and validation are the package's own (one place); only the formulas
+# below are the old hand-derived ones.
 
 
 def _shape(t: Array, z: Array) -> tuple[int, ...]:
