@@ -6,9 +6,10 @@ generated from law_expressions.py.  Test-only; not imported by any package.
 from __future__ import annotations
 
 import numpy as np
-from nh_kinematic_stabilizer.laws import ChainedLaw, LawTerms, _param
+from nh_kinematic_stabilizer.laws import ChainedLaw, LawTerms
 from nh_kinematics.base import mat, split_last, vec
-from nh_kinematics.errors import NhInputError
+
+from nh_kinematic_stabilizer import laws
 
 # ruff: noqa: E501
 
@@ -110,47 +111,10 @@ class RhoExponential(ChainedLaw):
         return LawTerms(w, J, dt, rho, vec(z.shape[:-1], [g1, g2, g3]))
 
 
-class RhoExponential4(ChainedLaw):
+class RhoExponential4(laws.RhoExponential4):
     """Four-state rho-exponential law (module docstring); smooth off z = 0 if delta > 0."""
-
-    name = "rho_exponential_4"
-    chained_dim = 4
-    dilation = (1, 1, 2, 3)
-
-    def __init__(
-        self,
-        k1: float = 1.0,
-        alpha: float = 4.0,
-        k2: float = 6.0,
-        k3: float = 11.0,
-        k4: float = 6.0,
-        delta: float = 0.1,
-        omega: float = 1.0,
-    ) -> None:
-        self.k1 = _param(self.name, "k1", k1)
-        self.alpha = _param(self.name, "alpha", alpha)
-        self.k2 = _param(self.name, "k2", k2)
-        self.k3 = _param(self.name, "k3", k3)
-        self.k4 = _param(self.name, "k4", k4)
-        self.delta = _param(self.name, "delta", delta, positive=False)
-        self.omega = _param(self.name, "omega", omega)
-        if not self.k2 * self.k3 > self.k4:
-            raise NhInputError(
-                f"{self.name}: s^3 + k2 s^2 + k3 s + k4 must be Hurwitz (k2 k3 > k4), "
-                f"got k2={self.k2}, k3={self.k3}, k4={self.k4}"
-            )
-
-    @property
-    def params(self) -> dict[str, float]:
-        return {
-            "k1": self.k1,
-            "alpha": self.alpha,
-            "k2": self.k2,
-            "k3": self.k3,
-            "k4": self.k4,
-            "delta": self.delta,
-            "omega": self.omega,
-        }
+    # Parameters, their checks and ``params`` are the package's; the formulas below
+    # (rho, the law and its Jacobians by hand) replace the generated ones.
 
     def _rho(self, z: Array) -> Array:
         z1, z2, z3, z4 = split_last(z)

@@ -20,7 +20,6 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-SCRIPT = ROOT / "scripts" / "ros2_jazzy.sh"
 
 
 @dataclass
@@ -91,15 +90,10 @@ _cached: dict[str, object] = {}
 
 def _source() -> dict[str, str] | str:
     if "env" not in _cached:
+        from nh_bringup.graph import script_environment
+
         env = {k: v for k, v in os.environ.items() if k != "NH_ROS_BACKEND"}
-        proc = subprocess.run(["bash", str(SCRIPT), "--quiet", "env"], env=env,
-                              capture_output=True, timeout=1200)
-        if proc.returncode != 0:
-            lines = proc.stderr.decode(errors="replace").strip().splitlines()
-            _cached["env"] = lines[-1] if lines else f"ros2_jazzy.sh exited {proc.returncode}"
-        else:
-            pairs = (item.split("=", 1) for item in proc.stdout.decode().split("\0") if item)
-            _cached["env"] = dict(p for p in pairs if len(p) == 2)
+        _cached["env"] = script_environment(env)
     return _cached["env"]  # type: ignore[return-value]
 
 

@@ -40,7 +40,17 @@ def _private(module: str, name: str):
     return getattr(mod, name)
 
 
-def test_installed_version_is_a_supported_one() -> None:
+def test_pinned_version_is_the_supported_one() -> None:
+    """The pin in requirements.lock is a version this file supports (and the README
+    names); an installed other version only warns: the tests below say if it works."""
+    from pathlib import Path
+
+    lock = (Path(__file__).resolve().parents[2] / "requirements.lock").read_text()
+    pinned = [line.split("==", 1)[1].strip() for line in lock.splitlines()
+              if line.startswith("cyclonedds==")]
+    assert pinned and pinned[0] in SUPPORTED, (pinned, SUPPORTED)
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    assert f"cyclonedds {pinned[0]}" in readme.replace("\n", " "), "README names no version"
     if INSTALLED not in SUPPORTED:
         warnings.warn(f"cyclonedds {INSTALLED} is not a tested version ({SUPPORTED}); the "
                       "private-API tests in this file say whether it still works", stacklevel=1)

@@ -347,6 +347,19 @@ def rclpy_importable(env: dict[str, str]) -> bool:
     return probe.returncode == 0
 
 
+def script_environment(env: dict[str, str]) -> dict[str, str] | str:
+    """The environment ``scripts/ros2_jazzy.sh`` makes (a Jazzy sourced, ``ros2_ws``
+    built and sourced), or the one line saying why there is none."""
+    if not JAZZY_SCRIPT.exists():
+        return f"{JAZZY_SCRIPT} is not there (not a repository checkout)"
+    proc = subprocess.run(["bash", str(JAZZY_SCRIPT), "--quiet", "env"], env=env,
+                          capture_output=True, timeout=1200)
+    if proc.returncode != 0:
+        why = proc.stderr.decode(errors="replace").strip().splitlines()
+        return why[-1] if why else f"ros2_jazzy.sh exited {proc.returncode}"
+    return dict(item.split("=", 1) for item in proc.stdout.decode().split("\0") if "=" in item)
+
+
 def jazzy_environment(env: dict[str, str]) -> dict[str, str]:
     """``env`` with a real ROS 2 Jazzy sourced (for nodes on the rclpy backend).
 
@@ -359,12 +372,9 @@ def jazzy_environment(env: dict[str, str]) -> dict[str, str]:
     if not JAZZY_SCRIPT.exists():
         raise SystemExit("graph: --backend rclpy needs a sourced ROS 2 Jazzy "
                          "(source /opt/ros/jazzy/setup.bash and your workspace first)")
-    proc = subprocess.run(["bash", str(JAZZY_SCRIPT), "--quiet", "env"], env=env,
-                          capture_output=True, timeout=1200)
-    if proc.returncode != 0:
-        why = proc.stderr.decode(errors="replace").strip().splitlines()
-        raise SystemExit(f"graph: --backend rclpy: {why[-1] if why else 'no ROS 2 Jazzy'}")
-    sourced = dict(item.split("=", 1) for item in proc.stdout.decode().split("\0") if "=" in item)
+    sourced = script_environment(env)
+    if isinstance(sourced, str):
+        raise SystemExit(f"graph: --backend rclpy: {sourced}")
     # The runner's own choices (domain, discovery range, backend) win over the script's.
     for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS",
                 "CYCLONEDDS_URI", "NH_ROS_BACKEND"):

@@ -121,6 +121,7 @@ class Subscription:
         self.read_condition = ReadCondition(reader, ANY_STATE)
         self._deserialize = msg_type.deserialize
         self._with_info = _wants_info(callback)
+        self._writer_gids: dict[int, bytes | None] = {}  # publication handle -> GUID
         self._destroyed = False
         self.callback_group: Any = None  # set by the node
         # Samples that could not be deserialized (malformed bytes on the wire):
@@ -161,7 +162,7 @@ class Subscription:
         """The 16-byte GUID of the writer of a sample (beyond rclpy's MessageInfo, which
         has no publisher), from its publication handle; None if it is gone already."""
         handle = info.publication_handle
-        gids = self.__dict__.setdefault("_writer_gids", {})
+        gids = self._writer_gids
         gid = gids.get(handle)
         if gid is None:
             try:
