@@ -452,7 +452,7 @@ if __name__ == "__main__":
 
 def _bench_section(ctx):  # noqa: ANN001 - BenchContext, imported lazily (no cycle)
     """``./nh bench`` section: the three runs above (shorter with --quick)."""
-    from nh_bringup.bench import SectionOutput
+    from sections import SectionOutput
 
     result = run_all(3.0 if ctx.quick else 20.0, 1 if ctx.quick else 3)
     body = "| figure | value |\n|---|---|\n" + "\n".join(
@@ -464,8 +464,8 @@ def four_system_runs(t_final: float = 60.0, run_root: Path | None = None) -> lis
     """Each seed system through the recorded lockstep graph, compared with the
     in-process simulator for the same parameters (the README's first table)."""
     import numpy as np
-    from nh_bringup.closed_loop import simulate
     from nh_bringup.params import closed_loop_config
+    from nh_experiments.closed_loop import simulate
 
     rows = []
     base = 230 - os.getpid() % 20
@@ -496,7 +496,7 @@ def four_system_runs(t_final: float = 60.0, run_root: Path | None = None) -> lis
 
 
 def _runs_section(ctx):  # noqa: ANN001 - BenchContext
-    from nh_bringup.bench import SectionOutput
+    from sections import SectionOutput
 
     rows = four_system_runs(2.0 if ctx.quick else 60.0)
     head = ("| system | x0 | max abs error at start | at the end | final rho | graph vs "
@@ -509,7 +509,7 @@ def _runs_section(ctx):  # noqa: ANN001 - BenchContext
 
 
 def bench_sections() -> list[tuple[str, str, object]]:
-    """(name, title, run) of the graph sections of ``./nh bench`` (benchmarks/run.py
+    """(name, title, run) of the graph sections of ``./nh bench`` (benchmarks/bench.py
     registers them)."""
     return [
         ("graph", "Node graph: lockstep throughput, real-time latency, CPU", _bench_section),

@@ -3,7 +3,7 @@
 <package format="3">
   <name>nh_bringup</name>
   <version>0.1.0</version>
-  <description>Graph runner, MCAP recorder, replay, analysis, in-process closed-loop simulator and experiments.</description>
+  <description>What starts a system: graph runner, component container, configurations, MCAP recorder, replay and live-view nodes, demo.</description>
   <maintainer email="maintainers@nh-stabilization.invalid">nh-stabilization maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -22,6 +22,8 @@
   <exec_depend>nh_dds_runtime</exec_depend>
   <exec_depend>nh_node_tools</exec_depend>
   <exec_depend>nh_bag</exec_depend>
+  <exec_depend>nh_analysis</exec_depend>
+  <exec_depend>nh_experiments</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- analysis figures, soak test -->

@@ -20,7 +20,7 @@ setup(
     zip_safe=True,
     maintainer="nh-stabilization maintainers",
     maintainer_email="maintainers@nh-stabilization.invalid",
-    description='Graph runner, MCAP recorder, replay, analysis, in-process closed-loop simulator and experiments.',
+    description='What starts a system: graph runner, component container, configurations, MCAP recorder, replay and live-view nodes, demo.',
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
@@ -29,8 +29,6 @@ setup(
             "recorder_node = nh_bringup.recorder_node:main",
             "replay_node = nh_bringup.replay_node:main",
             "foxglove_bridge = nh_bringup.foxglove_bridge_node:main",
-            "analyze = nh_bringup.analysis.__main__:main",
-            "rerun = nh_bringup.analysis.rerun:main",
         ],
     },
 )

@@ -8,6 +8,12 @@
   <license>Apache-2.0</license>
 
   <exec_depend>python3-numpy</exec_depend>
+  <!-- the graph's topic types (graph_topics.py names them; nothing here imports them) -->
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>nh_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -6,9 +6,9 @@ import json
 from pathlib import Path
 
 import pytest
-from nh_bringup.analysis.__main__ import main as analyze
-from nh_bringup.analysis.figures import write_figures
-from nh_bringup.analysis.run_data import load_run
+from nh_analysis.__main__ import main as analyze
+from nh_analysis.figures import write_figures
+from nh_analysis.run_data import load_run
 from synthetic_bag import kinematic_run, run_metadata, write_bag
 
 SYSTEMS = ("two_wheel", "car", "hopping", "space")

@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 import pytest
-from nh_bringup.analysis.metrics import compute_metrics, enter_and_stay
-from nh_bringup.analysis.report import format_comparison, format_run
-from nh_bringup.analysis.run_data import load_run
+from nh_analysis.metrics import compute_metrics, enter_and_stay
+from nh_analysis.report import format_comparison, format_run
+from nh_analysis.run_data import load_run
 from synthetic_bag import Sample, run_metadata, write_bag
 
 DT = 0.01

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from dds_domains import node_env
+from nh_analysis.run_data import load_run
+from nh_analysis.run_params import RunParameters
 from nh_bag.reader import open_bag
-from nh_bringup.analysis.run_data import load_run
-from nh_bringup.analysis.run_params import RunParameters
 
 WAIT_S = 60.0
 

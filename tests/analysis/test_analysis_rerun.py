@@ -7,10 +7,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from nh_bringup.analysis.node_config import ConfigError
-from nh_bringup.analysis.rerun import apply_changes, main, rerun
-from nh_bringup.analysis.run_data import load_run
-from nh_bringup.analysis.run_params import RunParameters
+from nh_analysis.node_config import ConfigError
+from nh_analysis.rerun import apply_changes, main, rerun
+from nh_analysis.run_data import load_run
+from nh_analysis.run_params import RunParameters
 
 TOL = 1e-12
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from nh_bringup.analysis.timeline import publication_order, topic_ranks
+from nh_analysis.timeline import publication_order, topic_ranks
 
 
 def test_interleaved_bursts_are_put_back_in_stamp_order() -> None:

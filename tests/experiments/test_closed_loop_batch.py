@@ -11,11 +11,11 @@ import math
 import numpy as np
 import pytest
 from nh_adaptive_tracker.tracker import AdaptiveTracker, BatchAdaptiveTracker, TrackerGains
-from nh_bringup.closed_loop import ClosedLoopConfig, PerStart, simulate, simulate_batch
+from nh_experiments.closed_loop import ClosedLoopConfig, PerStart, simulate, simulate_batch
 from nh_plant.disturbance import KeyedGaussianDisturbance
 from nh_plant.errors import PlantSingularStateError
 
-from nh_bringup import closed_loop as cl
+from nh_experiments import closed_loop as cl
 
 STARTS = {
     "two_wheel": np.array([[1.0, 0.5, 0.3], [-0.7, 0.9, -1.2], [0.2, -1.5, 2.0]]),

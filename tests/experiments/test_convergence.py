@@ -2,7 +2,7 @@
 
 Issue: "Convergence, full dynamic loop ... from 10 seeded initial conditions
 in a box the README states".  The boxes and the sampler live in
-``nh_bringup.experiments.starts`` (README, section "Experiments"); the
+``nh_experiments.starts`` (README, section "Experiments"); the
 first 10 starts of seed ``DEFAULT_SEED`` are used for every system.
 
 The model is unknown to the controller (adaptive tracker (12), no H, D, G).
@@ -42,10 +42,11 @@ import functools
 
 import numpy as np
 import pytest
-from nh_bringup.experiments import metrics, protocol
-from nh_bringup.experiments.runs import Variant, base_config, run_variants
-from nh_bringup.experiments.starts import sample_starts
-from nh_bringup.experiments.sweep import BETAS, theorem1_sweep
+from nh_experiments.runs import Variant, base_config, run_variants
+from nh_experiments.starts import sample_starts
+from nh_experiments.sweep import BETAS, theorem1_sweep
+
+from nh_experiments import metrics, protocol
 
 pytestmark = pytest.mark.slow
 

@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from nh_bringup.experiments import baselines, metrics, protocol
-from nh_bringup.experiments.starts import BOXES, INNER_FRACTION, sample_starts
+from nh_experiments.starts import BOXES, INNER_FRACTION, sample_starts
 from nh_plant.dynamics import make_plant
 
+from nh_experiments import baselines, metrics, protocol
 from nh_kinematics import make_system
 
 
@@ -67,8 +67,9 @@ def test_eps_scaling_of_theorem1() -> None:
 
 def test_car_law_search_batch_law_equals_the_scalar_laws() -> None:
     """PerStartRhoExponential4 (one law per start) evaluates the shipped law's formulas."""
-    from nh_bringup.experiments import car_law
     from nh_kinematic_stabilizer.laws import make_law
+
+    from nh_experiments import car_law
 
     cands = car_law.family()
     assert len(cands) == 72 and len({c.name for c in cands}) == 72

@@ -12,10 +12,11 @@
 from __future__ import annotations
 
 import numpy as np
-from nh_bringup.closed_loop import FREEZE_MARGIN, simulate_batch
-from nh_bringup.experiments import metrics, protocol
-from nh_bringup.experiments.runs import Variant, base_config, run_variants
-from nh_bringup.experiments.starts import sample_starts
+from nh_experiments.closed_loop import FREEZE_MARGIN, simulate_batch
+from nh_experiments.runs import Variant, base_config, run_variants
+from nh_experiments.starts import sample_starts
+
+from nh_experiments import metrics, protocol
 
 #: A start of the car's box that used to reach phi = pi/2 at k = 10 (issue #15).
 CAR_SINGULAR_START = np.array([1.2, -0.8, 0.5, -0.3])

@@ -13,9 +13,9 @@ import json
 
 import numpy as np
 import pytest
-from nh_bringup.closed_loop import simulate
 from nh_bringup.graph import CONFIG_DIR, GraphRun, run_graph
 from nh_bringup.params import closed_loop_config
+from nh_experiments.closed_loop import simulate
 
 T_FINAL = 3.0
 

@@ -21,8 +21,8 @@ from pathlib import Path
 
 import pytest
 from dds_domains import claim_domain
-from nh_bringup.graph_topics import GRAPH_TOPICS, resolve
 from nh_bringup.topic_schemas import definition_source
+from nh_kinematics.graph_topics import GRAPH_TOPICS, resolve
 
 websocket = pytest.importorskip("websocket")
 LAYOUT = (Path(__file__).resolve().parents[2] / "src" / "nh_bringup" / "foxglove"

@@ -18,10 +18,10 @@ import numpy as np
 from dds_domains import claim_domain
 from nh_bag.check import check_structure
 from nh_bag.reader import open_bag
-from nh_bringup.closed_loop import simulate
 from nh_bringup.graph import CONFIG_DIR
-from nh_bringup.graph_topics import GRAPH_TOPICS
 from nh_bringup.params import closed_loop_config
+from nh_experiments.closed_loop import simulate
+from nh_kinematics.graph_topics import GRAPH_TOPICS
 
 T_FINAL = 3.0
 ROBOTS = {"/robot1": [], "/robot2": ["plant:initial_state:=[-1.0, 0.5, -0.3]"]}

@@ -32,7 +32,7 @@ from nh_bag.check import check_structure
 from nh_bag.message_definition import types_from_schema
 from nh_bag.reader import open_bag
 from nh_bringup.graph import CONFIG_DIR, GraphRun, run_graph
-from nh_bringup.graph_topics import GRAPH_TOPICS, resolve
+from nh_kinematics.graph_topics import GRAPH_TOPICS, resolve
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from nh_bringup.closed_loop import simulate
 from nh_bringup.graph import CONFIG_DIR, NODES, GraphRun
 from nh_bringup.params import closed_loop_config
+from nh_experiments.closed_loop import simulate
 
 T_FINAL = 3.0
 NODE_NAMES = [name for name, _ in NODES]

@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from nh_bringup.closed_loop import simulate
 from nh_bringup.graph import CONFIG_DIR
 from nh_bringup.params import closed_loop_config
+from nh_experiments.closed_loop import simulate
 from reliability_helpers import ProcessGraph
 
 PLANT_IP, CONTROLLER_IP = "10.200.0.1", "10.200.0.2"

@@ -232,7 +232,7 @@ def test_tricky_scalars_are_typed_like_rcl(text: str, expected) -> None:
     value = parse_param_value(text, "x")
     assert type(value) is type(expected) and value == expected, (text, value)
     # ... and the same from a params file and from every reader of the project
-    from nh_bringup.analysis.run_params import parse_assignment
+    from nh_analysis.run_params import parse_assignment
 
     assert parse_assignment(f"eps:={text}")[1] == value
 

@@ -27,7 +27,7 @@ def main(argv: list[str] | None = None) -> None:
     print(format_summary(summary), flush=True)
     bag = run.bag_dir
     if code == 0 and bag.is_dir():
-        from nh_bringup.analysis.__main__ import main as analyze
+        from nh_analysis.__main__ import main as analyze
 
         print("\n== analysis ==", flush=True)
         analyze([str(bag), "--out", str(run.run_dir / "figures"),

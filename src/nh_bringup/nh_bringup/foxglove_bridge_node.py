@@ -33,6 +33,7 @@ from nh_dds_runtime.seam import (
     SingleThreadedExecutor,
     import_message,
 )
+from nh_kinematics.graph_topics import GRAPH_TOPICS
 from nh_node_tools.node_tools import (
     ActiveCpu,
     ParameterError,
@@ -42,7 +43,6 @@ from nh_node_tools.node_tools import (
     write_node_summary,
 )
 
-from nh_bringup.graph_topics import GRAPH_TOPICS
 from nh_bringup.topic_schemas import definition_source
 
 #: How often (s) the node applies the clients' subscribe / unsubscribe requests.

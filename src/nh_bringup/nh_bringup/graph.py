@@ -502,10 +502,10 @@ def collect_summary(run: GraphRun, children: list[Child], wall: float) -> dict:
             out["nodes"][node] = entry
     plant = out["nodes"].get("plant", {})
     if "x_final" in plant:
-        from nh_bringup.experiments.metrics import goal_offset
+        from nh_kinematics import make_system
 
         # Headings wrapped to (-pi, pi], as the experiments' distance to the goal.
-        err = goal_offset(run.system, np.array(plant["x_final"]), np.array(plant["goal"]))
+        err = make_system(run.system, goal=plant["goal"]).goal_offset(np.array(plant["x_final"]))
         out["final_error"] = err.tolist()
         out["final_distance"] = float(np.linalg.norm(err))
     if run.record and run.bag_dir.is_dir():
@@ -702,10 +702,9 @@ def check_overrides(params_file: Path, overrides: list[str], record: bool = True
     overrides no node of the graph uses, a node-scoped override the node does not
     declare, empty or mis-targeted params files (the nodes say the same in their logs).
     """
+    from nh_analysis.run_params import RunParameters
     from nh_dds_runtime.params_yaml import ParamsFileError, load_params_file, parse_param_value
     from nh_node_tools.schema import declared_anywhere, override_warnings
-
-    from nh_bringup.analysis.run_params import RunParameters
 
     try:
         table = load_params_file(params_file)

@@ -2,7 +2,7 @@
 
 The node graph and the in-process simulator must run the same experiment;
 this module is the only place that knows which node parameter feeds which
-field of :class:`~nh_bringup.closed_loop.ClosedLoopConfig`.
+field of :class:`~nh_experiments.closed_loop.ClosedLoopConfig`.
 """
 
 from __future__ import annotations
@@ -11,10 +11,9 @@ from pathlib import Path
 
 import numpy as np
 from nh_adaptive_tracker.tracker import TrackerGains
+from nh_analysis.run_params import RunParameters
+from nh_experiments.closed_loop import ClosedLoopConfig
 from nh_node_tools.schema import group, load_schema
-
-from nh_bringup.analysis.run_params import RunParameters
-from nh_bringup.closed_loop import ClosedLoopConfig
 
 
 def node_parameters(params_file: Path, overrides: list[str] | None = None) -> dict[str, dict]:
@@ -24,7 +23,7 @@ def node_parameters(params_file: Path, overrides: list[str] | None = None) -> di
     node, then the node's own section, then the overrides (to every node), then
     the ``node:name:=value`` ones (to that node). Nested mappings flatten to
     dotted names. The analysis reads a recorded run's parameters the same way
-    (:class:`~nh_bringup.analysis.run_params.RunParameters`), so both agree.
+    (:class:`~nh_analysis.run_params.RunParameters`), so both agree.
     """
     return RunParameters.from_params_file(params_file, overrides or ()).per_node()
 

@@ -60,6 +60,7 @@ from nh_dds_runtime.seam import (
     ReliabilityPolicy,
     import_message,
 )
+from nh_kinematics.graph_topics import GRAPH_TOPICS
 from nh_node_tools.files import EXIT_DISK_FULL, describe_os_error, is_disk_full
 from nh_node_tools.node_tools import (
     EXIT_RUNTIME_FAILURE,
@@ -70,7 +71,6 @@ from nh_node_tools.node_tools import (
     write_node_summary,
 )
 
-from nh_bringup.graph_topics import GRAPH_TOPICS
 from nh_bringup.topic_schemas import definition_source
 
 __all__ = ["GRAPH_TOPICS", "RecorderNode", "adapt_request_to_offers", "main"]

@@ -16,7 +16,7 @@ Parameters:
   (write a float: rclpy refuses an integer for a double parameter).
 - ``topics``: topics to replay (their types come from the bag).
 - ``order``: ``stamp`` (default) publishes in the publishers' order on the
-  header-stamp timeline (``nh_bringup.analysis.timeline``: the recorder's
+  header-stamp timeline (``nh_analysis.timeline``: the recorder's
   receive order can interleave topics in bursts, which would make a consumer
   that pairs states by stamp drop some); ``log`` uses the receive order and
   times, like ``ros2 bag play``.
@@ -45,6 +45,7 @@ import inspect
 import time
 from dataclasses import dataclass
 
+from nh_analysis.timeline import message_stamp, publication_order, topic_ranks
 from nh_bag.reader import BagDamage, BagError, open_bag
 from nh_dds_runtime.seam import Duration, Node, QoSProfile, import_message
 from nh_kinematics.ros_messages import NS_PER_S, set_stamp
@@ -55,8 +56,6 @@ from nh_node_tools.node_tools import (
     run_node,
     write_node_summary,
 )
-
-from nh_bringup.analysis.timeline import message_stamp, publication_order, topic_ranks
 
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"

@@ -17,7 +17,7 @@
   with ``(a k1, a alpha, a omega)`` (with delta > 0 the regulariser
   ``delta rho`` of ``|w1|_d`` is not scaled, so slow members are softer).
   Per-start omega lets one batch hold laws of several time scales (the car
-  law search, ``nh_bringup.experiments.car_law``).
+  law search, ``nh_experiments.car_law``).
   With delta = 0 this is the candidate of design/method.md; delta > 0
   (default 0.1) makes it smooth away from z = 0 (|w1| has a kink where
   w1 = 0, and rbar one on z2 = z3 = z4 = 0), which Theorem 1 needs for a

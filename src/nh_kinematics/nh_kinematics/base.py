@@ -82,6 +82,8 @@ class KinematicSystem(ABC):
     chained_dim: int = 3
     #: True for systems whose constraint is a conserved momentum (symmetry).
     symmetric: bool = False
+    #: Coordinates that are headings on the circle (wrapped when offsets are taken).
+    heading_coordinates: tuple[int, ...] = ()
 
     def __init__(self, goal: Sequence[float] | Array | None) -> None:
         g = self.default_goal() if goal is None else goal
@@ -111,6 +113,13 @@ class KinematicSystem(ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(goal={self.goal.tolist()}, params={self.params})"
+
+    def goal_offset(self, x: Array) -> Array:
+        """``x - goal`` per coordinate ``[..., n]``, headings wrapped to (-pi, pi]."""
+        d = np.asarray(x, dtype=float) - self.goal
+        for i in self.heading_coordinates:
+            d[..., i] = wrap_angle(d[..., i])
+        return d
 
     @property
     def params(self) -> dict[str, float]:

@@ -45,6 +45,7 @@ class CarRobot(KinematicSystem):
     velocity_names = ("u", "phidot")
     actuator_names = ("T1", "T2")
     chained_dim = 4
+    heading_coordinates = (2,)
 
     def __init__(self, goal: Sequence[float] | Array | None = None, l: float = 0.5) -> None:
         self.l = positive_parameter("l", self.name, l)

@@ -36,6 +36,7 @@ class TwoWheelRobot(KinematicSystem):
     velocity_names = ("u", "omega")
     actuator_names = ("T1", "T2")
     chained_dim = 3
+    heading_coordinates = (2,)
 
     def __init__(
         self, goal: Sequence[float] | Array | None = None, p1: float = 1.0, p2: float = 1.0

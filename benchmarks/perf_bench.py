@@ -24,16 +24,17 @@ import resource
 import time
 import tracemalloc
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from nh_adaptive_tracker.tracker import AdaptiveTracker
+from nh_experiments.closed_loop import ClosedLoop, simulate, simulate_batch
+from nh_experiments.report import num, table
+from nh_experiments.runs import base_config
+from nh_experiments.starts import sample_starts
 
+from nh_experiments import protocol
 from nh_kinematics import make_system
-
-from ..closed_loop import ClosedLoop, simulate, simulate_batch
-from . import protocol
-from .runs import base_config
-from .starts import sample_starts
 
 SYSTEMS = ("two_wheel", "car", "hopping", "space")
 BATCH_SIZES = (1, 10, 100, 1000)
@@ -161,3 +162,59 @@ def peak_memory(system: str, batch: int, steps: int) -> dict[str, float]:
 
 __all__ = ["BATCH_SIZES", "SYSTEMS", "batch_block_times", "batch_rate", "closed_loop_rate",
            "peak_memory", "per_call_times"]
+
+
+def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
+    """``./nh bench`` section ``perf``."""
+    from sections import SectionOutput
+    n_calls = 200 if ctx.quick else 3000
+    steps = 20 if ctx.quick else 200
+    batches = (1, 10, 100) if ctx.quick else BATCH_SIZES
+    data: dict[str, Any] = {"calls": {}, "closed_loop": {}, "batch": {}, "memory": {}}
+    rows_calls, rows_loop, rows_batch = [], [], []
+    for system in SYSTEMS:
+        calls = per_call_times(system, n_calls)
+        data["calls"][system] = calls
+        rows_calls.append([system] + [f"{num(c['median_us'])} / {num(c['p99_us'])}"
+                                      for c in calls.values()])
+        loop = closed_loop_rate(system, 250 if ctx.quick else 2500)
+        data["closed_loop"][system] = loop
+        rows_loop.append([system, num(loop["steps_per_s_wall"]), num(loop["steps_per_s_cpu"]),
+                          num(loop["us_per_step_wall"])])
+        data["batch"][system] = [batch_rate(system, b, steps) for b in batches]
+        rows_batch.append([system] + [f"{num(r['system_steps_per_s_wall'])} "
+                                      f"({num(r['system_steps_per_s_cpu'])})"
+                                      for r in data["batch"][system]])
+    big = batches[-1]
+    rows_split = []
+    data["batch_blocks"] = {}
+    for system in SYSTEMS:
+        split = batch_block_times(system, big, 20 if ctx.quick else 100)
+        data["batch_blocks"][system] = split
+        rows_split.append([system] + [f"{num(c['median_us'])} / {num(c['p99_us'])}"
+                                      for c in split.values()])
+    mem = peak_memory("two_wheel", 100 if ctx.quick else 1000, steps)
+    data["memory"] = mem
+    md = [f"Per call, single state, microseconds `median / p99` over {n_calls} calls along a "
+          "reference-gain trajectory:", "",
+          table(["system", "stabilizer.compute", "tracker.update", "plant.step (RK4 x4)"],
+                rows_calls), "",
+          "In-process closed loop (`simulate`, one start, recording every sample, best of 3):",
+          "",
+          table(["system", "steps/s (wall)", "steps/s (CPU)", "us/step (wall)"], rows_loop), "",
+          f"Batched closed loop (`simulate_batch`, {steps} steps, reference gains, best of 3), "
+          "system-steps/s wall (CPU):",
+          "", table(["system"] + [f"batch {b}" for b in batches], rows_batch), "",
+          f"Where a batched step goes at batch {big} (microseconds per call, median / p99):", "",
+          table(["system", "stabilizer.compute", "tracker.update (batch)",
+                 "efforts_from_force", "plant.step"], rows_split), "",
+          f"Memory: tracemalloc peak {num(mem['tracemalloc_peak_mib'])} MiB for a batch of "
+          f"{mem['batch']} two-wheel starts recorded every step over {steps} steps; process "
+          f"peak RSS {num(mem['process_peak_rss_mib'])} MiB (whole bench so far).", ""]
+    return SectionOutput("\n".join(md), data)
+
+
+
+def bench_sections() -> list[tuple[str, str, object]]:
+    """(name, title, run) of the core-performance section (benchmarks/bench.py registers it)."""
+    return [("perf", "Core performance", _perf_section)]

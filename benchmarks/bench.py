@@ -11,21 +11,18 @@ section file present, in registry order, so ``--only`` refreshes one section
 and keeps the others.  Default ``<out>``: the checkout's ``results/``
 (``results/quick/`` with ``--quick``).
 
-Sections are entries of :data:`SECTIONS`; another part of the project adds
-its own with :func:`register` (e.g. a node-graph or DDS benchmark section
-in its own module, listed in :data:`EXTRA_SECTION_MODULES`, whose
-``bench_sections()`` returns ``[(name, title, run), ...]``)::
+This module holds the paper's experiments (reproduction, Theorem 1 sweep,
+baselines, car law search, plots); the framework is benchmarks/sections.py;
+the modules of :data:`EXTRA_SECTION_MODULES` add theirs (``bench_sections()``
+returning ``[(name, title, run), ...]``)::
 
-    # nh_bringup/my_bench.py, listed in EXTRA_SECTION_MODULES
-    def _run(ctx) -> SectionOutput:   # ctx: BenchContext
-        ...
+    # benchmarks/my_bench.py, listed in EXTRA_SECTION_MODULES
+    def _run(ctx):                  # ctx: sections.BenchContext
+        from sections import SectionOutput
         return SectionOutput(markdown=table, data={...})
 
     def bench_sections():
         return [("mine", "My benchmark", _run)]
-
-Runs shared by several sections (the method batch of a system, its
-baselines) are computed once per invocation (:meth:`BenchContext.memo`).
 """
 
 from __future__ import annotations
@@ -35,121 +32,40 @@ import importlib
 import math
 import sys
 import time
-from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import perf_bench
+from nh_experiments.closed_loop import paper_disturbance_per_start
+from nh_experiments.plots import plot_comparison, plot_reproduction
+from nh_experiments.report import num, pair, table
+from nh_experiments.runs import base_config
+from nh_experiments.starts import BOXES, DEFAULT_SEED
+from nh_experiments.sweep import BETAS, theorem1_sweep
+from sections import (
+    SECTIONS,
+    BenchContext,
+    Section,
+    SectionOutput,
+    default_results_dir,
+    register,
+    run,
+)
 
-from nh_bringup.closed_loop import paper_disturbance_per_start
-from nh_bringup.experiments import baselines as bl
-from nh_bringup.experiments import car_law, perf, protocol
-from nh_bringup.experiments import reproduction as rp
-from nh_bringup.experiments.plots import plot_comparison, plot_reproduction
-from nh_bringup.experiments.report import machine_info, num, pair, table, write_json
-from nh_bringup.experiments.runs import base_config
-from nh_bringup.experiments.starts import BOXES, DEFAULT_SEED, sample_starts
-from nh_bringup.experiments.sweep import BETAS, theorem1_sweep
+from nh_experiments import baselines as bl
+from nh_experiments import car_law, protocol
+from nh_experiments import reproduction as rp
 
 SYSTEMS = ("two_wheel", "car", "hopping", "space")
-#: Modules imported at start-up that may :func:`register` more sections.
-EXTRA_SECTION_MODULES: tuple[str, ...] = ("graph_bench",)  # benchmarks/graph_bench.py
-#: The repository's benchmarks/ tree (not part of any shipped package).
-BENCHMARKS_DIR = Path(__file__).resolve().parents[3] / "benchmarks"
+#: Modules whose sections are added when run as ``./nh bench`` (perf_bench's are always in).
+EXTRA_SECTION_MODULES: tuple[str, ...] = ("graph_bench",)
 #: Betas of the Theorem 1 sweep (eps^2 ~ 1/beta), one sweep per gain set and sample period.
 THEOREM1_BETAS: tuple[float, ...] = (*BETAS, 3e3, 1e4)
 #: Sample periods of the Theorem 1 sweep.
 THEOREM1_DTS: tuple[float, ...] = (0.002, 0.001)
 #: System of the Theorem 1 sweep (the paper defines its disturbance for it).
 THEOREM1_SYSTEM = "two_wheel"
-
-
-# ----------------------------------------------------------------- framework
-@dataclass
-class BenchContext:
-    """What a section gets: mode, output directory, seed, logging, shared runs."""
-
-    quick: bool
-    out: Path
-    seed: int = DEFAULT_SEED
-    log: Callable[[str], None] = print
-    cache: dict[Any, Any] = field(default_factory=dict)
-
-    def memo(self, key: Any, fn: Callable[[], Any]) -> Any:
-        """``fn()`` computed once per invocation under ``key``."""
-        if key not in self.cache:
-            t0 = time.perf_counter()
-            self.cache[key] = fn()
-            self.log(f"  computed {key} in {time.perf_counter() - t0:.1f} s")
-        return self.cache[key]
-
-    # sizes of the experiments (reduced with --quick)
-    @property
-    def n_starts(self) -> int:
-        return 2 if self.quick else 20
-
-    @property
-    def n_sweep_starts(self) -> int:
-        return 2 if self.quick else 5
-
-    def horizon(self, system: str) -> float:
-        return 2.0 if self.quick else protocol.HORIZON[system]
-
-    @property
-    def sweep_horizon(self) -> float:
-        return 3.0 if self.quick else 60.0
-
-    @property
-    def sweep_window(self) -> float:
-        return 1.0 if self.quick else 10.0
-
-    def starts(self, system: str, n: int | None = None) -> np.ndarray:
-        return sample_starts(system, self.n_starts if n is None else n, self.seed)
-
-    # shared runs
-    def method(self, system: str, disturbed: bool = False) -> rp.MethodRuns:
-        def run() -> rp.MethodRuns:
-            clean = self.method(system) if disturbed else None
-            return rp.run_method(system, self.starts(system), self.horizon(system), clean)
-
-        return self.memo(("method", system, disturbed), run)
-
-    def baselines(self, system: str, disturbed: bool = False) -> bl.BaselineRuns:
-        return self.memo(("baselines", system, disturbed), lambda: bl.run_baselines(
-            self.method(system, disturbed), self.starts(system), self.horizon(system)))
-
-    def heavy(self, system: str) -> bl.BaselineRuns:
-        """The heavy + bias condition of ``system`` (baselines module docstring)."""
-        return self.memo(("heavy", system), lambda: bl.run_heavy(
-            self.method(system), self.starts(system), self.horizon(system)))
-
-
-@dataclass
-class SectionOutput:
-    """A section's result: markdown body, JSON-ready data, files it wrote."""
-
-    markdown: str
-    data: dict[str, Any]
-    files: list[str] = field(default_factory=list)
-
-
-@dataclass(frozen=True)
-class Section:
-    """One benchmark section of :data:`SECTIONS`."""
-
-    name: str
-    title: str
-    run: Callable[[BenchContext], SectionOutput]
-
-
-SECTIONS: dict[str, Section] = {}
-
-
-def register(section: Section) -> Section:
-    """Add (or replace) a section; sections run and print in registration order."""
-    SECTIONS[section.name] = section
-    return section
 
 
 # ----------------------------------------------------------------- formatting
@@ -345,7 +261,7 @@ def _car_law(ctx: BenchContext) -> SectionOutput:
              num(r["phi_max"]), pair(r["effort_peak"])] for r in rows]
     md = ["Family: w1 = -k1 z1 + alpha rbar sin(omega t), w2 = -k2 |w1|_d z2/rho - k3 w1 z3/rho^2 "
           "- k4 |w1|_d z4/rho^3 (degree one for the dilation (1, 1, 2, 3); "
-          "`nh_bringup.experiments.car_law`), a grid over the time scale omega, (k1, alpha)/"
+          "`nh_experiments.car_law`), a grid over the time scale omega, (k1, alpha)/"
           "omega and the inner polynomial s^3 + k2 s^2 + k3 s + k4.  Inner rate bound: "
           "k2 (k1 + alpha), the largest rate of the steering loop k2 |w1|/rho.  late rate: "
           "-d ln(rho)/dt fitted over the last 40 % of the run (median / slowest live start; "
@@ -356,53 +272,6 @@ def _car_law(ctx: BenchContext) -> SectionOutput:
           table(head, body), ""]
     return SectionOutput("\n".join(md), {"horizon_s": horizon, "rows": rows})
 
-
-def _perf(ctx: BenchContext) -> SectionOutput:
-    n_calls = 200 if ctx.quick else 3000
-    steps = 20 if ctx.quick else 200
-    batches = (1, 10, 100) if ctx.quick else perf.BATCH_SIZES
-    data: dict[str, Any] = {"calls": {}, "closed_loop": {}, "batch": {}, "memory": {}}
-    rows_calls, rows_loop, rows_batch = [], [], []
-    for system in SYSTEMS:
-        calls = perf.per_call_times(system, n_calls)
-        data["calls"][system] = calls
-        rows_calls.append([system] + [f"{num(c['median_us'])} / {num(c['p99_us'])}"
-                                      for c in calls.values()])
-        loop = perf.closed_loop_rate(system, 250 if ctx.quick else 2500)
-        data["closed_loop"][system] = loop
-        rows_loop.append([system, num(loop["steps_per_s_wall"]), num(loop["steps_per_s_cpu"]),
-                          num(loop["us_per_step_wall"])])
-        data["batch"][system] = [perf.batch_rate(system, b, steps) for b in batches]
-        rows_batch.append([system] + [f"{num(r['system_steps_per_s_wall'])} "
-                                      f"({num(r['system_steps_per_s_cpu'])})"
-                                      for r in data["batch"][system]])
-    big = batches[-1]
-    rows_split = []
-    data["batch_blocks"] = {}
-    for system in SYSTEMS:
-        split = perf.batch_block_times(system, big, 20 if ctx.quick else 100)
-        data["batch_blocks"][system] = split
-        rows_split.append([system] + [f"{num(c['median_us'])} / {num(c['p99_us'])}"
-                                      for c in split.values()])
-    mem = perf.peak_memory("two_wheel", 100 if ctx.quick else 1000, steps)
-    data["memory"] = mem
-    md = [f"Per call, single state, microseconds `median / p99` over {n_calls} calls along a "
-          "reference-gain trajectory:", "",
-          table(["system", "stabilizer.compute", "tracker.update", "plant.step (RK4 x4)"],
-                rows_calls), "",
-          "In-process closed loop (`simulate`, one start, recording every sample, best of 3):",
-          "",
-          table(["system", "steps/s (wall)", "steps/s (CPU)", "us/step (wall)"], rows_loop), "",
-          f"Batched closed loop (`simulate_batch`, {steps} steps, reference gains, best of 3), "
-          "system-steps/s wall (CPU):",
-          "", table(["system"] + [f"batch {b}" for b in batches], rows_batch), "",
-          f"Where a batched step goes at batch {big} (microseconds per call, median / p99):", "",
-          table(["system", "stabilizer.compute", "tracker.update (batch)",
-                 "efforts_from_force", "plant.step"], rows_split), "",
-          f"Memory: tracemalloc peak {num(mem['tracemalloc_peak_mib'])} MiB for a batch of "
-          f"{mem['batch']} two-wheel starts recorded every step over {steps} steps; process "
-          f"peak RSS {num(mem['process_peak_rss_mib'])} MiB (whole bench so far).", ""]
-    return SectionOutput("\n".join(md), data)
 
 
 #: Baseline rows drawn in the comparison figures (the others are in the tables).
@@ -438,66 +307,16 @@ register(Section("reproduction", "Paper reproduction: paper vs reference gains",
 register(Section("theorem1", "Theorem 1 sweep: final error vs beta", _theorem1))
 register(Section("baselines", "Baselines on the same starts and plant", _baselines))
 register(Section("car_law", "Car law search at the paper's gains", _car_law))
-register(Section("perf", "Core performance", _perf))
+for _spec in perf_bench.bench_sections():
+    register(Section(*_spec))
 register(Section("plots", "Comparison plots", _plots))
 
 
-# ----------------------------------------------------------------- driver
-def _header(info: dict[str, Any], quick: bool) -> str:
-    load = info["load_average_1_5_15"]
-    return "\n".join([
-        "# nh-stabilization benchmarks" + (" (quick)" if quick else ""), "",
-        f"- machine: {info['cpu_model']}, {info['logical_cores']} logical cores, load average "
-        f"{'/'.join(f'{x:.2f}' for x in load) if load else 'n/a'} at start",
-        f"- python {info['python']}, numpy {info['numpy']}, {info['platform']}",
-        f"- git commit {info['git_commit']}{' (dirty tree)' if info['git_dirty'] else ''}, "
-        f"{info['utc']}",
-        "- gains: paper k=10, sigma=0.1, beta=10, eps=1e-3; reference k=100 (rest unchanged); "
-        "shipped: " + ", ".join(f"{s} {g}" for s, g in protocol.SHIPPED.items())
-        + "; 2 ms sampling, RK4 x4 plant substeps", "",
-    ])
-
-
-def run(sections: list[str], quick: bool, out: Path, seed: int = DEFAULT_SEED,
-        log: Callable[[str], None] = print) -> dict[str, SectionOutput]:
-    """Run the named sections into ``out``; returns their outputs."""
-    ctx = BenchContext(quick=quick, out=out, seed=seed, log=log)
-    out.mkdir(parents=True, exist_ok=True)
-    info = machine_info()
-    done: dict[str, SectionOutput] = {}
-    for name in sections:
-        sec = SECTIONS[name]
-        log(f"[bench] {name}: {sec.title}")
-        t0 = time.perf_counter()
-        res = sec.run(ctx)
-        seconds = time.perf_counter() - t0
-        log(f"[bench] {name} done in {seconds:.1f} s")
-        write_json(out / f"{name}.json", {"section": name, "title": sec.title, "quick": quick,
-                                          "seed": seed, "seconds": seconds, "machine": info,
-                                          "data": res.data, "files": res.files})
-        (out / f"{name}.md").write_text(
-            f"## {sec.title}\n\n_section `{name}`, {seconds:.0f} s_\n\n{res.markdown}\n",
-            encoding="utf-8")
-        done[name] = res
-    body = [_header(info, quick)]
-    body += [(out / f"{n}.md").read_text(encoding="utf-8") for n in SECTIONS
-             if (out / f"{n}.md").exists()]
-    (out / "bench.md").write_text("\n".join(body), encoding="utf-8")
-    return done
-
-
-def default_results_dir() -> Path:
-    """``results/`` of the repository checkout (or of the working directory elsewhere)."""
-    root = Path(__file__).resolve().parents[3]
-    return (root if (root / "nh").is_file() else Path.cwd()) / "results"
-
 
 def main(argv: list[str] | None = None) -> int:
-    if str(BENCHMARKS_DIR) not in sys.path:
-        sys.path.insert(0, str(BENCHMARKS_DIR))
     for mod in EXTRA_SECTION_MODULES:
-        # The module hands its section over (it must not import this module back:
-        # run as ``-m nh_bringup.bench`` this module is ``__main__``).
+        # The module hands its sections over (it imports sections.py, never this
+        # module: run as a script this module is ``__main__``).
         for spec in importlib.import_module(mod).bench_sections():
             register(Section(*spec))
     ap = argparse.ArgumentParser(prog="./nh bench", description=__doc__.splitlines()[0])

@@ -18,8 +18,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..closed_loop import SimResult  # noqa: E402
 from .baselines import NAV2_XY_TOLERANCE  # noqa: E402
+from .closed_loop import SimResult  # noqa: E402
 from .metrics import chained_rho, goal_offset  # noqa: E402
 
 

@@ -51,8 +51,8 @@ import numpy as np
 from nh_plant.dynamics import make_plant
 from nh_plant.params import PARAM_TYPES
 
-from ..closed_loop import SimResult, disturbance_scale
 from . import protocol
+from .closed_loop import SimResult, disturbance_scale
 from .metrics import goal_offset, run_metrics, settle_time, summarize
 from .reproduction import (
     ADAPTIVE_OF,

@@ -1,8 +1,8 @@
 """Analysis of recorded runs: metrics, figures, offline re-run.
 
-CLIs: ``python -m nh_bringup.analysis BAG [BAG ...]`` (metrics tables, JSON, PNG
-figures; ``ros2 run nh_bringup analyze``) and ``python -m nh_bringup.analysis.rerun BAG``
-(recorded states through the controller cores; ``ros2 run nh_bringup rerun``).
+CLIs: ``python -m nh_analysis BAG [BAG ...]`` (metrics tables, JSON, PNG
+figures; ``ros2 run nh_analysis analyze``) and ``python -m nh_analysis.rerun BAG``
+(recorded states through the controller cores; ``ros2 run nh_analysis rerun``).
 
 Modules: ``run_params`` (a run's parameters per node, from the bag), ``node_config``
 (what the controller nodes build from them), ``timeline`` (publication order of recorded

@@ -41,8 +41,8 @@ from nh_adaptive_tracker.tracker import TrackerGains
 from nh_kinematic_stabilizer.laws import RhoExponential4
 from nh_kinematics.errors import NhInputError
 
-from ..closed_loop import SimResult, simulate_batch
 from . import protocol
+from .closed_loop import SimResult, simulate_batch
 from .metrics import chained_rho, settle_time
 from .runs import base_config, select
 

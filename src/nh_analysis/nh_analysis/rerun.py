@@ -1,6 +1,6 @@
 """Offline re-run: a bag's recorded states through the controller cores, no middleware.
 
-    python -m nh_bringup.analysis.rerun BAG [--law NAME] [-p NAME=VALUE ...]
+    python -m nh_analysis.rerun BAG [--law NAME] [-p NAME=VALUE ...]
                                         [--json FILE] [--check TOL]
 
 The stabilizer and tracker are built from the parameters stored in the bag

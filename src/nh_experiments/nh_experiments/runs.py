@@ -1,11 +1,11 @@
 """Running groups of experiments as one batch, and splitting the result.
 
-Per-start parameters (:class:`~nh_bringup.closed_loop.PerStart`) let one
+Per-start parameters (:class:`~nh_experiments.closed_loop.PerStart`) let one
 ``simulate_batch`` call hold several variants (gain sets, beta values) of
 the same starts; each 2 ms step then costs about as much as for one variant,
 because the batched blocks' cost is dominated by per-call overhead at these
 batch sizes.  :func:`run_variants` does that and hands back one
-:class:`~nh_bringup.closed_loop.SimResult` per variant.
+:class:`~nh_experiments.closed_loop.SimResult` per variant.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 from nh_adaptive_tracker.tracker import TrackerGains
 
-from ..closed_loop import ClosedLoopConfig, PerStart, SimResult, simulate_batch
 from . import protocol
+from .closed_loop import ClosedLoopConfig, PerStart, SimResult, simulate_batch
 
 
 @dataclass(frozen=True)

@@ -25,26 +25,20 @@ from dataclasses import dataclass
 import numpy as np
 from nh_kinematic_stabilizer.laws import default_law_name, make_law
 
-from nh_kinematics import make_system, wrap_angle
+from nh_kinematics import make_system
 
-from ..closed_loop import SimResult
+from .closed_loop import SimResult
 
 Array = np.ndarray
 #: rho thresholds of the settling-time columns.
 RHO_THRESHOLDS = (1e-1, 1e-2, 1e-3)
 #: A start has converged when it did not fail and rho stays below this before the end.
 CONVERGED = 1e-2
-#: Coordinates that are headings on the circle (wrapped before taking offsets).
-_WRAPPED = {"two_wheel": (2,), "car": (2,)}
 
 
 def goal_offset(system: str, x: Array, goal: Array | None = None) -> Array:
     """``x - goal`` per coordinate ``[..., n]``, headings wrapped to (-pi, pi]."""
-    g = make_system(system).goal if goal is None else np.asarray(goal, dtype=float)
-    d = np.asarray(x, dtype=float) - g
-    for i in _WRAPPED.get(system, ()):
-        d[..., i] = wrap_angle(d[..., i])
-    return d
+    return make_system(system, goal=goal).goal_offset(x)
 
 
 def distance(system: str, x: Array) -> Array:

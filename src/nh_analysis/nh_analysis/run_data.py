@@ -31,10 +31,10 @@ from nh_kinematic_stabilizer.sampled import (  # noqa: F401 - re-exported for th
     STATUS_SINGULAR,
 )
 from nh_kinematics.errors import NhInputError
+from nh_kinematics.graph_topics import detect_namespace
 from nh_kinematics.ros_interface import LAYOUTS
 from nh_kinematics.ros_messages import NS_PER_S, StateInput, stamp_ns
 
-from nh_bringup.graph_topics import detect_namespace
 from nh_kinematics import SYSTEM_NAMES, KinematicSystem
 
 from .node_config import ConfigError, StabilizerConfig, TrackerConfig, stabilizer_config

@@ -1,6 +1,6 @@
 """Analyse one or more recorded runs: metrics table(s), JSON and PNG figures.
 
-    python -m nh_bringup.analysis BAG [BAG ...] [--out DIR] [--json FILE]
+    python -m nh_analysis BAG [BAG ...] [--out DIR] [--json FILE]
                                   [--distances 0.1,0.01,0.001] [--snapshots 8] [--no-figures]
 
 Prints one metrics block per bag (see ``metrics`` for the definitions) and, for

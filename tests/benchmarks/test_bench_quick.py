@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from nh_bringup import bench
+import bench
 
 
 def test_bench_quick_writes_every_section(tmp_path) -> None:

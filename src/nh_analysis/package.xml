@@ -1,0 +1,24 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>nh_analysis</name>
+  <version>0.1.0</version>
+  <description>Analysis of recorded runs (ROS-free): metrics, figures, multi-bag comparison and the offline re-run of the controllers on recorded states.</description>
+  <maintainer email="maintainers@nh-stabilization.invalid">nh-stabilization maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>nh_kinematics</exec_depend>
+  <exec_depend>nh_kinematic_stabilizer</exec_depend>
+  <exec_depend>nh_adaptive_tracker</exec_depend>
+  <exec_depend>nh_node_tools</exec_depend>
+  <exec_depend>nh_bag</exec_depend>
+  <exec_depend>nh_dds_runtime</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
