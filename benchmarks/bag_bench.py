@@ -19,7 +19,7 @@ from nh_bag.reader import open_bag
 from nh_bag.writer import BagWriter
 
 # The synthetic traffic is the bag tests' own (one generator for tests and benchmark).
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "nh_bag" / "test"))
 from bag_samples import TOPICS, make_typestore, nh_msgs_sources, sim_messages  # noqa: E402
 
 

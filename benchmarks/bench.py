@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 import perf_bench
-from nh_experiments.closed_loop import paper_disturbance_per_start
+from nh_experiments.paper_disturbance import paper_disturbance_per_start
 from nh_experiments.plots import plot_comparison, plot_reproduction
 from nh_experiments.report import num, pair, table
 from nh_experiments.runs import base_config

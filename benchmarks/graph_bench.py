@@ -42,7 +42,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from nh_bringup.graph import CONFIG_DIR, NODES, GraphRun, run_graph
+from nh_bringup.graph_config import CONFIG_DIR, NODES, GraphRun
+from nh_bringup.graph_supervisor import run_graph
 
 RING = ("relay_a", "relay_b", "relay_c")
 
@@ -285,7 +286,7 @@ def graph_benchmark(config: GraphConfig, seconds: float, domain_id: int) -> dict
 
 def rclpy_available() -> str:
     """"" when real rclpy can be used (a sourced or installable Jazzy), else why not."""
-    from nh_bringup.graph import jazzy_environment
+    from nh_bringup.graph_environment import jazzy_environment
 
     try:
         env = jazzy_environment(dict(os.environ))

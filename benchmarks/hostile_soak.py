@@ -26,7 +26,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from nh_bringup.graph import CONFIG_DIR, GraphRun, run_graph
+from nh_bringup.graph_config import CONFIG_DIR, GraphRun
+from nh_bringup.graph_supervisor import run_graph
 
 ROOT = Path(__file__).resolve().parents[1]
 HOSTILE = ROOT / "tests" / "reliability" / "hostile_publisher.py"

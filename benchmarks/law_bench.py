@@ -29,7 +29,8 @@ from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
 from nh_kinematic_stabilizer import _generated_laws
 from nh_kinematics import make_system
 
-_HAND = Path(__file__).resolve().parents[1] / "tests" / "core" / "_hand_laws.py"
+_HAND = (Path(__file__).resolve().parents[1] / "src" / "nh_kinematic_stabilizer" / "test"
+         / "_hand_laws.py")
 _LAWS = {
     "smooth_time_varying": [0.3, -0.2, 0.5],
     "rho_exponential": [0.3, -0.2, 0.5],

@@ -16,7 +16,8 @@ import threading
 import time
 from pathlib import Path
 
-from nh_bringup.graph import CONFIG_DIR, GraphRun, run_graph
+from nh_bringup.graph_config import CONFIG_DIR, GraphRun
+from nh_bringup.graph_supervisor import run_graph
 
 #: The issue's target for the bridge: less than this fraction of one core.
 TARGET_CPU = 0.10

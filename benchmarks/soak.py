@@ -30,13 +30,9 @@ from pathlib import Path
 
 import numpy as np
 import psutil
-from nh_bringup.graph import (
-    CONFIG_DIR,
-    GraphRun,
-    collect_summary,
-    start_child,
-    stop_children,
-)
+from nh_bringup.graph_config import CONFIG_DIR, GraphRun
+from nh_bringup.graph_processes import start_child, stop_children
+from nh_bringup.graph_summary import collect_summary
 
 WARMUP_S = 60.0
 
@@ -140,7 +136,7 @@ def run_soak(minutes: float, system: str, run_dir: Path, sample: float,
     cpu: dict[str, float] = {}
     try:
         if record:
-            from nh_bringup.graph import write_run_metadata
+            from nh_bringup.graph_supervisor import write_run_metadata
 
             write_run_metadata(run)
         for nodes in run.processes():

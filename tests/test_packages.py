@@ -1,9 +1,11 @@
 """The ROS packages under src/ are valid for colcon + `ros2 run` on a Jazzy machine.
 
 Checks package.xml against the format-3 rules that matter (parsed, required
-tags, build type), that every dependency the code really imports is declared,
-the ament_python install layout (setup.cfg script dirs, resource marker,
-data_files), and that every console script's target exists and is callable.
+tags, build type), that every dependency the code really imports is declared
+(and every one its unit tests in src/<pkg>/test import, as a test or run
+dependency), the ament_python install layout (setup.cfg script dirs, resource
+marker, data_files), that those unit tests run under colcon test and ./nh test,
+and that every console script's target exists and is callable.
 """
 
 from __future__ import annotations
@@ -12,7 +14,9 @@ import ast
 import configparser
 import importlib
 import re
+import tomllib
 import xml.etree.ElementTree as ET
+from collections.abc import Iterable
 from pathlib import Path
 
 import pytest
@@ -21,11 +25,17 @@ ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src"
 PACKAGES = sorted(p.parent.name for p in SRC.glob("*/package.xml"))
 PYTHON_PACKAGES = [p for p in PACKAGES if (SRC / p / "setup.py").exists()]
+# Packages with unit tests of their own in src/<pkg>/test.
+TESTED_PACKAGES = [p for p in PYTHON_PACKAGES if (SRC / p / "test").is_dir()]
+# Helper module name -> the package whose test/ holds it (another package's tests may use
+# it through a conftest that puts that test/ on sys.path: a dependency on that package).
+TEST_HELPERS = {f.stem: f.parent.parent.name for f in SRC.glob("*/test/*.py")}
 
 # Import name -> rosdep key (rosdistro rosdep/python.yaml) for third-party Python modules.
 PYTHON_ROSDEP = {"numpy": "python3-numpy", "yaml": "python3-yaml",
                  "matplotlib": "python3-matplotlib", "psutil": "python3-psutil",
-                 "rosbags": "python3-rosbags-pip"}
+                 "rosbags": "python3-rosbags-pip", "sympy": "python3-sympy",
+                 "pytest": "python3-pytest", "hypothesis": "python3-hypothesis"}
 # Import name -> pip package, for modules that have no rosdep key: package.xml names them
 # in a comment line "pip: <package>" (and requirements.lock pins them).
 PIP_NO_ROSDEP = {"cyclonedds": "cyclonedds", "mcap": "mcap", "mcap_ros2": "mcap-ros2-support",
@@ -59,11 +69,19 @@ def _deps(root: ET.Element) -> set[str]:
     return {e.text.strip() for t in tags for e in root.findall(t) if e.text}
 
 
-def _imports(pkg: str) -> tuple[set[str], set[str]]:
-    """Top-level modules imported by the package's code, and ROS message packages it loads."""
+def _code(pkg: str) -> list[Path]:
+    return sorted((SRC / pkg / pkg).rglob("*.py"))
+
+
+def _tests(pkg: str) -> list[Path]:
+    return sorted((SRC / pkg / "test").rglob("*.py"))
+
+
+def _imports(files: Iterable[Path]) -> tuple[set[str], set[str]]:
+    """Top-level modules the files import, and ROS message packages they name."""
     modules: set[str] = set()
     message_pkgs: set[str] = set()
-    for path in (SRC / pkg / pkg).rglob("*.py"):
+    for path in files:
         tree = ast.parse(path.read_text(), filename=str(path))
         for node in ast.walk(tree):
             if isinstance(node, ast.Import):
@@ -101,10 +119,8 @@ def test_package_xml_format3_required_tags(pkg: str) -> None:
     assert first == ["name", "version", "description"]
 
 
-@pytest.mark.parametrize("pkg", PYTHON_PACKAGES)
-def test_imported_dependencies_are_declared(pkg: str) -> None:
-    declared = _deps(_xml(pkg))
-    modules, message_pkgs = _imports(pkg)
+def _undeclared(pkg: str, modules: set[str], declared: set[str]) -> list[str]:
+    """The rosdep keys, packages and pip comments ``modules`` need that are not declared."""
     missing = []
     comments = " ".join(c.text or "" for c in _xml_comments(pkg))
     for mod in sorted(modules):
@@ -119,8 +135,62 @@ def test_imported_dependencies_are_declared(pkg: str) -> None:
         elif (SRC / mod / "package.xml").exists() or mod in ROS_MESSAGE_PACKAGES | {"rclpy"}:
             if mod not in declared:
                 missing.append(mod)
+    return missing
+
+
+@pytest.mark.parametrize("pkg", PYTHON_PACKAGES)
+def test_imported_dependencies_are_declared(pkg: str) -> None:
+    declared = _deps(_xml(pkg))
+    modules, message_pkgs = _imports(_code(pkg))
+    missing = _undeclared(pkg, modules, declared)
     missing += sorted(m for m in message_pkgs if m not in declared)
     assert not missing, f"{pkg} imports but does not declare: {missing}"
+
+
+@pytest.mark.parametrize("pkg", TESTED_PACKAGES)
+def test_test_imports_are_declared(pkg: str) -> None:
+    """What the unit tests import is a test or run dependency (colcon test runs them with
+    only those installed); a helper from another package's test/ is a dependency on that
+    package.  Message type names in test data are not dependencies (the bag tests take
+    the types from rosbags' typestore), so only imports count here."""
+    root = _xml(pkg)
+    declared = {e.text.strip() for t in ("depend", "exec_depend", "test_depend")
+                for e in root.findall(t) if e.text}
+    modules, _ = _imports(_tests(pkg))
+    local = {f.stem for f in _tests(pkg)}
+    modules = {TEST_HELPERS.get(m, m) for m in modules - local}
+    missing = _undeclared(pkg, modules, declared)
+    assert not missing, f"the tests of {pkg} import but it does not declare: {missing}"
+
+
+def _testpaths() -> list[Path]:
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    patterns = config["tool"]["pytest"]["ini_options"]["testpaths"]
+    return sorted({p for pattern in patterns for p in ROOT.glob(pattern)})
+
+
+@pytest.mark.parametrize("pkg", TESTED_PACKAGES)
+def test_package_tests_run_with_pytest(pkg: str) -> None:
+    """colcon test uses pytest only for a package that names it as a "test" extra (else it
+    falls back to unittest, which finds nothing); ./nh test collects test/ via testpaths."""
+    setup_src = (SRC / pkg / "setup.py").read_text()
+    assert 'extras_require={"test": ["pytest"]}' in setup_src
+    assert 'find_packages(exclude=["test"])' in setup_src
+    assert "python3-pytest" in {e.text for e in _xml(pkg).findall("test_depend")}
+    assert SRC / pkg / "test" in _testpaths()
+
+
+def test_test_module_names_are_unique() -> None:
+    """The test directories are not packages: pytest's default (prepend) import mode puts
+    each on sys.path and imports its files by name, so two test or helper modules with one
+    name would collide (conftest.py files excepted: pytest loads those by path)."""
+    seen: dict[str, Path] = {}
+    for top in _testpaths():
+        for f in sorted(top.rglob("*.py")):
+            if f.name == "conftest.py" or "node_modules" in f.parts:
+                continue
+            assert f.stem not in seen, f"{f} and {seen[f.stem]} share a module name"
+            seen[f.stem] = f
 
 
 @pytest.mark.parametrize("pkg", PYTHON_PACKAGES)
@@ -191,6 +261,6 @@ def test_nh_msgs_generates_every_interface() -> None:
 def test_controller_packages_never_import_the_plant() -> None:
     """The paper's separation: tracker and stabilizer never see the dynamic model."""
     for pkg in ("nh_adaptive_tracker", "nh_kinematic_stabilizer", "nh_kinematics"):
-        modules, _ = _imports(pkg)
+        modules, _ = _imports(_code(pkg))
         assert "nh_plant" not in modules, f"{pkg} imports nh_plant"
         assert "nh_plant" not in _deps(_xml(pkg))

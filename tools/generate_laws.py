@@ -43,7 +43,7 @@ HEADER = '''"""GENERATED FILE -- DO NOT EDIT.
 
 Written by tools/generate_laws.py from nh_kinematic_stabilizer/law_expressions.py
 (sympy {version}); regenerate with ``./nh python tools/generate_laws.py``.
-tests/core/test_generated_laws.py fails when this file is stale.
+src/nh_kinematic_stabilizer/test/test_generated_laws.py fails when this file is stale.
 
 Per law: ``<law>_rho_*(z...)`` -> (rho,); ``<law>_w_*(t, z..., params...)`` -> (w1, w2);
 ``<law>_full_*(t, z..., params...)`` -> (w1, w2, dw/dz row-major, dw1/dt, dw2/dt, rho,

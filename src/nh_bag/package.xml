@@ -19,6 +19,11 @@
   -->
 
   <test_depend>python3-pytest</test_depend>
+  <!-- the sample traffic's custom message (its .msg from the share directory) -->
+  <test_depend>nh_msgs</test_depend>
+  <!-- tests only, without a rosdep key (requirements.lock):
+       pip: mcap-ros2-support (the mcap_ros2 reader the round trip is compared with)
+  -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -18,6 +18,8 @@
   <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <!-- law_expressions.py (the generator's symbolic source) and the generated-law test -->
+  <test_depend>python3-sympy</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

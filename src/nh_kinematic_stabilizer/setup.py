@@ -13,6 +13,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
     ],
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},  # colcon test runs test/ with pytest
     zip_safe=True,
     maintainer="nh-stabilization maintainers",
     maintainer_email="maintainers@nh-stabilization.invalid",

@@ -16,6 +16,8 @@
   <exec_depend>nh_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <!-- the exact derivations of test_kinematics_symbolic.py -->
+  <test_depend>python3-sympy</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -20,6 +20,8 @@
   <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <!-- the independent full models of test/plant_reference.py -->
+  <test_depend>python3-sympy</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -1,4 +1,5 @@
-"""Fixtures for the analysis tests: one real lockstep graph bag."""
+"""Fixtures for the analysis tests: one real lockstep graph bag.  synthetic_bag.py uses the
+bag tests' synthetic traffic (bag_samples.py in nh_bag's test/), put on sys.path here."""
 
 from __future__ import annotations
 
@@ -10,6 +11,9 @@ from pathlib import Path
 import pytest
 from dds_domains import claim_domain, node_env
 
+_BAG_TESTS = str(Path(__file__).resolve().parents[2] / "src" / "nh_bag" / "test")
+if _BAG_TESTS not in sys.path:
+    sys.path.insert(0, _BAG_TESTS)
 GRAPH_T_FINAL = 2.0
 
 

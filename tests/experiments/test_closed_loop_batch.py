@@ -10,12 +10,14 @@ import math
 
 import numpy as np
 import pytest
-from nh_adaptive_tracker.tracker import AdaptiveTracker, BatchAdaptiveTracker, TrackerGains
+from nh_adaptive_tracker.tracker import AdaptiveTracker, TrackerGains
 from nh_experiments.closed_loop import ClosedLoopConfig, PerStart, simulate, simulate_batch
 from nh_plant.disturbance import KeyedGaussianDisturbance
 from nh_plant.errors import PlantSingularStateError
 
 from nh_experiments import closed_loop as cl
+from nh_experiments import freeze_guard
+from nh_experiments import paper_disturbance as pd
 
 STARTS = {
     "two_wheel": np.array([[1.0, 0.5, 0.3], [-0.7, 0.9, -1.2], [0.2, -1.5, 2.0]]),
@@ -30,7 +32,7 @@ def test_batch_tracker_equals_single_tracker() -> None:
     rng = np.random.default_rng(0)
     gains = TrackerGains(k=30.0, sigma=0.2, beta=7.0)
     b, r = 5, 2
-    batch = BatchAdaptiveTracker(r, gains.k, gains.sigma, gains.beta, 0.002, b)
+    batch = AdaptiveTracker.per_start(r, gains.k, gains.sigma, gains.beta, 0.002, b)
     singles = [AdaptiveTracker(r, gains, 0.002) for _ in range(b)]
     for _ in range(20):
         v, vd, ad = (rng.normal(size=(b, r)) for _ in range(3))
@@ -43,13 +45,13 @@ def test_batch_tracker_equals_single_tracker() -> None:
 
 def test_batch_tracker_per_start_freeze() -> None:
     rng = np.random.default_rng(1)
-    batch = BatchAdaptiveTracker(2, 10.0, 0.1, 10.0, 0.002, 2)
+    batch = AdaptiveTracker.per_start(2, 10.0, 0.1, 10.0, 0.002, 2)
     for _ in range(3):
         batch.update(*(rng.normal(size=(2, 2)) for _ in range(3)))
-    f_before = batch.f.copy()
+    f_before = batch.f.copy()  # [B, r]
     batch.update(*(rng.normal(size=(2, 2)) for _ in range(3)), freeze=np.array([True, False]))
-    assert np.array_equal(batch.f[:, 0], f_before[:, 0])
-    assert not np.array_equal(batch.f[:, 1], f_before[:, 1])
+    assert np.array_equal(batch.f[0], f_before[0])
+    assert not np.array_equal(batch.f[1], f_before[1])
 
 
 @pytest.mark.parametrize("system", list(STARTS))
@@ -93,9 +95,9 @@ def test_keyed_disturbance_does_not_depend_on_the_batch() -> None:
 def test_paper_disturbance_per_start_matches_the_single_definition() -> None:
     starts = STARTS["two_wheel"][:2]
     cfg = ClosedLoopConfig(system="two_wheel", x0=starts[0], t_final=1.0, record_every=50)
-    ps, f_max = cl.paper_disturbance_per_start(cfg, starts)
+    ps, f_max = pd.paper_disturbance_per_start(cfg, starts)
     for i, x0 in enumerate(starts):
-        one = cl.max_undisturbed_control_force(ClosedLoopConfig(**{**cfg.__dict__, "x0": x0}))
+        one = pd.max_undisturbed_control_force(ClosedLoopConfig(**{**cfg.__dict__, "x0": x0}))
         assert f_max[i] == pytest.approx(one, rel=1e-9)
     np.testing.assert_allclose(ps.disturbance_bias, 0.5 * f_max)
     np.testing.assert_allclose(ps.disturbance_std, 0.1 * f_max)
@@ -107,7 +109,7 @@ def test_paper_disturbance_per_start_matches_the_single_definition() -> None:
 def test_freeze_stops_a_start_near_the_singular_set(monkeypatch) -> None:
     # pretend r < 1.85 is singular for the hopping robot: start 0 (r: 2.6 -> 1.74
     # within 3 s) gets there, start 1 (r stays in [1.93, 2.1]) does not
-    monkeypatch.setattr(cl, "FREEZE_MARGIN", 1.85)
+    monkeypatch.setattr(freeze_guard, "FREEZE_MARGIN", 1.85)
     starts = HOPPING_PAIR
     cfg = ClosedLoopConfig(system="hopping", x0=starts[0], t_final=3.0,
                            gains=TrackerGains(k=100.0), record_every=10)
@@ -115,7 +117,7 @@ def test_freeze_stops_a_start_near_the_singular_set(monkeypatch) -> None:
     assert math.isfinite(res.failed_at[0]) and math.isinf(res.failed_at[1])
     k = int(round(res.failed_at[0] / (cfg.dt * cfg.record_every)))
     assert np.all(res.x[k + 1:, 0] == res.x[k + 1, 0])  # held
-    monkeypatch.setattr(cl, "FREEZE_MARGIN", 0.05)
+    monkeypatch.setattr(freeze_guard, "FREEZE_MARGIN", 0.05)
     solo = cl.simulate_batch(cfg, starts[1:])
     np.testing.assert_allclose(res.x[:, 1], solo.x[:, 0], atol=1e-12)
 
@@ -184,5 +186,5 @@ def test_max_undisturbed_control_force_is_the_peak_over_all_force_components() -
         cfg = ClosedLoopConfig(system=system, x0=x0, t_final=1.0, record_every=1)
         res = simulate(cfg)
         peak = float(np.max(np.abs(res.force)))
-        assert cl.max_undisturbed_control_force(cfg) == pytest.approx(peak, rel=1e-12)
-        assert float(cl.disturbance_scale(res)) == pytest.approx(peak, rel=1e-12)
+        assert pd.max_undisturbed_control_force(cfg) == pytest.approx(peak, rel=1e-12)
+        assert float(pd.disturbance_scale(res)) == pytest.approx(peak, rel=1e-12)

@@ -14,7 +14,9 @@ import sys
 
 import numpy as np
 import pytest
-from nh_bringup.graph import CONFIG_DIR, GraphRun, parse_compose, run_graph
+from nh_bringup.graph import parse_compose
+from nh_bringup.graph_config import CONFIG_DIR, GraphRun
+from nh_bringup.graph_supervisor import run_graph
 from nh_bringup.params import closed_loop_config
 from nh_experiments.closed_loop import simulate
 

@@ -17,7 +17,8 @@ import sys
 from pathlib import Path
 
 from dds_domains import node_env
-from nh_bringup.graph import CONFIG_DIR, GraphRun, start_child, stop_children
+from nh_bringup.graph_config import CONFIG_DIR, GraphRun
+from nh_bringup.graph_processes import start_child, stop_children
 
 HERE = Path(__file__).resolve().parent
 

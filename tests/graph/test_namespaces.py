@@ -18,7 +18,7 @@ import numpy as np
 from dds_domains import claim_domain
 from nh_bag.check import check_structure
 from nh_bag.reader import open_bag
-from nh_bringup.graph import CONFIG_DIR
+from nh_bringup.graph_config import CONFIG_DIR
 from nh_bringup.params import closed_loop_config
 from nh_experiments.closed_loop import simulate
 from nh_kinematics.graph_topics import GRAPH_TOPICS

@@ -31,7 +31,8 @@ from mcap_ros2.reader import read_ros2_messages
 from nh_bag.check import check_structure
 from nh_bag.message_definition import types_from_schema
 from nh_bag.reader import open_bag
-from nh_bringup.graph import CONFIG_DIR, GraphRun, run_graph
+from nh_bringup.graph_config import CONFIG_DIR, GraphRun
+from nh_bringup.graph_supervisor import run_graph
 from nh_kinematics.graph_topics import GRAPH_TOPICS, resolve
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore

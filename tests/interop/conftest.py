@@ -55,12 +55,12 @@ class Ros2:
         return subprocess.Popen(cmd, env=self.env(backend), stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, text=True, **kwargs)
 
-    def run_graph(self, run) -> dict:  # noqa: ANN001 - nh_bringup.graph.GraphRun
+    def run_graph(self, run) -> dict:  # noqa: ANN001 - nh_bringup.graph_config.GraphRun
         """Run a graph with the runner itself inside the sourced Jazzy (its children
         inherit it); fails the test with the summary when the run fails."""
         import json
 
-        from nh_bringup.graph import run_graph
+        from nh_bringup.graph_supervisor import run_graph
 
         saved = dict(os.environ)
         os.environ.clear()
@@ -90,7 +90,7 @@ _cached: dict[str, object] = {}
 
 def _source() -> dict[str, str] | str:
     if "env" not in _cached:
-        from nh_bringup.graph import script_environment
+        from nh_bringup.graph_environment import script_environment
 
         env = {k: v for k, v in os.environ.items() if k != "NH_ROS_BACKEND"}
         _cached["env"] = script_environment(env)

@@ -20,7 +20,7 @@ import pytest
 import yaml
 from nh_bag.message_definition import ament_msg_text, message_definition_text
 from nh_bag.reader import open_bag
-from nh_bringup.graph import CONFIG_DIR, GraphRun
+from nh_bringup.graph_config import CONFIG_DIR, GraphRun
 
 T_FINAL = 1.0
 STEPS = round(T_FINAL / 0.002)

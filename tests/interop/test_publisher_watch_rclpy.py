@@ -1,4 +1,4 @@
-"""The publisher watch (``nh_node_tools.PublisherWatch``) on real rclpy.
+"""The publisher watch (``nh_node_tools.publisher_watch.PublisherWatch``) on real rclpy.
 
 The plant runs on real rclpy (realtime, alone); two ``ros2 topic pub`` processes publish
 valid effort commands: the plant must see two matched publishers on its command topic,

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from nh_bringup.graph import CONFIG_DIR, NODES, GraphRun
+from nh_bringup.graph_config import CONFIG_DIR, NODES, GraphRun
 from nh_bringup.params import closed_loop_config
 from nh_experiments.closed_loop import simulate
 

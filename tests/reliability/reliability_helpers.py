@@ -20,7 +20,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from nh_bringup.graph import CONFIG_DIR, NODES, Child, GraphRun, stop_children
+from nh_bringup.graph_config import CONFIG_DIR, NODES, GraphRun
+from nh_bringup.graph_processes import Child, stop_children
 from nh_dds_runtime.seam import Node, QoSProfile, ReliabilityPolicy, import_message, rclpy
 from nh_kinematics.ros_interface import encode_state
 from nh_kinematics.ros_messages import fill_joint_state, fill_odometry, set_stamp, stamp_ns
@@ -247,7 +248,7 @@ def _start(run: GraphRun, name: str, module: str, env: dict[str, str], extra: li
     (``plant.log``, then ``plant.2.log`` after a restart) and an optional command prefix."""
     import sys
 
-    from nh_bringup.graph import _die_with_parent
+    from nh_bringup.graph_processes import _die_with_parent
 
     tag = name if gen == 1 else f"{name}.{gen}"
     log_path = run.run_dir / f"{tag}.log"

@@ -18,7 +18,8 @@ import time
 
 import pytest
 from nh_bag.reader import open_bag
-from nh_bringup.graph import CONFIG_DIR, GraphRun, run_graph
+from nh_bringup.graph_config import CONFIG_DIR, GraphRun
+from nh_bringup.graph_supervisor import run_graph
 
 
 @pytest.fixture

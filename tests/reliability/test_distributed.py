@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from nh_bringup.graph import CONFIG_DIR
+from nh_bringup.graph_config import CONFIG_DIR
 from nh_bringup.params import closed_loop_config
 from nh_experiments.closed_loop import simulate
 from reliability_helpers import ProcessGraph

@@ -21,7 +21,9 @@ import time
 
 import pytest
 from nh_bag.check import check_structure
-from nh_bringup.graph import CONFIG_DIR, GraphRun, recording_check, recording_problem, run_graph
+from nh_bringup.graph_config import CONFIG_DIR, GraphRun
+from nh_bringup.graph_summary import recording_check, recording_problem
+from nh_bringup.graph_supervisor import run_graph
 from test_hostile_inputs import _warn_wall, finish, hostile
 
 

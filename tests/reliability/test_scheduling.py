@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 from dds_domains import node_env
-from nh_bringup.graph import CONFIG_DIR, GraphRun
+from nh_bringup.graph_config import CONFIG_DIR, GraphRun
 from nh_node_tools.node_tools import _for_every_thread
 
 LINUX = sys.platform.startswith("linux") and os.path.isdir("/proc/self/task")

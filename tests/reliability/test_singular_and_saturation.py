@@ -10,7 +10,8 @@ import time
 import numpy as np
 import pytest
 from nh_adaptive_tracker.tracker_node import TrackerNode
-from nh_bringup.graph import CONFIG_DIR, GraphRun, run_graph
+from nh_bringup.graph_config import CONFIG_DIR, GraphRun
+from nh_bringup.graph_supervisor import run_graph
 from nh_kinematic_stabilizer.stabilizer_node import ReducedVelocityStamped, StabilizerNode
 from nh_kinematics.ros_messages import stamp_ns
 from reliability_helpers import FakeRobot, InProcess

@@ -17,7 +17,9 @@ import threading
 import time
 from types import SimpleNamespace
 
-from nh_bringup.graph import Child, GraphRun, collect_summary
+from nh_bringup.graph_config import GraphRun
+from nh_bringup.graph_processes import Child
+from nh_bringup.graph_summary import collect_summary
 from nh_node_tools.files import read_summary, write_json_atomic, write_summary
 
 

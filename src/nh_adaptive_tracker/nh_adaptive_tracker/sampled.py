@@ -13,6 +13,11 @@ same class):
   keeps them finite for sane gains; this is the last guard before a message)
   resets the core and commands zero.
 
+The same class runs one state (the node: ``x[n]``, ``v[r]``) and a batch of
+starts (the in-process simulator: ``x[B, n]``, ``v[B, r]``; saturation,
+freeze and the non-finite guard per start), so the node graph and the
+simulator run the same per-sample code.
+
 The kinematics (actuator map) is all it knows of the robot.
 """
 
@@ -28,33 +33,43 @@ from nh_kinematics.base import KinematicSystem
 
 @dataclass(frozen=True)
 class CommandSample:
-    """One effort command and its diagnostics."""
+    """One effort command and its diagnostics (for a batch: one entry per start)."""
 
     stamp_ns: int
     effort: np.ndarray
     force: np.ndarray
     tracking_error: np.ndarray
-    norms: tuple[float, float, float]
-    saturated: bool
-    reset: bool = False  # the effort was not finite: zero commanded, core reset
+    norms: tuple[float, float, float] | tuple[np.ndarray, np.ndarray, np.ndarray] | tuple[()]
+    saturated: bool | np.ndarray
+    reset: bool | np.ndarray = False  # the effort was not finite: zero commanded, core reset
 
 
 class SampledTracker:
-    """Efforts for each state / v_d pair, with the node's ordering, clip and guards."""
+    """Efforts for each state / v_d pair, with the node's ordering, clip and guards.
 
-    def __init__(self, system: KinematicSystem, tracker: Any, effort_limit: float,
-                 anti_windup: bool = True) -> None:
+    ``effort_limit`` None (or inf) never clips.  ``tracker`` is a tracker core
+    (``nh_adaptive_tracker.tracker``) with the batch shape of the states it gets.
+    ``with_norms=False`` leaves ``CommandSample.norms`` empty (a batch's
+    simulator asks the core for them only at the samples it records).
+    """
+
+    def __init__(self, system: KinematicSystem, tracker: Any, effort_limit: float | None,
+                 anti_windup: bool = True, with_norms: bool = True) -> None:
         self.system = system
         self.core = tracker
-        self.effort_limit = float(effort_limit)
+        self.with_norms = bool(with_norms)
+        self.effort_limit = math.inf if effort_limit is None else float(effort_limit)
         self.anti_windup = bool(anti_windup)
-        self.saturated = False  # the last command was clipped
+        #: the last command was clipped (per start for a batch)
+        self.saturated: bool | np.ndarray = np.zeros(getattr(tracker, "batch_shape", ()), bool)
+        if not np.ndim(self.saturated):
+            self.saturated = False
         self.last_stamp: int | None = None
 
     def reset(self) -> None:
         """A stamp jump: adaptive elements, saturation flag and stamp order start over."""
         self.core.reset()
-        self.saturated = False
+        self.saturated = self.saturated & False
         self.last_stamp = None
 
     def accept(self, stamp_ns: int) -> bool:
@@ -66,27 +81,47 @@ class SampledTracker:
 
     def step(self, stamp_ns: int, x: np.ndarray, v: np.ndarray, v_d: np.ndarray,
              vdot_d: np.ndarray) -> CommandSample:
-        """The command for one accepted pair."""
-        F = self.core.update(v, v_d, vdot_d, freeze=self.saturated and self.anti_windup)
-        if not all(map(math.isfinite, F.tolist())):
-            return self._reset_to_zero(stamp_ns, v, v_d)
+        """The command for one accepted pair (or one sample of every start of a batch)."""
+        F = self.core.update(v, v_d, vdot_d, freeze=self.saturated & self.anti_windup, x=x)
+        bad = None  # starts of a batch whose force or effort was not finite
+        if not _finite(F):
+            bad = ~np.all(np.isfinite(F), axis=-1)
+            if not bad.ndim:
+                return self._reset_to_zero(stamp_ns, v, v_d)
+            F = np.where(bad[:, None], 0.0, F)
         T = self.system.efforts_from_force(x, F)
-        if not all(map(math.isfinite, T.tolist())):
-            return self._reset_to_zero(stamp_ns, v, v_d)
+        if not _finite(T):
+            bad_T = ~np.all(np.isfinite(T), axis=-1)
+            if not bad_T.ndim:
+                return self._reset_to_zero(stamp_ns, v, v_d)
+            F = np.where(bad_T[:, None], 0.0, F)
+            T = np.where(bad_T[:, None], 0.0, T)
+            bad = bad_T if bad is None else bad | bad_T
+        if bad is not None:
+            self.core.reset(bad)
         limit = self.effort_limit
-        saturated = any(abs(a) > limit for a in T.tolist())
-        if saturated:
+        if np.abs(T).max() > limit:  # one reduction decides; per start only then
+            saturated = np.any(np.abs(T) > limit, axis=-1)
             T = np.clip(T, -limit, limit)
-        self.saturated = saturated
-        return CommandSample(stamp_ns, np.asarray(T, dtype=float), np.asarray(F, dtype=float),
-                             v_d - v, self.core.norms(), saturated)
+        else:
+            saturated = np.zeros(T.shape[:-1], dtype=bool)
+        self.saturated = saturated if saturated.ndim else bool(saturated)
+        norms = self.core.norms() if self.with_norms else ()
+        return CommandSample(stamp_ns, T, F, v_d - v, norms, self.saturated,
+                             reset=False if bad is None else bad)
 
     def _reset_to_zero(self, stamp_ns: int, v: np.ndarray, v_d: np.ndarray) -> CommandSample:
-        """A non-finite force or effort: never command it; start the adaptation over."""
+        """One state's force or effort was not finite: never command it; start the
+        adaptation over."""
         self.core.reset()
         self.saturated = False
         return CommandSample(stamp_ns, np.zeros(self.system.p), np.zeros(self.system.r),
                              v_d - v, self.core.norms(), False, reset=True)
+
+
+def _finite(a: np.ndarray) -> bool:
+    # one sum is finite iff every entry is (barring overflow, which is also refused)
+    return math.isfinite(a.sum())
 
 
 __all__ = ["CommandSample", "SampledTracker"]

@@ -11,6 +11,17 @@ The paper's tracker is law (12) (Colbaugh, Barany, Glass):
 with f, A, B zero at start and ``[a b]`` the Kronecker product. It uses no
 model of H, D or G: this module must never import the plant.
 
+Written once, as the linear-in-parameters form adaptive control writes it:
+the adaptive elements side by side are one parameter matrix
+``Theta = [f A B]`` (r x m, m = 1 + r + r^2), the regressor is
+``y = (1, vdot_d, [v v_d])``, and law (12) is
+
+    F = Theta y + k e,        Theta' = -sigma Theta + beta e y^T.
+
+The same code serves one state (``v[r]``, the tracker node's hot path) and a
+batch of starts (``v[B, r]``, the experiments), with gains that may differ per
+start (:meth:`AdaptiveTracker.per_start`) and a per-start freeze.
+
 Discretisation (the paper integrates "by the trapezoidal rule at 2 ms"): each
 adaptive element obeys the linear ODE ``p' = -sigma p + beta u(t)``; the
 trapezoidal (Tustin) rule for it, with u sampled at t_{k-1} and t_k, is
@@ -27,7 +38,8 @@ Also here, for comparison only (ablations a user will want):
   is *handed in* (possibly wrong). It knows nothing about where the model
   comes from; the experiment harness passes the plant's (or a perturbed) model.
 
-All trackers accept leading batch dimensions (``v[..., r]``).
+All trackers accept a leading batch dimension (``v[B, r]``) and take the
+configuration ``x`` as a keyword (only the computed-torque baseline uses it).
 """
 
 from __future__ import annotations
@@ -37,9 +49,10 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-from nh_kinematics.errors import NhInputError
+from nh_kinematics.errors import NhInputError, check_number, check_numbers
 
 TRACKER_LAWS = ("adaptive", "proportional", "computed_torque")
+Array = np.ndarray
 
 
 @dataclass(frozen=True)
@@ -52,39 +65,60 @@ class TrackerGains:
 
     def __post_init__(self) -> None:
         for name in ("k", "sigma", "beta"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise NhInputError(f"tracker gain {name}={value!r} must be a finite number > 0")
+            check_number(f"tracker gain {name}", getattr(self, name))
 
 
-def kron_velocity(v: np.ndarray, v_d: np.ndarray) -> np.ndarray:
+def kron_velocity(v: Array, v_d: Array) -> Array:
     """The paper's ``[v v_d]``: (v1 vd1, v1 vd2, ..., vr vdr), batched."""
     return (v[..., :, None] * v_d[..., None, :]).reshape(*v.shape[:-1], v.shape[-1] ** 2)
 
 
-def _check_vector(name: str, value: np.ndarray, r: int) -> np.ndarray:
+def regressor(v: Array, v_d: Array, vdot_d: Array) -> Array:
+    """``y = (1, vdot_d, [v v_d])`` of law (12), shape ``[1 + r + r^2, ...]`` (batch last)."""
+    r, rest = v.shape[0], v.shape[1:]
+    y = np.empty((1 + r + r * r, *rest))
+    y[0] = 1.0
+    y[1:1 + r] = vdot_d
+    y[1 + r:] = (v[:, None] * v_d[None, :]).reshape(r * r, *rest)
+    return y
+
+
+def _batch_last(a: Array) -> Array:
+    """``[B, r]`` -> contiguous ``[r, B]`` (one state ``[r]`` as is)."""
+    return a if a.ndim == 1 else np.ascontiguousarray(a.T)
+
+
+def _check_shape(name: str, value: Array, shape: tuple[int, ...]) -> Array:
     arr = np.asarray(value, dtype=float)
-    if arr.shape[-1:] != (r,):
-        raise NhInputError(f"tracker: {name} has shape {arr.shape}, expected (..., {r})")
-    # one sum is finite iff every entry is (barring overflow, then look closer);
-    # a single sample is a handful of numbers, where this is 3x cheaper than isfinite
-    if not math.isfinite(arr.sum()) and not np.all(np.isfinite(arr)):
-        raise NhInputError(f"tracker: {name} contains non-finite values: {arr}")
+    if arr.shape != shape:
+        raise NhInputError(f"tracker: {name} has shape {arr.shape}, expected {shape}")
     return arr
 
 
-def _check_dt(dt: float) -> float:
-    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-        raise NhInputError(f"tracker: sample period dt={dt!r} must be a finite number > 0")
-    return float(dt)
+def _check_finite(**named: Array) -> None:
+    for name, arr in named.items():
+        if not np.all(np.isfinite(arr)):
+            raise NhInputError(f"tracker: {name} contains non-finite values: {arr}")
+
+
+def _check_vector(name: str, value: Array, shape: tuple[int, ...]) -> Array:
+    arr = _check_shape(name, value, shape)
+    _check_finite(**{name: arr})
+    return arr
+
+
+def _check_r(r: int) -> int:
+    if not (isinstance(r, int) and r >= 1):
+        raise NhInputError(f"tracker: reduced dimension r={r!r} must be a positive int")
+    return r
 
 
 class AdaptiveTracker:
-    """Law (12), model-free, generic in the reduced dimension r.
+    """Law (12), model-free, generic in the reduced dimension r (module docstring).
 
     ``update`` is called once per sample with the measured v and the desired
-    v_d, vdot_d of that sample; it advances f, A, B by one trapezoidal step
-    (none at the first sample, where they are zero) and returns F.
+    v_d, vdot_d of that sample; it advances Theta by one trapezoidal step
+    (none at the first sample, where it is zero) and returns F.
     """
 
     law = "adaptive"
@@ -96,65 +130,119 @@ class AdaptiveTracker:
         dt: float = 0.002,
         batch_shape: tuple[int, ...] = (),
     ) -> None:
-        if not (isinstance(r, int) and r >= 1):
-            raise NhInputError(f"tracker: reduced dimension r={r!r} must be a positive int")
-        self.r = r
-        self.gains = gains or TrackerGains()
-        self.dt = _check_dt(dt)
+        g = gains or TrackerGains()
+        self.gains = g
+        self._setup(r, dt, batch_shape, g.k, g.sigma, g.beta)
+
+    @classmethod
+    def per_start(cls, r: int, k: float | Array, sigma: float | Array, beta: float | Array,
+                  dt: float, batch: int) -> AdaptiveTracker:
+        """A batch of ``batch`` starts whose gains may differ (each a number or ``[batch]``).
+
+        ``beta = 0`` is allowed here: Theta then stays zero and F = k e (the
+        proportional law), the end point of a sweep over beta.
+        """
+        self = cls.__new__(cls)
+        self.gains = None  # per start: see k, sigma, beta
+        self._setup(r, dt, (int(batch),), check_numbers("per-start k", k, batch),
+                    check_numbers("per-start sigma", sigma, batch),
+                    check_numbers("per-start beta", beta, batch, ">= 0"))
+        return self
+
+    def _setup(self, r: int, dt: float, batch_shape: tuple[int, ...],
+               k: float | Array, sigma: float | Array, beta: float | Array) -> None:
+        self.r = _check_r(r)
+        self.dt = check_number("tracker: sample period dt", dt)
         self.batch_shape = tuple(batch_shape)
-        g = self.gains
-        # Tustin coefficients of p' = -sigma p + beta u.
-        self._decay = (1.0 - 0.5 * g.sigma * self.dt) / (1.0 + 0.5 * g.sigma * self.dt)
-        self._gain = 0.5 * g.beta * self.dt / (1.0 + 0.5 * g.sigma * self.dt)
+        self.m = 1 + r + r * r
+        self.k, self.sigma, self.beta = k, sigma, beta
+        # Tustin coefficients of p' = -sigma p + beta u.  Inside, the batch axis
+        # is last (Theta [r, m, B], e [r, B]): per-start coefficients [B]
+        # broadcast along it and every numpy operation runs on contiguous rows.
+        hs = 0.5 * np.asarray(sigma, dtype=float) * self.dt
+        self._decay = (1.0 - hs) / (1.0 + hs)
+        self._gain = 0.5 * np.asarray(beta, dtype=float) * self.dt / (1.0 + hs)
+        self._k = np.asarray(k, dtype=float)
+        if not np.ndim(self._decay):
+            self._decay, self._gain, self._k = float(self._decay), float(self._gain), float(k)
+        self._shape = (*self.batch_shape, r)
         self.reset()
 
-    def reset(self) -> None:
-        """Zero the adaptive elements (start, or after a time jump)."""
-        shape, r = self.batch_shape, self.r
-        self.f = np.zeros((*shape, r))
-        self.A = np.zeros((*shape, r, r))
-        self.B = np.zeros((*shape, r, r * r))
-        # Integrands u = (e, e vdot_d^T, e [v v_d]^T) of the previous sample.
-        self._prev: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    def reset(self, starts: Array | None = None) -> None:
+        """Zero Theta and the integrand memory (of every start, or of the masked ones)."""
+        if starts is None:
+            self._theta = np.zeros((self.r, self.m, *self.batch_shape))
+            # integrand u = e y^T of the previous sample (None: no previous sample)
+            self._prev: Array | None = None
+            return
+        m = np.asarray(starts, dtype=bool)
+        self._theta[..., m] = 0.0
+        if self._prev is not None:
+            self._prev[..., m] = 0.0
 
-    def update(
-        self, v: np.ndarray, v_d: np.ndarray, vdot_d: np.ndarray, freeze: bool = False
-    ) -> np.ndarray:
+    def update(self, v: Array, v_d: Array, vdot_d: Array,
+               freeze: bool | Array = False, x: Array | None = None) -> Array:
         """Advance the adaptation one sample and return the reduced force F.
 
-        ``freeze=True`` holds f, A, B (anti-windup while the actuators saturate);
-        the integrand memory still moves on so the next step integrates only
-        from this sample.
+        ``freeze`` (a bool, or a mask of the batch's starts) holds Theta
+        (anti-windup while the actuators saturate); the integrand memory still
+        moves on so the next step integrates only from this sample.
         """
-        r = self.r
-        v = _check_vector("v", v, r)
-        v_d = _check_vector("v_d", v_d, r)
-        vdot_d = _check_vector("vdot_d", vdot_d, r)
+        shape = self._shape
+        v = _batch_last(_check_shape("v", v, shape))
+        v_d = _batch_last(_check_shape("v_d", v_d, shape))
+        vdot_d = _batch_last(_check_shape("vdot_d", vdot_d, shape))
+        # one float sum is finite iff every entry of the three is (barring overflow,
+        # then look closer): for one state 3x cheaper than isfinite on each
+        if not math.isfinite(v.sum() + v_d.sum() + vdot_d.sum()):
+            _check_finite(v=v, v_d=v_d, vdot_d=vdot_d)
         e = v_d - v
-        phi = kron_velocity(v, v_d)
-        u_f = e  # beta is folded into self._gain
-        u_a = e[..., :, None] * vdot_d[..., None, :]
-        u_b = e[..., :, None] * phi[..., None, :]
-        if self._prev is not None and not freeze:
-            pf, pa, pb = self._prev
-            self.f = self._decay * self.f + self._gain * (pf + u_f)
-            self.A = self._decay * self.A + self._gain * (pa + u_a)
-            self.B = self._decay * self.B + self._gain * (pb + u_b)
-        self._prev = (u_f, u_a, u_b)
-        return (
-            (self.A @ vdot_d[..., None])[..., 0]
-            + (self.B @ phi[..., None])[..., 0]
-            + self.f
-            + self.gains.k * e
-        )
+        y = regressor(v, v_d, vdot_d)
+        u = e[:, None] * y[None, :]  # the integrand e y^T
+        prev, theta = self._prev, self._theta
+        if prev is not None:
+            held = np.asarray(freeze, dtype=bool)
+            if not held.any():
+                theta *= self._decay
+                prev += u
+                prev *= self._gain
+                theta += prev
+            elif held.ndim:  # some starts of a batch hold theirs
+                moved = self._decay * theta + self._gain * (prev + u)
+                self._theta = theta = np.where(held, theta, moved)
+        self._prev = u
+        # Theta y (one state: a matrix-vector product, 2x cheaper than einsum there)
+        F = theta @ y if y.ndim == 1 else np.einsum("ijb,jb->ib", theta, y)
+        F += self._k * e
+        return F.T
 
-    def norms(self) -> tuple[float, float, float]:
-        """(|f|, |A|_F, |B|_F) of an unbatched tracker, for diagnostics."""
-        return (
-            math.hypot(*self.f.ravel().tolist()),
-            math.hypot(*self.A.ravel().tolist()),
-            math.hypot(*self.B.ravel().tolist()),
-        )
+    @property
+    def theta(self) -> Array:
+        """Theta = [f A B] (``[r, m]``, or ``[B, r, m]`` for a batch; a copy)."""
+        return np.moveaxis(self._theta, (0, 1), (-2, -1)).copy()
+
+    # the paper's names for the blocks of Theta
+    @property
+    def f(self) -> Array:
+        return self.theta[..., :, 0]
+
+    @property
+    def A(self) -> Array:
+        return self.theta[..., :, 1:1 + self.r]
+
+    @property
+    def B(self) -> Array:
+        return self.theta[..., :, 1 + self.r:]
+
+    def norms(self) -> tuple[float, float, float] | tuple[Array, Array, Array]:
+        """(|f|, |A|_F, |B|_F): floats for one state, arrays ``[B]`` for a batch."""
+        sq = self._theta * self._theta
+        r = self.r
+        out = (sq[:, 0].sum(axis=0), sq[:, 1:1 + r].sum(axis=(0, 1)),
+               sq[:, 1 + r:].sum(axis=(0, 1)))
+        if self.batch_shape:
+            return tuple(np.sqrt(a) for a in out)  # type: ignore[return-value]
+        return tuple(math.sqrt(a) for a in out)  # type: ignore[return-value]
 
 
 class ProportionalTracker:
@@ -162,19 +250,20 @@ class ProportionalTracker:
 
     law = "proportional"
 
-    def __init__(self, r: int, gains: TrackerGains | None = None, dt: float = 0.002) -> None:
-        self.r = r
+    def __init__(self, r: int, gains: TrackerGains | None = None, dt: float = 0.002,
+                 batch_shape: tuple[int, ...] = ()) -> None:
+        self.r = _check_r(r)
         self.gains = gains or TrackerGains()
-        self.dt = _check_dt(dt)
+        self.dt = check_number("tracker: sample period dt", dt)
+        self._shape = (*tuple(batch_shape), r)
 
-    def reset(self) -> None:
+    def reset(self, starts: Array | None = None) -> None:
         """Nothing to reset (stateless)."""
 
-    def update(
-        self, v: np.ndarray, v_d: np.ndarray, vdot_d: np.ndarray, freeze: bool = False
-    ) -> np.ndarray:
-        v = _check_vector("v", v, self.r)
-        v_d = _check_vector("v_d", v_d, self.r)
+    def update(self, v: Array, v_d: Array, vdot_d: Array,
+               freeze: bool | Array = False, x: Array | None = None) -> Array:
+        v = _check_vector("v", v, self._shape)
+        v_d = _check_vector("v_d", v_d, self._shape)
         return self.gains.k * (v_d - v)
 
     def norms(self) -> tuple[float, float, float]:
@@ -185,173 +274,43 @@ class ReducedModel(Protocol):
     """What a computed-torque tracker is handed: F = H vdot + c + G at (x, v)."""
 
     def reduced_model(
-        self, x: np.ndarray, v: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+        self, x: Array, v: Array
+    ) -> tuple[Array, Array, Array]: ...
 
 
 class ComputedTorqueTracker:
     """Baseline with a given (possibly wrong) model, for comparison only.
 
     F = H vdot_d + c(x, v) + G + k e, i.e. exact feed-forward plus the same
-    velocity feedback as law (12). Needs the configuration x, so its update
-    takes it explicitly (``set_state`` before ``update`` in the common API).
+    velocity feedback as law (12). The only tracker that needs the
+    configuration: ``update(..., x=x)``.
     """
 
     law = "computed_torque"
 
-    def __init__(
-        self, r: int, model: ReducedModel, gains: TrackerGains | None = None, dt: float = 0.002
-    ) -> None:
-        self.r = r
+    def __init__(self, r: int, model: ReducedModel, gains: TrackerGains | None = None,
+                 dt: float = 0.002, batch_shape: tuple[int, ...] = ()) -> None:
+        self.r = _check_r(r)
         self.model = model
         self.gains = gains or TrackerGains()
-        self.dt = _check_dt(dt)
-        self._x: np.ndarray | None = None
+        self.dt = check_number("tracker: sample period dt", dt)
+        self._shape = (*tuple(batch_shape), r)
 
-    def reset(self) -> None:
-        """Stateless apart from the configuration of the current sample."""
+    def reset(self, starts: Array | None = None) -> None:
+        """Stateless."""
 
-    def set_state(self, x: np.ndarray) -> None:
-        self._x = np.asarray(x, dtype=float)
-
-    def update(
-        self, v: np.ndarray, v_d: np.ndarray, vdot_d: np.ndarray, freeze: bool = False
-    ) -> np.ndarray:
-        if self._x is None:
-            raise NhInputError("computed-torque tracker: set_state(x) must be called first")
-        v = _check_vector("v", v, self.r)
-        v_d = _check_vector("v_d", v_d, self.r)
-        vdot_d = _check_vector("vdot_d", vdot_d, self.r)
-        H, c, G = self.model.reduced_model(self._x, v)
+    def update(self, v: Array, v_d: Array, vdot_d: Array,
+               freeze: bool | Array = False, x: Array | None = None) -> Array:
+        if x is None:
+            raise NhInputError("computed-torque tracker: update needs the configuration x")
+        v = _check_vector("v", v, self._shape)
+        v_d = _check_vector("v_d", v_d, self._shape)
+        vdot_d = _check_vector("vdot_d", vdot_d, self._shape)
+        H, c, G = self.model.reduced_model(np.asarray(x, dtype=float), v)
         return np.einsum("...ij,...j->...i", H, vdot_d) + c + G + self.gains.k * (v_d - v)
 
     def norms(self) -> tuple[float, float, float]:
         return (0.0, 0.0, 0.0)
-
-
-# --------------------------------------------------------------------- batches
-# Law (12) for many starts at once (experiments, sweeps): the same trapezoidal
-# update as AdaptiveTracker, with per-start gains and freeze and a batch-last
-# memory layout (f[r, B], A[r, r, B], B[r, r^2, B]) so that every numpy
-# operation runs on whole contiguous blocks. Equal to AdaptiveTracker to
-# rounding (tests/experiments/test_closed_loop_batch.py).
-
-Array = np.ndarray
-
-
-def per_start(name: str, value: float | Array, size: int, positive: bool = True) -> Array:
-    """``value`` (scalar or shape (size,)) as a float array of shape (size,), validated."""
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim > 1 or (arr.ndim == 1 and arr.shape[0] != size):
-        raise NhInputError(f"per-start {name} has shape {arr.shape}, expected () or ({size},)")
-    arr = np.broadcast_to(arr, (size,)).copy()
-    if not np.all(np.isfinite(arr)):
-        raise NhInputError(f"per-start {name} must be finite, got {arr}")
-    if positive and not np.all(arr > 0):
-        raise NhInputError(f"per-start {name} must be > 0, got {arr}")
-    if not positive and not np.all(arr >= 0):
-        raise NhInputError(f"per-start {name} must be >= 0, got {arr}")
-    return arr
-
-
-class BatchAdaptiveTracker:
-    """Law (12) for a batch of B starts with per-start gains (see the comment above).
-
-    ``update(v, v_d, vdot_d, freeze)`` takes ``[B, r]`` arrays like the single
-    tracker and returns F ``[B, r]``; ``freeze`` is None or a bool mask ``[B]``
-    (starts whose previous command saturated keep f, A, B for this sample).
-    """
-
-    law = "adaptive"
-
-    def __init__(
-        self,
-        r: int,
-        k: float | Array,
-        sigma: float | Array,
-        beta: float | Array,
-        dt: float,
-        batch: int,
-    ) -> None:
-        if not (isinstance(r, int) and r >= 1):
-            raise NhInputError(f"tracker: reduced dimension r={r!r} must be a positive int")
-        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-            raise NhInputError(f"tracker: sample period dt={dt!r} must be a finite number > 0")
-        self.r, self.batch, self.dt = r, int(batch), float(dt)
-        self.k = per_start("k", k, self.batch)
-        self.sigma = per_start("sigma", sigma, self.batch)
-        # beta = 0 is allowed: f, A, B then stay zero and F = k e (the proportional law)
-        self.beta = per_start("beta", beta, self.batch, positive=False)
-        # Tustin coefficients of p' = -sigma p + beta u (as AdaptiveTracker).
-        hs = 0.5 * self.sigma * self.dt
-        self._decay = (1.0 - hs) / (1.0 + hs)
-        self._gain = 0.5 * self.beta * self.dt / (1.0 + hs)
-        self.reset()
-
-    def reset(self) -> None:
-        """Zero the adaptive elements of every start."""
-        r, b = self.r, self.batch
-        self.f = np.zeros((r, b))
-        self.A = np.zeros((r, r, b))
-        self.B = np.zeros((r, r * r, b))
-        self._prev: tuple[Array, Array, Array] | None = None
-
-    def reset_starts(self, mask: Array) -> None:
-        """Zero the adaptive elements (and the integrand memory) of the starts in ``mask``."""
-        m = np.asarray(mask, dtype=bool)
-        self.f[:, m] = 0.0
-        self.A[:, :, m] = 0.0
-        self.B[:, :, m] = 0.0
-        if self._prev is not None:
-            for p in self._prev:
-                p[..., m] = 0.0
-
-    def update(
-        self, v: Array, v_d: Array, vdot_d: Array, freeze: Array | bool | None = None
-    ) -> Array:
-        """Advance the adaptation one sample (trapezoidal) and return F ``[B, r]``."""
-        r, b = self.r, self.batch
-        shape = (b, r)
-        if np.shape(v) != shape or np.shape(v_d) != shape or np.shape(vdot_d) != shape:
-            raise NhInputError(
-                f"tracker: v, v_d, vdot_d have shapes {np.shape(v)}, {np.shape(v_d)}, "
-                f"{np.shape(vdot_d)}; expected {shape}"
-            )
-        vt = np.ascontiguousarray(np.transpose(v))
-        vdt = np.ascontiguousarray(np.transpose(v_d))
-        adt = np.ascontiguousarray(np.transpose(vdot_d))
-        e = vdt - vt
-        phi = (vt[:, None, :] * vdt[None, :, :]).reshape(r * r, b)  # [v v_d], batch last
-        u_a = e[:, None, :] * adt[None, :, :]
-        u_b = e[:, None, :] * phi[None, :, :]
-        if self._prev is not None:
-            mask = None
-            if freeze is not None and np.any(freeze):
-                mask = np.broadcast_to(np.asarray(freeze, dtype=bool), (b,))
-            pf, pa, pb = self._prev
-            decay, gain = self._decay, self._gain
-            f = decay * self.f + gain * (pf + e)
-            A = decay * self.A + gain * (pa + u_a)
-            B = decay * self.B + gain * (pb + u_b)
-            if mask is not None:
-                f = np.where(mask, self.f, f)
-                A = np.where(mask, self.A, A)
-                B = np.where(mask, self.B, B)
-            self.f, self.A, self.B = f, A, B
-        self._prev = (e, u_a, u_b)
-        F = (self.A * adt[None, :, :]).sum(axis=1)
-        F += (self.B * phi[None, :, :]).sum(axis=1)
-        F += self.f
-        F += self.k * e
-        return F.T
-
-    def norms(self) -> tuple[Array, Array, Array]:
-        """Per-start (|f|, |A|_F, |B|_F), each of shape [B]."""
-        return (
-            np.sqrt((self.f**2).sum(axis=0)),
-            np.sqrt((self.A**2).sum(axis=(0, 1))),
-            np.sqrt((self.B**2).sum(axis=(0, 1))),
-        )
 
 
 def make_tracker(
@@ -366,9 +325,9 @@ def make_tracker(
     if law == "adaptive":
         return AdaptiveTracker(r, gains, dt, batch_shape)
     if law == "proportional":
-        return ProportionalTracker(r, gains, dt)
+        return ProportionalTracker(r, gains, dt, batch_shape)
     if law == "computed_torque":
         if model is None:
             raise NhInputError("computed_torque tracker needs a model (reduced_model(x, v))")
-        return ComputedTorqueTracker(r, model, gains, dt)
+        return ComputedTorqueTracker(r, model, gains, dt, batch_shape)
     raise NhInputError(f"unknown tracker law {law!r}; expected one of {TRACKER_LAWS}")

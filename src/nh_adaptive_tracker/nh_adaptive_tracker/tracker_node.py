@@ -51,7 +51,6 @@ from nh_kinematics.ros_messages import (
 from nh_node_tools.node_tools import (
     ActiveCpu,
     ParameterError,
-    PublisherWatch,
     apply_scheduling,
     declare_from_schema,
     decode_errors,
@@ -60,6 +59,7 @@ from nh_node_tools.node_tools import (
     run_node,
     write_node_summary,
 )
+from nh_node_tools.publisher_watch import PublisherWatch
 from nh_node_tools.schema import group
 
 from nh_adaptive_tracker.sampled import SampledTracker

@@ -16,6 +16,12 @@ count and first offset -- readers such as ``mcap_ros2`` raise on it.  Given a ro
 bag directory (or a run directory), the ``.mcap`` it lists is checked and so is
 ``metadata.yaml`` (rosbag2's format, the same counts, topics, QoS, times and ``files`` as
 the file).  Exit status 1 when any error is found.
+
+Size: one module because it is one walker: a single ``_Checker`` pass over the file's
+records collects the facts (chunks, message indexes, schemas, channels, counts) that the
+summary, statistics and metadata checks then compare against, so every check reads the
+same state. It stays apart from the writer and the reader on purpose (it parses with
+``mcap_records`` only), and the record layouts are already in that module.
 """
 
 from __future__ import annotations

@@ -8,6 +8,11 @@ damaged files the reader must recover). :class:`RecordStream` is the one walk ov
 file's records; the reader and the checker consume it with their own policies.
 Every record is ``opcode:u8 | length:u64 | content``; integers are little-endian,
 strings are ``u32 length + UTF-8``, maps and arrays are ``u32 byte length + entries``.
+
+Size: one module because it is the spec's record table: each opcode's layout (a
+dataclass) beside the one :func:`parse` that decodes it, and the framing
+(``RecordStream``, ``Cursor``) they all share; the checker and the reader use it as one
+whole, and splitting the table would only separate a record from its parser.
 """
 
 from __future__ import annotations

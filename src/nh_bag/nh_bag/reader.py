@@ -7,6 +7,11 @@ cross-check; without one, everything comes from the walk.  Every chunk is decomp
 and CRC-checked at open, so ``counts()`` are the messages that will actually be read.
 Damage never raises: each problem becomes a ``BagDamage`` (kind, byte offset, sentence)
 and every intact chunk is kept.  Only a file that is not MCAP at all raises ``BagError``.
+
+Size: one module because it is one class: ``Bag`` walks the data section once at open
+(keeping every intact chunk, recording each damage, resynchronising after it) and its
+accessors (``topics``, ``counts``, ``messages``, ``typestore``) read the state that walk
+built; the record layouts it parses are already apart in ``mcap_records``.
 """
 
 from __future__ import annotations

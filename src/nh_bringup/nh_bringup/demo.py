@@ -14,7 +14,9 @@ import sys
 import time
 from pathlib import Path
 
-from nh_bringup.graph import format_summary, graph_run_from_args, parse_args, run_graph
+from nh_bringup.graph import graph_run_from_args, parse_args
+from nh_bringup.graph_summary import format_summary
+from nh_bringup.graph_supervisor import run_graph
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -16,6 +16,11 @@ uses a custom group; only then ("gated") does each callback ask its group first,
 a refused callback waits until the group is released. ``MultiThreadedExecutor`` runs
 callbacks in a thread pool, always through the groups. A callback that returns a
 coroutine (``async def``) becomes a ``Task`` resumed when the future it awaits is done.
+
+Size: one module because it is one executor: ``SingleThreadedExecutor`` and
+``MultiThreadedExecutor`` are thin subclasses of ``Executor``, whose wait set, timers,
+callback-group gating and coroutine tasks share one ready queue and one lock; a split
+would cut across that state.
 """
 
 from __future__ import annotations

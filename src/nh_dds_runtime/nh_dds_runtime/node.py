@@ -6,6 +6,11 @@ Names are validated, expanded and remapped like rcl, endpoints carry Jazzy's
 show it. Like an rclpy node, every node also has what ``ros2`` tools expect of one:
 ``/rosout`` (``rosout``), ``/parameter_events`` and the parameter services
 (``parameter_service``), ``~/get_type_description`` (``type_description_service``).
+
+Size: one module because it is one class, ``Node``, with rclpy.node.Node's API surface
+(create and destroy for six entity kinds, graph queries, some twenty parameter methods
+delegating to ``ParameterStore``); what a node carries is already apart
+(``parameter_service``, ``type_description_service``, ``rosout``, ``graph_info``).
 """
 
 from __future__ import annotations

@@ -15,6 +15,12 @@ publishes it on ``/parameter_events``).
 Deviation (deliberate, pragmatic): an integer value for a DOUBLE (or DOUBLE_ARRAY)
 parameter is accepted and converted to float, so ``-p gain:=2`` works for
 ``declare_parameter('gain', 1.0)``; rclpy would reject it.
+
+Size: one module because it is rclpy's parameter semantics in one place: the exception
+types, ``Parameter`` and the ``ParameterStore`` whose declare, override and set rules
+raise them (its longest methods, ``declare_parameters`` and ``set_parameters_atomically``,
+follow rclpy's control flow step by step); the YAML and ``-p`` reading is already apart
+(``params_yaml``) and so are the parameter services (``parameter_service``).
 """
 
 from __future__ import annotations

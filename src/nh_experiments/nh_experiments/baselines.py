@@ -52,8 +52,9 @@ from nh_plant.dynamics import make_plant
 from nh_plant.params import PARAM_TYPES
 
 from . import protocol
-from .closed_loop import SimResult, disturbance_scale
+from .closed_loop import SimResult
 from .metrics import goal_offset, run_metrics, settle_time, summarize
+from .paper_disturbance import disturbance_scale
 from .reproduction import (
     ADAPTIVE_OF,
     PAPER,

@@ -26,7 +26,7 @@ from the same starts in one batch (per-start law parameters,
 :class:`PerStartRhoExponential4`, the shipped law's formulas with array
 coefficients), with the paper's gains, the true car plant, and the
 reproduction's failure rule: a start that comes within
-``closed_loop.FREEZE_MARGIN`` (0.05 rad) of |theta| = pi/2 or |phi| = pi/2,
+``freeze_guard.FREEZE_MARGIN`` (0.05 rad) of |theta| = pi/2 or |phi| = pi/2,
 or diverges, has failed.
 """
 
@@ -39,7 +39,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from nh_adaptive_tracker.tracker import TrackerGains
 from nh_kinematic_stabilizer.laws import RhoExponential4
-from nh_kinematics.errors import NhInputError
+from nh_kinematics.errors import NhInputError, check_numbers
 
 from . import protocol
 from .closed_loop import SimResult, simulate_batch
@@ -108,10 +108,8 @@ class PerStartRhoExponential4(RhoExponential4):
     def __init__(self, params: list[dict[str, float]], delta: float = 0.1) -> None:
         super().__init__(delta=delta)
         for key in ("k1", "alpha", "omega", "k2", "k3", "k4"):
-            val = np.array([float(p[key]) for p in params])
-            if not np.all(np.isfinite(val) & (val > 0.0)):
-                raise NhInputError(f"{self.name}: per-start {key} must be finite and > 0")
-            setattr(self, key, val)
+            values = [p[key] for p in params]
+            setattr(self, key, check_numbers(f"{self.name}: per-start {key}", values, len(values)))
         if not np.all(self.k2 * self.k3 > self.k4):
             raise NhInputError(f"{self.name}: some per-start (k2, k3, k4) is not Hurwitz")
 

@@ -3,7 +3,8 @@
 No middleware. This is the reference the node graph is compared against
 (lockstep runs must equal it to 1e-9), and the engine of the experiments.
 
-One sample k (t_k = k dt), exactly as the node graph runs it:
+One sample k (stamp k dt), exactly as the node graph runs it, with the
+nodes' own per-sample classes (``SampledStabilizer``, ``SampledTracker``):
 
 1. measure x_k, v_k (the plant state after k steps);
 2. stabilizer: v_d, vdot_d = stabilizer(t_k, x_k, v_k);
@@ -13,23 +14,27 @@ One sample k (t_k = k dt), exactly as the node graph runs it:
 5. plant: (x_{k+1}, v_{k+1}) = plant.step(x_k, v_k, T_k, dt) with T_k held
    (and the disturbance of period k held).
 
+Steps 2-4 are the nodes' per-sample code; a state the stabilizer node would
+answer with ``STATUS_SINGULAR`` (brake to rest) raises here instead
+(:class:`SingularStateError`): a run that reaches the singular set is a failed
+run, not one to simulate on.
+
 ``tracker="kinematic_ideal"`` replaces 3-5 by v = v_d realised instantly
 (the limit of what any tracker can do).
 
 Batches (:func:`simulate_batch`) run the same sample order on B starts at
 once, with three differences that do not exist for one start:
 
-* the adaptive tracker is :class:`~nh_adaptive_tracker.tracker.BatchAdaptiveTracker`
-  (law (12), equal to the single tracker to rounding), so tracker gains and
-  the ball radius eps may vary per start (:class:`PerStart`), and the
-  saturation freeze is per start;
+* tracker gains and the ball radius eps may vary per start
+  (:class:`PerStart`, :meth:`~nh_adaptive_tracker.tracker.AdaptiveTracker.per_start`);
+  saturation, freeze and the non-finite guard act per start;
 * the disturbance, if any, is drawn from one seeded stream per start
   (:class:`~nh_plant.disturbance.KeyedGaussianDisturbance`), so a start sees
   the same disturbance whatever batch it is in;
 * ``on_singular="freeze"`` stops a start that comes within
-  :data:`FREEZE_MARGIN` of its chart's singular set, whose plant step
+  :data:`~nh_experiments.freeze_guard.FREEZE_MARGIN` of its chart's singular set, whose plant step
   fails, whose tracker output is not finite or whose state goes further
-  than :data:`DIVERGED_DISTANCE` from the goal (the loop diverged):
+  than :data:`~nh_experiments.freeze_guard.DIVERGED_DISTANCE` from the goal (the loop diverged):
   its state is held from then on, its time is reported in
   ``SimResult.failed_at``, and the other starts go on.  (The default,
   ``"raise"``, raises like :func:`simulate`.)
@@ -42,29 +47,31 @@ from __future__ import annotations
 
 import contextlib
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
-from nh_adaptive_tracker.tracker import BatchAdaptiveTracker, TrackerGains, make_tracker, per_start
+from nh_adaptive_tracker.sampled import CommandSample, SampledTracker
+from nh_adaptive_tracker.tracker import AdaptiveTracker, TrackerGains, make_tracker
 from nh_kinematic_stabilizer.laws import default_law_name, make_law
 from nh_kinematic_stabilizer.polar import PolarMoveToPose
+from nh_kinematic_stabilizer.sampled import (
+    STATUS_INVALID_STATE,
+    STATUS_SINGULAR,
+    DesiredSample,
+    SampledStabilizer,
+)
 from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
-from nh_kinematics.errors import NhInputError, SingularStateError
+from nh_kinematics.errors import NhInputError, SingularStateError, check_numbers
 from nh_plant.disturbance import KeyedGaussianDisturbance, PeriodicGaussianDisturbance
 from nh_plant.dynamics import make_plant
-from nh_plant.errors import PlantSingularStateError
 
 from nh_kinematics import KinematicSystem, make_system
 
+from .freeze_guard import FreezeGuard
+
 TRACKER_CHOICES = ("adaptive", "proportional", "computed_torque", "kinematic_ideal")
 STABILIZER_CHOICES = ("chained", "polar")
-#: chart margin (chart units: rad, or m for the hopping robot's r) below which a
-#: start of a batch run with ``on_singular="freeze"`` counts as failed.
-FREEZE_MARGIN = 0.05
-#: distance from the goal (max-abs over coordinates) beyond which a start of a
-#: freeze-mode batch counts as diverged.
-DIVERGED_DISTANCE = 1e3
 
 
 @dataclass
@@ -216,7 +223,7 @@ class ClosedLoop:
         if ps.eps is not None:
             # compute() uses eps only elementwise (ball test, smoothstep), so an
             # array [B] gives each start its own ball.
-            self.stabilizer.eps = per_start("eps", ps.eps, batch)
+            self.stabilizer.eps = check_numbers("per-start eps", ps.eps, batch)
         model = None
         if c.tracker == "computed_torque":
             model = c.model_params  # an object with reduced_model(x, v) is used as is
@@ -225,7 +232,7 @@ class ClosedLoop:
         self.tracker = None
         if c.tracker == "adaptive" and batch_shape:
             g = c.gains
-            self.tracker = BatchAdaptiveTracker(
+            self.tracker = AdaptiveTracker.per_start(
                 self.system.r,
                 g.k if ps.k is None else ps.k,
                 g.sigma if ps.sigma is None else ps.sigma,
@@ -245,40 +252,33 @@ class ClosedLoop:
         if np.any(bias) or np.any(std):
             if batch_shape:
                 self.disturbance = KeyedGaussianDisturbance(
-                    per_start("disturbance_bias", bias, batch, positive=False),
-                    per_start("disturbance_std", std, batch, positive=False),
+                    check_numbers("per-start disturbance_bias", bias, batch, ">= 0"),
+                    check_numbers("per-start disturbance_std", std, batch, ">= 0"),
                     batch, seed=c.seed, keys=ps.noise_key,
                 )
             else:
                 self.disturbance = PeriodicGaussianDisturbance(
                     bias, std, period=c.dt, seed=c.seed, batch_shape=batch_shape
                 )
-        self._saturated = np.zeros(batch_shape, dtype=bool)
-        #: hook of a batch run in freeze mode: F -> F with failed starts handled
-        self.force_guard = None
+        # the nodes' per-sample code around the cores; samples stamped as the plant does
+        self.dt_ns = int(round(c.dt * 1e9))
+        self.sampled_stabilizer = SampledStabilizer(self.stabilizer)
+        self.sampled_tracker = None if self.tracker is None else SampledTracker(
+            self.system, self.tracker, c.effort_limit, with_norms=False)
 
-    def control(self, t: float, x: np.ndarray, v: np.ndarray):
-        """Steps 2-4 of a sample: (stabilizer output, F, T, saturated)."""
-        out = self.stabilizer.compute(t, x, v)
-        if self.tracker is None:
-            return out, None, None, self._saturated
-        if hasattr(self.tracker, "set_state"):
-            self.tracker.set_state(x)
-        if isinstance(self.tracker, BatchAdaptiveTracker):
-            F = self.tracker.update(v, out.v_d, out.vdot_d, freeze=self._saturated)
-        else:
-            F = self.tracker.update(v, out.v_d, out.vdot_d, freeze=bool(np.any(self._saturated)))
-        if self.force_guard is not None:
-            F = self.force_guard(F)
-        T = self.system.efforts_from_force(x, F)
-        limit = self.config.effort_limit
-        if limit is not None:
-            saturated = np.any(np.abs(T) > limit, axis=-1)
-            T = np.clip(T, -limit, limit)
-        else:
-            saturated = np.zeros(np.shape(T)[:-1], dtype=bool)
-        self._saturated = saturated
-        return out, F, T, saturated
+    def control(self, k: int, x: np.ndarray, v: np.ndarray
+                ) -> tuple[DesiredSample, CommandSample | None]:
+        """Steps 2-4 of sample k: the stabilizer's and the tracker's output."""
+        stamp = k * self.dt_ns
+        desired = self.sampled_stabilizer.step(stamp, x, v)
+        if not np.ndim(desired.status) and desired.status != 0:
+            error = SingularStateError if desired.status == STATUS_SINGULAR else NhInputError
+            raise error(f"sample {k}: {desired.reason}")
+        if np.any(desired.status == STATUS_INVALID_STATE):
+            raise NhInputError(f"sample {k}: {desired.reason}")
+        if self.sampled_tracker is None:
+            return desired, None
+        return desired, self.sampled_tracker.step(stamp, x, v, desired.v_d, desired.vdot_d)
 
     def advance(self, k: int, x: np.ndarray, v: np.ndarray, T, v_d: np.ndarray,
                 index: slice | None = None):
@@ -394,7 +394,7 @@ def _run(
         "saturated": np.zeros(shape, dtype=bool),
     }
     stats = _Stats(batch_shape, system.r, system.p)
-    guard = _FreezeGuard(loop, x) if freeze else None
+    guard = FreezeGuard(loop, x) if freeze else None
     # in freeze mode a diverging start may overflow before the guard sees it
     with np.errstate(all="ignore") if freeze else contextlib.nullcontext():
         return _loop(config, loop, x, v, rec, stats, guard, batch_shape)
@@ -407,7 +407,7 @@ def _loop(
     v: np.ndarray,
     rec: dict[str, np.ndarray],
     stats: _Stats,
-    guard: _FreezeGuard | None,
+    guard: FreezeGuard | None,
     batch_shape: tuple[int, ...],
 ) -> SimResult:
     """The sample loop of :func:`_run`, in the order of the module docstring."""
@@ -416,8 +416,10 @@ def _loop(
     for k in range(config.steps + 1):
         t = k * config.dt
         xs, vs = (x, v) if guard is None else guard.before(k, t, x, v)
-        out, F, T, saturated = loop.control(t, xs, vs)
-        if F is not None:
+        out, cmd = loop.control(k, xs, vs)
+        F = T = None
+        if cmd is not None:
+            F, T = (cmd.force, cmd.effort) if guard is None else guard.after(cmd)
             stats.add(F, T, None if guard is None or guard.all_alive else guard.alive)
         if k % every == 0:
             i = k // every
@@ -428,13 +430,12 @@ def _loop(
                 rec["rho"][i], rec["z"][i] = out.rho, out.z
             else:
                 guard.record(rec, i, x, v, out)
-            if F is not None:
+            if cmd is not None:
                 rec["force"][i], rec["effort"][i] = F, T
-                rec["saturated"][i] = saturated
-                if not batched:
-                    rec["adaptive_norms"][i] = loop.tracker.norms()
-                elif isinstance(loop.tracker, BatchAdaptiveTracker):
-                    rec["adaptive_norms"][i] = np.stack(loop.tracker.norms(), axis=-1)
+                rec["saturated"][i] = cmd.saturated
+                norms = loop.tracker.norms()  # recorded samples only (cheaper)
+                rec["adaptive_norms"][i] = np.stack(np.broadcast_arrays(*norms), axis=-1) \
+                    if batched else norms
         if k == config.steps:
             break
         if guard is None:
@@ -445,132 +446,3 @@ def _loop(
     return SimResult(**rec, x_final=x, v_final=v, force_peak=stats.force_peak,
                      effort_peak=stats.effort_peak, effort_rms=stats.rms(), failed_at=failed,
                      config=config)
-
-
-class _FreezeGuard:
-    """``on_singular="freeze"`` bookkeeping of a batch run (module docstring).
-
-    Failed starts keep their last state; the blocks are fed the goal at rest
-    for them instead (where every law's output is zero), so the batch stays
-    in the charts.
-    """
-
-    def __init__(self, loop: ClosedLoop, x0: np.ndarray) -> None:
-        self.loop = loop
-        b = x0.shape[0]
-        self.alive = np.ones(b, dtype=bool)
-        self.all_alive = True
-        self.failed_at = np.full(b, math.inf)
-        self.safe_x = np.broadcast_to(loop.system.goal, x0.shape)
-        self.last_rho = np.zeros(b)
-        self.last_z = np.zeros((b, loop.system.chained_dim))
-        self._t = 0.0
-        loop.force_guard = self.check_force
-
-    def check_force(self, F: np.ndarray) -> np.ndarray:
-        """Fail the live starts whose force is not finite; zero the force of failed ones."""
-        bad = self.alive & ~np.all(np.isfinite(F), axis=-1)
-        if bad.any():
-            self._kill(bad, self._t)
-            trk = self.loop.tracker
-            if isinstance(trk, BatchAdaptiveTracker):
-                trk.reset_starts(bad)
-        if self.all_alive:
-            return F
-        return np.where(self.alive[:, None], F, 0.0)
-
-    def _kill(self, dead: np.ndarray, t: float) -> None:
-        self.alive &= ~dead
-        self.failed_at[dead] = t
-        self.all_alive = bool(self.alive.all())
-
-    def before(self, k: int, t: float, x: np.ndarray, v: np.ndarray):
-        self._t = t
-        margin = self.loop.system.chart_margin(x)
-        far = np.max(np.abs(x - self.loop.system.goal), axis=-1)
-        dead = self.alive & ~((margin > FREEZE_MARGIN) & (far < DIVERGED_DISTANCE))
-        if dead.any():
-            self._kill(dead, t)
-        if self.all_alive:
-            return x, v
-        m = self.alive[:, None]
-        return np.where(m, x, self.safe_x), np.where(m, v, 0.0)
-
-    def record(self, rec: dict, i: int, x: np.ndarray, v: np.ndarray, out) -> None:
-        a = self.alive
-        self.last_rho = np.where(a, out.rho, self.last_rho)
-        self.last_z = np.where(a[:, None], out.z, self.last_z)
-        rec["x"][i], rec["v"][i] = x, v
-        rec["v_d"][i] = np.where(a[:, None], out.v_d, 0.0)
-        rec["vdot_d"][i] = np.where(a[:, None], out.vdot_d, 0.0)
-        rec["rho"][i], rec["z"][i] = self.last_rho, self.last_z
-
-    def advance(self, k, t, x, v, xs, vs, T, v_d):
-        loop = self.loop
-        try:
-            xn, vn = loop.advance(k, xs, vs, T, v_d)
-        except (PlantSingularStateError, SingularStateError):
-            # some start's step left the model's domain: step them one by one
-            xn, vn = xs.copy(), vs.copy()
-            dead = np.zeros_like(self.alive)
-            for j in np.flatnonzero(self.alive):
-                sl = slice(j, j + 1)
-                Tj = None if T is None else T[sl]
-                try:
-                    xn[sl], vn[sl] = loop.advance(k, xs[sl], vs[sl], Tj, v_d[sl], index=sl)
-                except (PlantSingularStateError, SingularStateError):
-                    dead[j] = True
-            self._kill(dead, t + loop.config.dt)
-        if self.all_alive:
-            return xn, vn
-        m = self.alive[:, None]
-        return np.where(m, xn, x), np.where(m, vn, v)
-
-
-def disturbance_scale(result: SimResult) -> np.ndarray:
-    """The "maximum undisturbed control force" F_max of each start of an undisturbed run.
-
-    The one definition used everywhere (issue #15): the peak of |F_i| over all
-    samples and over all components i of the reduced force F = B(x) T of the
-    run (two-wheel: F = (p1 (T1 + T2), p2 (T1 - T2)); car: B = diag(1 + sin^2
-    phi, 1); hopping and space robot: F = T).  The paper's disturbance is then
-    a bias of F_max/2 plus Gaussian noise of std F_max/10 on every disturbance
-    component, resampled every period.
-    """
-    return np.max(np.asarray(result.force_peak), axis=-1)
-
-
-def max_undisturbed_control_force(config: ClosedLoopConfig) -> float:
-    """:func:`disturbance_scale` of the undisturbed run of ``config`` (one start)."""
-    clean = replace(config, disturbance_bias=0.0, disturbance_std=0.0,
-                    record_every=config.steps)
-    return float(disturbance_scale(simulate(clean)))
-
-
-def with_paper_disturbance(config: ClosedLoopConfig) -> ClosedLoopConfig:
-    """config with the paper's two-wheel disturbance scaled from an undisturbed run."""
-    if config.system != "two_wheel":
-        raise NhInputError("the paper's disturbance model is defined for the two-wheel robot")
-    f_max = max_undisturbed_control_force(config)
-    return replace(config, disturbance_bias=0.5 * f_max, disturbance_std=0.1 * f_max)
-
-
-def paper_disturbance_per_start(
-    config: ClosedLoopConfig,
-    x0s: np.ndarray,
-    per_start_params: PerStart | None = None,
-) -> tuple[PerStart, np.ndarray]:
-    """The paper's disturbance for each start of a batch, and the F_max it came from.
-
-    F_max of start i is :func:`disturbance_scale` of an undisturbed batch run
-    of ``config`` with ``per_start_params`` (for the two-wheel robot: the
-    :func:`max_undisturbed_control_force` of that start; a start that fails
-    keeps the peak it reached).  Returns ``(per_start_params with
-    disturbance_bias = F_max/2 and disturbance_std = F_max/10, F_max)``.
-    """
-    base = per_start_params or PerStart()
-    clean_ps = replace(base, disturbance_bias=None, disturbance_std=None)
-    clean = replace(config, disturbance_bias=0.0, disturbance_std=0.0,
-                    record_every=config.steps)
-    f_max = disturbance_scale(simulate_batch(clean, x0s, clean_ps, on_singular="freeze"))
-    return replace(base, disturbance_bias=0.5 * f_max, disturbance_std=0.1 * f_max), f_max

@@ -7,7 +7,7 @@ proportional law F = k e at both k (the adaptive tracker with beta = 0; it
 shares the stabilizer, see :mod:`.baselines`).  The two-wheel robot also runs
 with the paper's disturbance; following the paper, each adaptive controller's
 disturbance scale comes from its own undisturbed run from the same start
-(F_max, :func:`~nh_experiments.closed_loop.disturbance_scale`), and the
+(F_max, :func:`~nh_experiments.paper_disturbance.disturbance_scale`), and the
 proportional law with the same k gets that adaptive controller's (so it
 faces the same disturbance as the method it is compared with).  Horizons:
 ``protocol.HORIZON``.  A start that comes within ``FREEZE_MARGIN`` of its
@@ -21,8 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import protocol
-from .closed_loop import SimResult, disturbance_scale
+from .closed_loop import SimResult
 from .metrics import run_metrics, summarize
+from .paper_disturbance import disturbance_scale
 from .runs import Variant, base_config, run_variants
 
 #: Names of the variants of the method batch.

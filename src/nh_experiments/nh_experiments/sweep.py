@@ -16,7 +16,7 @@ k and sigma), and then held for every beta -- the environment does not
 change with the controller.  Bias F_max/2, noise std F_max/10 per axis,
 resampled every 2 ms, stream keyed by the start (identical for every beta).
 F_max is the "maximum undisturbed control force" as defined once in
-:func:`nh_experiments.closed_loop.disturbance_scale`: the peak of |F_i| over all
+:func:`nh_experiments.paper_disturbance.disturbance_scale`: the peak of |F_i| over all
 samples and all components of the reduced force of the undisturbed run.
 """
 
@@ -28,8 +28,9 @@ import numpy as np
 from nh_adaptive_tracker.tracker import TrackerGains
 
 from . import protocol
-from .closed_loop import ClosedLoopConfig, PerStart, paper_disturbance_per_start
+from .closed_loop import ClosedLoopConfig, PerStart
 from .metrics import chained_rho, distance, window_max
+from .paper_disturbance import paper_disturbance_per_start
 from .runs import Variant, run_variants
 
 #: The betas of the sweep (eps^2 ~ 1/beta).

@@ -2,7 +2,7 @@
 
 Written by tools/generate_laws.py from nh_kinematic_stabilizer/law_expressions.py
 (sympy 1.14.0); regenerate with ``./nh python tools/generate_laws.py``.
-tests/core/test_generated_laws.py fails when this file is stale.
+src/nh_kinematic_stabilizer/test/test_generated_laws.py fails when this file is stale.
 
 Per law: ``<law>_rho_*(z...)`` -> (rho,); ``<law>_w_*(t, z..., params...)`` -> (w1, w2);
 ``<law>_full_*(t, z..., params...)`` -> (w1, w2, dw/dz row-major, dw1/dt, dw2/dt, rho,

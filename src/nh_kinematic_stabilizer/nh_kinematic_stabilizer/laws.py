@@ -51,7 +51,7 @@ from typing import NamedTuple
 
 import numpy as np
 from nh_kinematics.base import chained_vector_field, mat, split_last, vec
-from nh_kinematics.errors import NhInputError
+from nh_kinematics.errors import NhInputError, check_number
 
 from . import _generated_laws
 
@@ -66,17 +66,6 @@ class LawTerms(NamedTuple):
     dw_dt: Array  # [..., 2]
     rho: Array  # [...]
     drho_dz: Array  # [..., d]
-
-
-def _param(law: str, name: str, value: float, positive: bool = True) -> float:
-    try:
-        val = float(value)
-    except (TypeError, ValueError):
-        raise NhInputError(f"{law}: parameter {name}={value!r} is not a number") from None
-    if not math.isfinite(val) or (val <= 0.0 if positive else val < 0.0):
-        bound = "> 0" if positive else ">= 0"
-        raise NhInputError(f"{law}: parameter {name}={value!r} must be finite and {bound}")
-    return val
 
 
 class ChainedLaw(ABC):
@@ -266,13 +255,13 @@ class RhoExponential4(_GeneratedLaw):
         delta: float = 0.1,
         omega: float = 1.0,
     ) -> None:
-        self.k1 = _param(self.name, "k1", k1)
-        self.alpha = _param(self.name, "alpha", alpha)
-        self.k2 = _param(self.name, "k2", k2)
-        self.k3 = _param(self.name, "k3", k3)
-        self.k4 = _param(self.name, "k4", k4)
-        self.delta = _param(self.name, "delta", delta, positive=False)
-        self.omega = _param(self.name, "omega", omega)
+        self.k1 = check_number(f"{self.name}: parameter k1", k1)
+        self.alpha = check_number(f"{self.name}: parameter alpha", alpha)
+        self.k2 = check_number(f"{self.name}: parameter k2", k2)
+        self.k3 = check_number(f"{self.name}: parameter k3", k3)
+        self.k4 = check_number(f"{self.name}: parameter k4", k4)
+        self.delta = check_number(f"{self.name}: parameter delta", delta, ">= 0")
+        self.omega = check_number(f"{self.name}: parameter omega", omega)
         if not self.k2 * self.k3 > self.k4:
             raise NhInputError(
                 f"{self.name}: s^3 + k2 s^2 + k3 s + k4 must be Hurwitz (k2 k3 > k4), "

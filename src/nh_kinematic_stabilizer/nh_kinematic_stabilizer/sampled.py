@@ -10,6 +10,11 @@ the offline re-run of a recorded run uses the same class):
   ``STATUS_SINGULAR`` with v_d = vdot_d = 0 and rho = -1 (brake to rest);
 - a non-finite v_d or vdot_d (the core guarantees finiteness; this is the
   last guard before a message) gives ``STATUS_INVALID_STATE``, also zero.
+
+The same class runs one state (the node) and a batch of starts (the
+in-process simulator: ``x[B, n]``; status, rho, inside per start).  A batch
+must stay in the chart (the simulator stops starts near its singular set
+before they get here): a singular start of a batch raises.
 """
 
 from __future__ import annotations
@@ -29,14 +34,17 @@ STATUS_OK, STATUS_SINGULAR, STATUS_INVALID_STATE = 0, 1, 2
 
 @dataclass(frozen=True)
 class DesiredSample:
-    """One ``/desired_velocity`` message's content; ``reason`` says why it is not OK."""
+    """One ``/desired_velocity`` message's content; ``reason`` says why it is not OK.
+
+    For a batch, ``status``, ``rho`` and ``inside`` are arrays ``[B]``.
+    """
 
     stamp_ns: int
-    status: int
+    status: int | np.ndarray
     v_d: np.ndarray
     vdot_d: np.ndarray
-    rho: float
-    inside: bool
+    rho: float | np.ndarray
+    inside: bool | np.ndarray
     z: np.ndarray
     reason: str = ""
 
@@ -57,16 +65,36 @@ class SampledStabilizer:
         if self.t0_ns is None:
             self.t0_ns = stamp_ns
         t = (stamp_ns - self.t0_ns) / NS_PER_S
+        batch = np.ndim(x) > 1
         try:
             res = self.core.compute(t, x, v)
         except SingularStateError as exc:
+            if batch:
+                raise
             return self._zero(stamp_ns, STATUS_SINGULAR, str(exc))
         v_d = np.asarray(res.v_d, dtype=float)
         vdot_d = np.asarray(res.vdot_d, dtype=float)
-        if not all(map(math.isfinite, (*v_d.tolist(), *vdot_d.tolist()))):
+        if batch:
+            return self._batch_sample(stamp_ns, v_d, vdot_d, res)
+        if not math.isfinite(v_d.sum() + vdot_d.sum()):
             return self._zero(stamp_ns, STATUS_INVALID_STATE, "non-finite v_d computed")
         return DesiredSample(stamp_ns, STATUS_OK, v_d, vdot_d, float(res.rho),
                              bool(res.inside_ball), np.asarray(res.z, dtype=float))
+
+    def _batch_sample(self, stamp_ns: int, v_d: np.ndarray, vdot_d: np.ndarray,
+                      res: object) -> DesiredSample:
+        """The guards per start: a start with a non-finite output gets zero and
+        ``STATUS_INVALID_STATE``."""
+        status = np.full(v_d.shape[:-1], STATUS_OK)
+        reason = ""
+        if not math.isfinite(v_d.sum() + vdot_d.sum()):  # rare: then look per start
+            ok = np.all(np.isfinite(v_d), axis=-1) & np.all(np.isfinite(vdot_d), axis=-1)
+            status[~ok] = STATUS_INVALID_STATE
+            v_d = np.where(ok[:, None], v_d, 0.0)
+            vdot_d = np.where(ok[:, None], vdot_d, 0.0)
+            reason = f"non-finite v_d computed for starts {np.flatnonzero(~ok).tolist()}"
+        return DesiredSample(stamp_ns, status, v_d, vdot_d, np.asarray(res.rho),
+                             np.asarray(res.inside_ball), np.asarray(res.z), reason)
 
     def _zero(self, stamp_ns: int, status: int, reason: str) -> DesiredSample:
         zero = np.zeros(self.system.r)

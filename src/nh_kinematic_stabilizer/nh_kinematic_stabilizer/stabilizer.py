@@ -29,6 +29,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from nh_kinematics.errors import check_number
 
 from nh_kinematics import KinematicSystem, NhInputError, chained_vector_field
 
@@ -131,11 +132,12 @@ class KinematicStabilizer:
                 f"{system.name}: law {self.law.name} has chained_dim {self.law.chained_dim}, "
                 f"the system needs {system.chained_dim}"
             )
-        self.eps = self._number("eps", eps, strict=True)
-        self.singular_margin = self._number("singular_margin", singular_margin, strict=False)
-        z2m = self._number("z2_margin", z2_margin, strict=False)
-        frac = self._number("soft_fraction", soft_fraction, strict=True)
-        self.time_scale = self._number("time_scale", time_scale, strict=True)
+        self.eps = check_number(f"{system.name}: eps", eps)
+        self.singular_margin = check_number(f"{system.name}: singular_margin", singular_margin,
+                                            ">= 0")
+        z2m = check_number(f"{system.name}: z2_margin", z2_margin, ">= 0")
+        frac = check_number(f"{system.name}: soft_fraction", soft_fraction)
+        self.time_scale = check_number(f"{system.name}: time_scale", time_scale)
         if frac >= 1.0:
             raise NhInputError(f"{system.name}: soft_fraction={frac} must be < 1")
         goal_margin = float(system.chart_margin(system.goal))
@@ -149,16 +151,6 @@ class KinematicStabilizer:
             frac * hi if math.isfinite(hi) else 1.0,
         )
         self._saturate = math.isfinite(lo) or math.isfinite(hi)
-
-    def _number(self, name: str, value: float, strict: bool) -> float:
-        try:
-            val = float(value)
-        except (TypeError, ValueError):
-            raise NhInputError(f"{self.system.name}: {name}={value!r} is not a number") from None
-        if not math.isfinite(val) or (val <= 0.0 if strict else val < 0.0):
-            bound = "> 0" if strict else ">= 0"
-            raise NhInputError(f"{self.system.name}: {name}={value!r} must be finite and {bound}")
-        return val
 
     def __repr__(self) -> str:
         return (

@@ -30,7 +30,6 @@ from nh_kinematics.ros_messages import NS_PER_S, RejectLog, StateInput, set_stam
 from nh_node_tools.node_tools import (
     ActiveCpu,
     ParameterError,
-    PublisherWatch,
     apply_scheduling,
     declare_from_schema,
     decode_errors,
@@ -39,6 +38,7 @@ from nh_node_tools.node_tools import (
     run_node,
     write_node_summary,
 )
+from nh_node_tools.publisher_watch import PublisherWatch
 from nh_node_tools.schema import group
 
 from nh_kinematic_stabilizer.sampled import (

@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .errors import NhInputError, SingularStateError
+from .errors import NhInputError, SingularStateError, check_number
 
 Array = np.ndarray
 
@@ -59,17 +59,6 @@ class ChainedTerms(NamedTuple):
     Tm: Array
     w: Array
     Tm_rate: Array
-
-
-def positive_parameter(name: str, system: str, value: float) -> float:
-    """Validate a kinematic parameter: finite and > 0."""
-    try:
-        val = float(value)
-    except (TypeError, ValueError):
-        raise NhInputError(f"{system}: parameter {name}={value!r} is not a number") from None
-    if not math.isfinite(val) or val <= 0.0:
-        raise NhInputError(f"{system}: parameter {name}={value!r} must be finite and > 0")
-    return val
 
 
 class KinematicSystem(ABC):
@@ -200,11 +189,8 @@ class KinematicSystem(ABC):
 
     def check_state(self, x: object, margin: float = 1e-3) -> None:
         """Raise unless ``x`` is well formed and at least ``margin`` inside the chart."""
-        if not isinstance(margin, int | float | np.floating | np.integer) or not (
-            math.isfinite(margin) and margin >= 0.0
-        ):
-            raise NhInputError(f"{self.name}: margin={margin!r} must be finite and >= 0")
-        self._require_chart(self._state(x), float(margin))
+        margin = check_number(f"{self.name}: margin", margin, ">= 0")
+        self._require_chart(self._state(x), margin)
 
     def chained_z2_interval(self, margin: float = 0.0) -> tuple[float, float]:
         """Range of z2 over the chart shrunk by ``margin`` (``(-inf, inf)`` if unbounded).
@@ -373,8 +359,7 @@ __all__ = [
     "ChartPart",
     "KinematicSystem",
     "chained_vector_field",
-    "positive_parameter",
-    "split_last",
+        "split_last",
     "vec",
     "mat",
     "matrix",

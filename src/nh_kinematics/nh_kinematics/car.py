@@ -27,12 +27,11 @@ from .base import (
     KinematicSystem,
     mat,
     planar_goal_frame,
-    positive_parameter,
     split_last,
     vec,
     wrap_angle,
 )
-from .errors import NhInputError
+from .errors import NhInputError, check_number
 
 _HALF_PI = 0.5 * math.pi
 
@@ -48,7 +47,7 @@ class CarRobot(KinematicSystem):
     heading_coordinates = (2,)
 
     def __init__(self, goal: Sequence[float] | Array | None = None, l: float = 0.5) -> None:
-        self.l = positive_parameter("l", self.name, l)
+        self.l = check_number(f"{self.name}: parameter l", l)
         super().__init__(goal)
 
     @classmethod

@@ -1,10 +1,16 @@
-"""Exceptions shared by every core package (see docs/CORE_API.md).
+"""Exceptions shared by every core package (see docs/CORE_API.md), and the one
+validator of numeric arguments (gains, parameters, periods, per-start arrays).
 
-Both derive from ``ValueError`` so callers that only know the standard library
-still catch them; messages always name the system and the offending quantity.
+Both exceptions derive from ``ValueError`` so callers that only know the standard
+library still catch them; messages always name the system and the offending quantity.
 """
 
 from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
 
 
 class NhInputError(ValueError):
@@ -15,4 +21,52 @@ class SingularStateError(NhInputError):
     """The state lies outside the chart where the chained form is defined."""
 
 
-__all__ = ["NhInputError", "SingularStateError"]
+Bound = Literal["> 0", ">= 0", "any"]
+
+
+def _within(value: float | np.ndarray, bound: Bound) -> bool:
+    if bound == "> 0":
+        return bool(np.all(value > 0.0))
+    if bound == ">= 0":
+        return bool(np.all(value >= 0.0))
+    return True
+
+
+def check_number(what: str, value: object, bound: Bound = "> 0",
+                 error: type[ValueError] = NhInputError) -> float:
+    """``value`` as a float, finite and within ``bound``, else ``error`` naming ``what``.
+
+    ``what`` says whose quantity it is (``"two_wheel: parameter p1"``,
+    ``"tracker: sample period dt"``).  Booleans and strings are refused (``True`` is not
+    a gain, ``"1e-3"`` is a parameter file's business).
+    """
+    if isinstance(value, bool | str | bytes):
+        raise error(f"{what}={value!r} is not a number")
+    try:
+        val = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise error(f"{what}={value!r} is not a number") from None
+    if not (math.isfinite(val) and _within(val, bound)):
+        tail = "" if bound == "any" else f" and {bound}"
+        raise error(f"{what}={value!r} must be finite{tail}")
+    return val
+
+
+def check_numbers(what: str, value: object, size: int, bound: Bound = "> 0",
+                  error: type[ValueError] = NhInputError) -> np.ndarray:
+    """``value`` (a number or ``size`` of them) as a float array of shape ``(size,)``,
+    each finite and within ``bound`` (a batch's per-start gains, radii, biases)."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise error(f"{what}={value!r} is not a number or an array of numbers") from None
+    if arr.ndim > 1 or (arr.ndim == 1 and arr.shape[0] != size):
+        raise error(f"{what} has shape {arr.shape}, expected () or ({size},)")
+    arr = np.broadcast_to(arr, (size,)).copy()
+    if not (np.all(np.isfinite(arr)) and _within(arr, bound)):
+        raise error(f"{what} must be finite" + ("" if bound == "any" else f" and {bound}")
+                    + f", got {arr}")
+    return arr
+
+
+__all__ = ["Bound", "NhInputError", "SingularStateError", "check_number", "check_numbers"]

@@ -44,10 +44,10 @@ from .base import (
     ChartPart,
     KinematicSystem,
     mat,
-    positive_parameter,
     split_last,
     vec,
 )
+from .errors import check_number
 
 
 class HoppingRobot(KinematicSystem):
@@ -63,7 +63,7 @@ class HoppingRobot(KinematicSystem):
     def __init__(
         self, goal: Sequence[float] | Array | None = None, mass_ratio: float = 0.5
     ) -> None:
-        self.mu = positive_parameter("mass_ratio", self.name, mass_ratio)
+        self.mu = check_number(f"{self.name}: parameter mass_ratio", mass_ratio)
         super().__init__(goal)
 
     @classmethod

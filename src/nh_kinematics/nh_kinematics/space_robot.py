@@ -38,11 +38,10 @@ from .base import (
     ChartPart,
     KinematicSystem,
     mat,
-    positive_parameter,
     split_last,
     vec,
 )
-from .errors import NhInputError
+from .errors import NhInputError, check_number
 
 PAPER_J, PAPER_M, PAPER_L = 20.0, 5.0, 1.0
 
@@ -81,12 +80,12 @@ class SpaceRobot(KinematicSystem):
                 raise NhInputError(f"{self.name}: p={p!r} is not numeric") from None
             if pa.shape != (4,) or not np.isfinite(pa).all():
                 raise NhInputError(f"{self.name}: p={p!r} must be 4 finite numbers (p1..p4)")
-            p1 = positive_parameter("p1", self.name, pa[0])
+            p1 = check_number(f"{self.name}: parameter p1", pa[0])
             q = tuple(float(v) / p1 for v in pa)
         else:
-            Jv = positive_parameter("J", self.name, PAPER_J if J is None else J)
-            mv = positive_parameter("m", self.name, PAPER_M if m is None else m)
-            lv = positive_parameter("l", self.name, PAPER_L if l is None else l)
+            Jv = check_number(f"{self.name}: parameter J", PAPER_J if J is None else J)
+            mv = check_number(f"{self.name}: parameter m", PAPER_M if m is None else m)
+            lv = check_number(f"{self.name}: parameter l", PAPER_L if l is None else l)
             q = tuple(v / momentum_ratios(Jv, mv, lv)[0] for v in momentum_ratios(Jv, mv, lv))
         q1, q2, q3, q4 = q
         if not 2.0 * abs(q4) < q1:

@@ -22,10 +22,10 @@ from .base import (
     KinematicSystem,
     mat,
     planar_goal_frame,
-    positive_parameter,
     split_last,
     vec,
 )
+from .errors import check_number
 
 
 class TwoWheelRobot(KinematicSystem):
@@ -41,8 +41,8 @@ class TwoWheelRobot(KinematicSystem):
     def __init__(
         self, goal: Sequence[float] | Array | None = None, p1: float = 1.0, p2: float = 1.0
     ) -> None:
-        self.p1 = positive_parameter("p1", self.name, p1)
-        self.p2 = positive_parameter("p2", self.name, p2)
+        self.p1 = check_number(f"{self.name}: parameter p1", p1)
+        self.p2 = check_number(f"{self.name}: parameter p2", p2)
         super().__init__(goal)
 
     @classmethod

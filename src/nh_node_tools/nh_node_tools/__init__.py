@@ -7,7 +7,9 @@
   refusals as one line and exit code 2, warnings about ignored overrides),
   ``declare_from_schema`` (descriptors with ranges, read-only), scheduling
   (``thread_priority``, ``cpu_affinity``), topic QoS, CPU and memory statistics,
-  ``write_node_summary`` and ``PublisherWatch`` (publishers matched to each input).
+  ``write_node_summary``.
+- :mod:`nh_node_tools.publisher_watch`: ``PublisherWatch`` (publishers matched to each
+  input, against ``expected_publishers``).
 - :mod:`nh_node_tools.files`: summaries written atomically (temp + rename), read once
   finished; ``EXIT_DISK_FULL``. ROS-free (the graph runner uses it).
 - :mod:`nh_node_tools.dds_log`: Cyclone DDS's own log lines, one of a kind per second.

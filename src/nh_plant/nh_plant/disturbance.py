@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from nh_kinematics.errors import check_number
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import PlantInputError
@@ -60,8 +61,7 @@ class PeriodicGaussianDisturbance:
         dim: int = 2,
         batch_shape: tuple[int, ...] = (),
     ) -> None:
-        if not (math.isfinite(period) and period > 0):
-            raise PlantInputError(f"disturbance: period={period!r} must be finite and > 0")
+        period = check_number("disturbance: period", period, error=PlantInputError)
         shape = tuple(batch_shape) + (int(dim),)
         self.bias = np.broadcast_to(np.asarray(bias, dtype=float), shape).copy()
         self.noise_std = np.broadcast_to(np.asarray(noise_std, dtype=float), shape).copy()

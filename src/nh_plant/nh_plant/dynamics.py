@@ -27,6 +27,7 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+from nh_kinematics.errors import check_number
 from numpy.typing import ArrayLike
 
 from .car import CarModel
@@ -129,9 +130,7 @@ class Plant:
 
     @staticmethod
     def _check_dt(name: str, dt: float, substeps: int) -> tuple[float, int]:
-        dt = float(dt)
-        if not (math.isfinite(dt) and dt > 0.0):
-            raise PlantInputError(f"{name}: dt={dt!r} must be finite and > 0")
+        dt = check_number(f"{name}: dt", dt, error=PlantInputError)
         try:
             k = operator.index(substeps)
         except TypeError:

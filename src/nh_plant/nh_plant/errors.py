@@ -1,10 +1,12 @@
 """Exceptions raised by the plant core.
 
 The project contract (docs/CORE_API.md) puts the shared error classes in
-``nh_kinematics.errors``.  The plant is deliberately self-contained (it must not
-import the kinematics package, which is developed independently), so it defines
-its own classes with the same semantics: both derive from ``ValueError``, so a
-caller that catches ``ValueError`` handles plant and kinematics errors alike.
+``nh_kinematics.errors``.  The plant's dynamics are its own (nothing of the
+kinematic model is imported), so it defines its own classes with the same
+semantics: both derive from ``ValueError``, so a caller that catches
+``ValueError`` handles plant and kinematics errors alike.  Numeric arguments are
+checked by the project's one validator (``nh_kinematics.errors.check_number``)
+raising these classes.
 """
 
 from __future__ import annotations

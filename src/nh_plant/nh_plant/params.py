@@ -20,9 +20,10 @@ Class attributes ``INERTIAL`` and ``KINEMATIC`` say which fields are inertial
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, fields, replace
 from typing import ClassVar, Self
+
+from nh_kinematics.errors import check_number
 
 from .errors import PlantInputError
 
@@ -37,12 +38,9 @@ class _Params:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            value = getattr(self, f.name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-                raise PlantInputError(
-                    f"{self.SYSTEM}: parameter {f.name}={value!r} must be a finite number > 0"
-                )
-            object.__setattr__(self, f.name, float(value))
+            value = check_number(f"{self.SYSTEM}: parameter {f.name}", getattr(self, f.name),
+                                 error=PlantInputError)
+            object.__setattr__(self, f.name, value)
 
     def as_dict(self) -> dict[str, float]:
         """Return the parameters as a plain dict (a copy)."""

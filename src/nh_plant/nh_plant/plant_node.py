@@ -35,6 +35,11 @@ choose the topics' QoS; ``drop_probability`` (test only, seeded by
 probability, to exercise message loss. Latency and deadline statistics are
 also reported per ``stats_window`` wall seconds (``windows`` in the summary,
 one log line each), with bounded memory however long the run.
+
+Size: one node class; its two time modes share the step, the command
+checks and the statistics above (one state each), and everything without ROS
+is already apart (``dynamics``, ``integrator``, ``disturbance``,
+``nh_node_tools``).
 """
 
 from __future__ import annotations
@@ -53,7 +58,6 @@ from nh_node_tools.node_tools import (
     EXIT_RUNTIME_FAILURE,
     ActiveCpu,
     ParameterError,
-    PublisherWatch,
     apply_scheduling,
     declare_from_schema,
     decode_errors,
@@ -62,6 +66,7 @@ from nh_node_tools.node_tools import (
     run_node,
     write_node_summary,
 )
+from nh_node_tools.publisher_watch import PublisherWatch
 from nh_node_tools.schema import group
 
 from nh_kinematics import make_system

@@ -4,8 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import SYSTEMS, full_model, random_states
+
+# plant_reference builds the full models with sympy (python3-sympy, a test_depend);
+# a Python without it (e.g. a minimal ROS install) skips this module.
+pytest.importorskip("sympy")
+
 from nh_plant.dynamics import make_plant
+from plant_reference import full_model
+from plant_samples import SYSTEMS, random_states
 
 DT = 0.002
 SUBSTEPS = 4  # the plant's default: h = 0.5 ms

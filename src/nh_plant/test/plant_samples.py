@@ -1,22 +1,12 @@
-"""Shared fixtures for the plant tests: reference models and random states."""
+"""The plant tests' systems and random configurations / velocities (numpy only)."""
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
-import pytest
-from plant_reference import FULL_MODELS, FullModel
 
 SYSTEMS = ("two_wheel", "car", "hopping", "space")
 MOBILE = ("two_wheel", "car")
 SYMMETRIC = ("hopping", "space")
-
-
-@functools.cache
-def full_model(name: str) -> FullModel:
-    """The independent sympy-built full model (cached: building takes ~0.2 s)."""
-    return FULL_MODELS[name]()
 
 
 def random_states(name: str, rng: np.random.Generator, size: int) -> np.ndarray:
@@ -35,8 +25,3 @@ def random_states(name: str, rng: np.random.Generator, size: int) -> np.ndarray:
 def random_velocities(rng: np.random.Generator, size: int, scale: float = 0.5) -> np.ndarray:
     """Reduced velocities v[size, 2]."""
     return scale * rng.standard_normal((size, 2))
-
-
-@pytest.fixture
-def rng() -> np.random.Generator:
-    return np.random.default_rng(12345)

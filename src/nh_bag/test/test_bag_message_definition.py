@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 import pytest
+
+# rosbags (pip, requirements.lock) parses the definitions; a minimal ROS Python lacks it,
+# then this module skips.
+pytest.importorskip("rosbags")
+
 from bag_samples import NH_REDUCED, nh_msgs_sources
 from nh_bag.message_definition import (
     DELIMITER,

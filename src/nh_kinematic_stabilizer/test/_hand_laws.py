@@ -1,4 +1,4 @@
-"""Independent reference for tests/core/test_generated_laws.py: the hand-derived laws
+"""Independent reference for test_generated_laws.py: the hand-derived laws
 (w and Jacobians written out by hand) that laws.py used before the formulas were
 generated from law_expressions.py.  Test-only; not imported by any package.
 """

@@ -4,6 +4,12 @@ from __future__ import annotations
 
 import pytest
 import yaml
+
+# nh_bag's writer and these tests need mcap (which brings zstandard and lz4) and rosbags:
+# pip packages (requirements.lock) that a minimal ROS Python lacks; then this module skips.
+pytest.importorskip("mcap")
+pytest.importorskip("rosbags")
+
 from bag_samples import TOPICS
 from bag_testdata import FLAT_RUN, RUN
 from mcap.reader import make_reader

@@ -8,12 +8,10 @@ from __future__ import annotations
 
 import sys
 import time
-from pathlib import Path
 
+# Run as a script: its own directory (this test/) is sys.path[0], so bag_samples imports.
+from bag_samples import TOPICS, make_typestore, nh_msgs_sources, sim_messages
 from nh_bag.writer import BagWriter
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: the bag samples
-from bag_samples import TOPICS, make_typestore, nh_msgs_sources, sim_messages  # noqa: E402
 
 
 def main() -> None:

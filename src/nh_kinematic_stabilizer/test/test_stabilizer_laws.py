@@ -1,5 +1,10 @@
 """Chained-form laws and the kinematic stabilizer: homogeneity, derivatives,
-smoothing, saturation, convergence and bad input."""
+smoothing, saturation, convergence and bad input.
+
+Size: one test module per public class pair (laws + the stabilizer built on
+them), sharing the state samplers of ``_core_helpers``; each section is a
+property of the formulas in laws.py/stabilizer.py's docstrings.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Shared test data for tests/bag: a recorded sample bag and its layout per the mcap library."""
+"""Shared test data for the bag tests: a recorded sample bag and its layout per the mcap library."""
 
 from __future__ import annotations
 

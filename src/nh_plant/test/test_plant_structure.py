@@ -1,13 +1,18 @@
 """Structure of the reduced models: Lemma 1, consistency of the matrices with the
-integration kernel, and with the independent full models (tests/plant/plant_reference)."""
+integration kernel, and with the independent full models (plant_reference.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import MOBILE, SYMMETRIC, SYSTEMS, full_model, random_states, random_velocities
+
+# plant_reference builds the full models with sympy (python3-sympy, a test_depend);
+# a Python without it (e.g. a minimal ROS install) skips this module.
+pytest.importorskip("sympy")
+
 from nh_plant.dynamics import make_plant
-from plant_reference import space_full
+from plant_reference import full_model, space_full
+from plant_samples import MOBILE, SYMMETRIC, SYSTEMS, random_states, random_velocities
 
 
 def _sym(a: np.ndarray) -> np.ndarray:

@@ -13,9 +13,14 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
-from conftest import full_model
+
+# plant_reference builds the full models with sympy (python3-sympy, a test_depend);
+# a Python without it (e.g. a minimal ROS install) skips this module.
+pytest.importorskip("sympy")
+
 from nh_plant.disturbance import PeriodicGaussianDisturbance
 from nh_plant.dynamics import Plant, make_plant
+from plant_reference import full_model
 
 DT = 0.002
 

@@ -14,7 +14,7 @@ from nh_kinematic_stabilizer.laws import ChainedLaw, LawTerms, RhoExponential4, 
 
 from nh_kinematic_stabilizer import _generated_laws
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]  # the repository: tools/generate_laws.py
 
 SPECS = [
     ("smooth_time_varying", {}),
@@ -37,6 +37,8 @@ def _generator():
 
 def test_generated_module_is_current() -> None:
     """Regenerate in memory: the committed file must be exactly what the generator writes."""
+    # The generator is sympy (python3-sympy, a test_depend); the other tests here are not.
+    pytest.importorskip("sympy")
     gen = _generator()
     text = Path(_generated_laws.__file__).read_text()
     assert gen.generate() == text, (

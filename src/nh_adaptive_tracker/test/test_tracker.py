@@ -78,9 +78,7 @@ class _ToyPlant:
         h = DT / substeps
         while t < t_end - 1e-12:
             vd, vdd = v_ref(t)
-            if isinstance(tracker, ComputedTorqueTracker):
-                tracker.set_state(q)
-            F = tracker.update(v, vd, vdd)
+            F = tracker.update(v, vd, vdd, x=q)
             errors.append(np.linalg.norm(vd - v))
 
             def deriv(q_, v_, F=F):

@@ -8,6 +8,12 @@ import sys
 import zlib
 
 import pytest
+
+# nh_bag's writer and these tests need mcap (which brings zstandard and lz4) and rosbags:
+# pip packages (requirements.lock) that a minimal ROS Python lacks; then this module skips.
+pytest.importorskip("mcap")
+pytest.importorskip("rosbags")
+
 from bag_testdata import chunk_layout
 from nh_bag.check import check_structure
 

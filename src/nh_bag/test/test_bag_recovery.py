@@ -12,6 +12,12 @@ import time
 from pathlib import Path
 
 import pytest
+
+# nh_bag's writer and these tests need mcap (which brings zstandard and lz4) and rosbags:
+# pip packages (requirements.lock) that a minimal ROS Python lacks; then this module skips.
+pytest.importorskip("mcap")
+pytest.importorskip("rosbags")
+
 from bag_samples import TOPICS, make_typestore, sim_messages
 from bag_testdata import FLAT_RUN, chunk_layout, write_sample_bag
 from nh_bag.check import check_structure

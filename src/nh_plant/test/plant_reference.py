@@ -16,6 +16,7 @@ control period.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -233,3 +234,9 @@ FULL_MODELS: dict[str, Callable[[], FullModel]] = {
     "hopping": hopping_full,
     "space": space_full,
 }
+
+
+@functools.cache
+def full_model(name: str) -> FullModel:
+    """The independent sympy-built full model (cached: building takes ~0.2 s)."""
+    return FULL_MODELS[name]()

@@ -5,6 +5,12 @@ from __future__ import annotations
 import warnings
 
 import pytest
+
+# nh_bag's writer and these tests need mcap (which brings zstandard and lz4) and rosbags:
+# pip packages (requirements.lock) that a minimal ROS Python lacks; then this module skips.
+pytest.importorskip("mcap")
+pytest.importorskip("rosbags")
+
 from bag_samples import TOPICS, sim_messages
 from bag_testdata import PUBLISH_LAG_NS, per_topic, plain
 from mcap.reader import make_reader

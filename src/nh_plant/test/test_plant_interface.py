@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import SYSTEMS, random_states, random_velocities
 from nh_plant.dynamics import SYSTEM_NAMES, make_plant
 from nh_plant.errors import PlantInputError, PlantSingularStateError
 from nh_plant.params import CarParams, HoppingParams, SpaceParams, TwoWheelParams
+from plant_samples import SYSTEMS, random_states, random_velocities
 
 X0 = {
     "two_wheel": np.array([0.5, -0.3, 0.4]),

@@ -32,7 +32,7 @@ def nh_msgs_dir() -> Path:
         candidate = Path(prefix, "share", "nh_msgs", "msg")
         if prefix and candidate.is_dir():
             return candidate
-    return Path(__file__).resolve().parents[1] / "src" / "nh_msgs" / "msg"
+    return Path(__file__).resolve().parents[2] / "nh_msgs" / "msg"  # src/nh_msgs/msg
 
 
 def nh_msgs_sources() -> dict[str, str]:

@@ -1,0 +1,11 @@
+"""Fixtures for the plant tests (helpers: plant_samples.py, plant_reference.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(12345)
