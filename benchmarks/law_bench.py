@@ -4,7 +4,7 @@ Per law, the median wall time of one call of ``evaluate_full`` and ``evaluate``
 for one state (the stabilizer node's 500 Hz hot path: the generated scalar
 ``math`` code) and for a batch of 1000 states (the generated numpy code), next
 to the hand-derived numpy laws that preceded the generated ones
-(tests/core/_hand_laws.py, the reference of tests/core/test_generated_laws.py);
+(src/nh_kinematic_stabilizer/test/_hand_laws.py, the reference of test_generated_laws.py);
 also ``_full`` (what the stabilizer calls: no input validation) and the bare
 generated scalar function ``fn`` (no validation, no packing into arrays).
 Then ``KinematicStabilizer.compute`` for one state, per system, with the

@@ -27,11 +27,13 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from nh_adaptive_tracker.sampled import SampledTracker
 from nh_adaptive_tracker.tracker import AdaptiveTracker
 from nh_experiments.closed_loop import ClosedLoop, simulate, simulate_batch
 from nh_experiments.report import num, table
 from nh_experiments.runs import base_config
 from nh_experiments.starts import sample_starts
+from nh_kinematic_stabilizer.sampled import SampledStabilizer
 
 from nh_experiments import protocol
 from nh_kinematics import make_system
@@ -65,6 +67,11 @@ def per_call_times(system: str, n: int) -> dict[str, dict[str, float]]:
     loop = ClosedLoop(cfg)
     stab, plant = loop.stabilizer, loop.plant
     trk = AdaptiveTracker(loop.system.r, protocol.REFERENCE_GAINS, protocol.DT)
+    # the nodes' per-sample classes around the same cores (what a node calls per message)
+    sampled_stab = SampledStabilizer(stab)
+    sampled_trk = SampledTracker(loop.system, AdaptiveTracker(loop.system.r,
+                                 protocol.REFERENCE_GAINS, protocol.DT), math.inf)
+    dt_ns = int(round(protocol.DT * 1e9))
     xs, vs, T = traj.x, traj.v, traj.effort
     vd, ad = traj.v_d, traj.vdot_d
     gc_was = gc.isenabled()
@@ -77,6 +84,10 @@ def per_call_times(system: str, n: int) -> dict[str, dict[str, float]]:
             "plant.step": _time_calls(
                 lambda i: plant.step(xs[i], vs[i], T[i], dt=protocol.DT,
                                      substeps=protocol.SUBSTEPS), n),
+            "SampledStabilizer.step": _time_calls(
+                lambda i: sampled_stab.step(i * dt_ns, xs[i], vs[i]), n),
+            "SampledTracker.step": _time_calls(
+                lambda i: sampled_trk.step(i * dt_ns, xs[i], vs[i], vd[i], ad[i]), n),
         }
     finally:
         if gc_was:
@@ -196,14 +207,16 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
     mem = peak_memory("two_wheel", 100 if ctx.quick else 1000, steps)
     data["memory"] = mem
     md = [f"Per call, single state, microseconds `median / p99` over {n_calls} calls along a "
-          "reference-gain trajectory:", "",
-          table(["system", "stabilizer.compute", "tracker.update", "plant.step (RK4 x4)"],
-                rows_calls), "",
+          "reference-gain trajectory (targets of issue #12 in the header; the Sampled* "
+          "columns are the nodes' per-message code around the same cores):", "",
+          table(["system", "stabilizer.compute (<= 10)", "tracker.update (<= 10)",
+                 "plant.step, RK4 x4 (<= 20)", "SampledStabilizer.step",
+                 "SampledTracker.step"], rows_calls), "",
           "In-process closed loop (`simulate`, one start, recording every sample, best of 3):",
           "",
           table(["system", "steps/s (wall)", "steps/s (CPU)", "us/step (wall)"], rows_loop), "",
           f"Batched closed loop (`simulate_batch`, {steps} steps, reference gains, best of 3), "
-          "system-steps/s wall (CPU):",
+          "system-steps/s wall (CPU); target >= 2e6 at batch 1000:",
           "", table(["system"] + [f"batch {b}" for b in batches], rows_batch), "",
           f"Where a batched step goes at batch {big} (microseconds per call, median / p99):", "",
           table(["system", "stabilizer.compute", "tracker.update (batch)",
@@ -212,7 +225,6 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
           f"{mem['batch']} two-wheel starts recorded every step over {steps} steps; process "
           f"peak RSS {num(mem['process_peak_rss_mib'])} MiB (whole bench so far).", ""]
     return SectionOutput("\n".join(md), data)
-
 
 
 def bench_sections() -> list[tuple[str, str, object]]:

@@ -34,8 +34,23 @@ def _set_stamp(stamp: Any, ns: int) -> None:
     stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
 
 
+def _spin_then_shutdown(node: Any, seconds: float, *, stop_on_interrupt: bool = False) -> None:
+    """A child role's end: spin ``node`` for ``seconds``, then shut the context down
+    (also on Ctrl-C if ``stop_on_interrupt``)."""
+    from nh_dds_runtime.seam import ExternalShutdownException, rclpy
+
+    stops = (ExternalShutdownException, KeyboardInterrupt) if stop_on_interrupt else (
+        ExternalShutdownException)
+    node.create_timer(seconds, rclpy.try_shutdown)
+    try:
+        rclpy.spin(node)
+    except stops:
+        pass
+    rclpy.try_shutdown()
+
+
 def role_echo(seconds: float) -> None:
-    from nh_dds_runtime.seam import ExternalShutdownException, Node, import_message, rclpy
+    from nh_dds_runtime.seam import Node, import_message, rclpy
 
     joint_state = import_message("sensor_msgs/msg/JointState")
     rclpy.init(args=[])
@@ -47,31 +62,21 @@ def role_echo(seconds: float) -> None:
         pub.publish(msg)
 
     node.create_subscription(joint_state, "/bench/ping", echo, 10)
-    node.create_timer(seconds, rclpy.try_shutdown)
-    try:
-        rclpy.spin(node)
-    except (ExternalShutdownException, KeyboardInterrupt):
-        pass
-    rclpy.try_shutdown()
+    _spin_then_shutdown(node, seconds, stop_on_interrupt=True)
 
 
 def role_idle(seconds: float) -> None:
-    from nh_dds_runtime.seam import ExternalShutdownException, Node, import_message, rclpy
+    from nh_dds_runtime.seam import Node, import_message, rclpy
 
     rclpy.init(args=[])
     node = Node("bench_idle")
     node.create_subscription(import_message("sensor_msgs/msg/JointState"), "/bench/none",
                              lambda m: None, 10)
-    node.create_timer(seconds, rclpy.try_shutdown)
-    try:
-        rclpy.spin(node)
-    except ExternalShutdownException:
-        pass
-    rclpy.try_shutdown()
+    _spin_then_shutdown(node, seconds)
 
 
 def role_pub500(seconds: float) -> None:
-    from nh_dds_runtime.seam import ExternalShutdownException, Node, import_message, rclpy
+    from nh_dds_runtime.seam import Node, import_message, rclpy
 
     joint_state = import_message("sensor_msgs/msg/JointState")
     rclpy.init(args=[])
@@ -89,12 +94,7 @@ def role_pub500(seconds: float) -> None:
         pub.publish(msg)
 
     node.create_timer(1.0 / 500.0, tick)
-    node.create_timer(seconds, rclpy.try_shutdown)
-    try:
-        rclpy.spin(node)
-    except ExternalShutdownException:
-        pass
-    rclpy.try_shutdown()
+    _spin_then_shutdown(node, seconds)
 
 
 def _child(role: str, seconds: float, env: dict[str, str]) -> subprocess.Popen:

@@ -9,12 +9,13 @@ the real executables as the graph runner does.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import signal
 import subprocess
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -176,10 +177,8 @@ class ProcessGraph:
     generation: dict[str, int] = field(default_factory=dict)
 
     def run(self) -> GraphRun:
-        return GraphRun(system=self.system, run_dir=self.run_dir,
-                        params_file=CONFIG_DIR / f"{self.system}.yaml",
-                        overrides=[f"system:={self.system}", *self.overrides],
-                        record=False, quiet=True, domain_id=self.domain_id)
+        return shipped_graph_run(self.system, self.run_dir, self.domain_id,
+                                 [f"system:={self.system}", *self.overrides])
 
     def env(self) -> dict[str, str]:
         env = dict(os.environ)
@@ -240,6 +239,34 @@ class ProcessGraph:
         return "\n".join(c.log_path.read_text(errors="replace")
                          for c in [*self.retired, self.children.get(name)]
                          if c is not None and c.name == name and c.log_path.exists())
+
+
+def shipped_graph_run(system: str, run_dir: Path, domain_id: int, overrides: list[str], *,
+                      timeout: float = 0.0) -> GraphRun:
+    """A quiet, unrecorded graph run of ``system`` with its shipped parameter file."""
+    return GraphRun(system=system, run_dir=run_dir, params_file=CONFIG_DIR / f"{system}.yaml",
+                    overrides=overrides, record=False, quiet=True, timeout=timeout,
+                    domain_id=domain_id)
+
+
+@contextlib.contextmanager
+def monitored_graph(tmp_path: Path, domain_id: int, overrides: Iterable[str] = ()
+                    ) -> Iterator[tuple[ProcessGraph, InProcess, FakeRobot]]:
+    """The realtime two_wheel graph as processes, started and publishing, with a monitor
+    in this process listening to v_d, diagnostics and states: yields (graph, in-process
+    executor, monitor); the graph is stopped when the block ends."""
+    graph = ProcessGraph("two_wheel", tmp_path, domain_id,
+                         overrides=["mode:=realtime", "t_final:=0.0", *overrides])
+    with InProcess(domain_id) as g:
+        mon = g.add(FakeRobot("two_wheel", name="monitor", publish=False,
+                              listen=("v_d", "diagnostics", "states")))
+        graph.start_all()
+        try:
+            assert g.spin_until(lambda: len(mon.states) > 100, 40), "graph did not start"
+            yield graph, g, mon
+        finally:
+            graph.stop()
+        g.spin_for(0.2)
 
 
 def _start(run: GraphRun, name: str, module: str, env: dict[str, str], extra: list[str],

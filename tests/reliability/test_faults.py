@@ -27,11 +27,10 @@ import time
 import numpy as np
 import pytest
 from nh_adaptive_tracker.tracker_node import TrackerNode
-from nh_bringup.graph_config import CONFIG_DIR, GraphRun
 from nh_bringup.graph_supervisor import run_graph
 from nh_kinematic_stabilizer.stabilizer_node import StabilizerNode
 from nh_kinematics.ros_messages import stamp_ns
-from reliability_helpers import FakeRobot, InProcess, ProcessGraph
+from reliability_helpers import FakeRobot, InProcess, monitored_graph, shipped_graph_run
 
 PRE, DOWN, POST = 3.0, 1.0, 7.0
 TIMEOUT = 0.2  # command_timeout = max_input_age = max_state_age in the shipped YAMLs
@@ -61,28 +60,18 @@ def _check_efforts(mon: FakeRobot) -> None:
 
 @pytest.mark.parametrize("victim", ["adaptive_tracker", "kinematic_stabilizer", "plant"])
 def test_kill_and_restart(victim: str, domain_id: int, tmp_path) -> None:
-    graph = ProcessGraph("two_wheel", tmp_path, domain_id,
-                         overrides=["mode:=realtime", "t_final:=0.0"])
-    with InProcess(domain_id) as g:
-        mon = g.add(FakeRobot("two_wheel", name="monitor", publish=False,
-                              listen=("v_d", "diagnostics", "states")))
-        graph.start_all()
-        try:
-            assert g.spin_until(lambda: len(mon.states) > 100, 40), "graph did not start"
-            g.spin_for(PRE)
-            assert all(graph.alive().values()), graph.alive()
-            n_states, n_diag = len(mon.states), len(mon.diagnostics)
-            t_kill = time.time()
-            graph.kill(victim)
-            g.spin_for(DOWN)
-            assert all(graph.alive().values()), f"a node died with {victim}: {graph.alive()}"
-            t_restart = time.time()
-            graph.start(victim)
-            g.spin_for(POST)
-            assert all(graph.alive().values()), graph.alive()
-        finally:
-            graph.stop()
-        g.spin_for(0.2)
+    with monitored_graph(tmp_path, domain_id) as (graph, g, mon):
+        g.spin_for(PRE)
+        assert all(graph.alive().values()), graph.alive()
+        n_states, n_diag = len(mon.states), len(mon.diagnostics)
+        t_kill = time.time()
+        graph.kill(victim)
+        g.spin_for(DOWN)
+        assert all(graph.alive().values()), f"a node died with {victim}: {graph.alive()}"
+        t_restart = time.time()
+        graph.start(victim)
+        g.spin_for(POST)
+        assert all(graph.alive().values()), graph.alive()
     _check_efforts(mon)
 
     # Safe while down.
@@ -178,9 +167,7 @@ def test_replayed_stamps_reset_the_controllers(domain_id: int, capfd) -> None:
 def test_message_loss_realtime_best_effort_degrades_gracefully(domain_id: int, tmp_path) -> None:
     overrides = ["system:=two_wheel", "mode:=realtime", "t_final:=8.0",
                  "qos_reliability:=best_effort", "drop_probability:=0.2", "drop_seed:=7"]
-    run = GraphRun(system="two_wheel", run_dir=tmp_path, params_file=CONFIG_DIR / "two_wheel.yaml",
-                   overrides=overrides, record=False, quiet=True, timeout=90.0,
-                   domain_id=domain_id)
+    run = shipped_graph_run("two_wheel", tmp_path, domain_id, overrides, timeout=90.0)
     code, summary = run_graph(run)
     assert code == 0, json.dumps(summary, indent=1)
     plant = summary["nodes"]["plant"]
@@ -198,9 +185,7 @@ def test_message_loss_realtime_best_effort_degrades_gracefully(domain_id: int, t
 def test_lockstep_message_loss_is_reported_not_hung(domain_id: int, tmp_path, capsys) -> None:
     overrides = ["system:=two_wheel", "mode:=lockstep", "t_final:=5.0",
                  "drop_probability:=0.01", "lockstep_timeout:=1.5"]
-    run = GraphRun(system="two_wheel", run_dir=tmp_path, params_file=CONFIG_DIR / "two_wheel.yaml",
-                   overrides=overrides, record=False, quiet=True, timeout=60.0,
-                   domain_id=domain_id)
+    run = shipped_graph_run("two_wheel", tmp_path, domain_id, overrides, timeout=60.0)
     started = time.monotonic()
     code, summary = run_graph(run)
     wall = time.monotonic() - started

@@ -34,7 +34,7 @@ from pathlib import Path
 import pytest
 from hostile_publisher import MARK_EFFORT
 from nh_kinematics.ros_messages import stamp_ns
-from reliability_helpers import FakeRobot, InProcess, ProcessGraph
+from reliability_helpers import FakeRobot, InProcess, ProcessGraph, monitored_graph
 
 HERE = Path(__file__).resolve().parent
 LIMIT = 1000.0
@@ -71,23 +71,13 @@ def _plant_states(mon: FakeRobot) -> list[tuple[float, list[float]]]:
 def _run(tmp_path: Path, domain_id: int, mode: str, seconds: float,
          overrides: list[str] | None = None, pre: float = 2.0, post: float = 1.0):
     """The graph with a monitor; ``mode`` published for ``seconds`` after ``pre`` s."""
-    graph = ProcessGraph("two_wheel", tmp_path, domain_id,
-                         overrides=["mode:=realtime", "t_final:=0.0", *(overrides or [])])
-    with InProcess(domain_id) as g:
-        mon = g.add(FakeRobot("two_wheel", name="monitor", publish=False,
-                              listen=("v_d", "diagnostics", "states")))
-        graph.start_all()
-        try:
-            assert g.spin_until(lambda: len(mon.states) > 100, 40), "graph did not start"
-            g.spin_for(pre)
-            proc = hostile(mode, seconds)
-            g.spin_until(lambda: proc.poll() is not None, seconds + 40)
-            times = finish(proc)
-            g.spin_for(post)
-            alive = graph.alive()
-        finally:
-            graph.stop()
-        g.spin_for(0.2)
+    with monitored_graph(tmp_path, domain_id, overrides or []) as (graph, g, mon):
+        g.spin_for(pre)
+        proc = hostile(mode, seconds)
+        g.spin_until(lambda: proc.poll() is not None, seconds + 40)
+        times = finish(proc)
+        g.spin_for(post)
+        alive = graph.alive()
     assert all(alive.values()), f"a node died: {alive}"
     return graph, mon, times
 

@@ -10,11 +10,10 @@ import time
 import numpy as np
 import pytest
 from nh_adaptive_tracker.tracker_node import TrackerNode
-from nh_bringup.graph_config import CONFIG_DIR, GraphRun
 from nh_bringup.graph_supervisor import run_graph
 from nh_kinematic_stabilizer.stabilizer_node import ReducedVelocityStamped, StabilizerNode
 from nh_kinematics.ros_messages import stamp_ns
-from reliability_helpers import FakeRobot, InProcess
+from reliability_helpers import FakeRobot, InProcess, shipped_graph_run
 
 MARGIN = 0.05
 HALF_PI = 0.5 * math.pi
@@ -60,9 +59,7 @@ def test_plant_started_near_the_singular_set(domain_id: int, tmp_path) -> None:
     """Car started at theta = 1.5 (0.07 from pi/2), margin 0.1: the graph stops the car."""
     overrides = ["system:=car", "t_final:=0.5", "singular_margin:=0.1",
                  "initial_state:=[1.0, 0.5, 1.5, 0.0]"]
-    run = GraphRun(system="car", run_dir=tmp_path, params_file=CONFIG_DIR / "car.yaml",
-                   overrides=overrides, record=False, quiet=True, timeout=120.0,
-                   domain_id=domain_id)
+    run = shipped_graph_run("car", tmp_path, domain_id, overrides, timeout=120.0)
     code, summary = run_graph(run)
     assert code == 0, json.dumps(summary, indent=1)
     stab = summary["nodes"]["kinematic_stabilizer"]

@@ -245,10 +245,9 @@ class AdaptiveTracker:
         return tuple(math.sqrt(a) for a in out)  # type: ignore[return-value]
 
 
-class ProportionalTracker:
-    """Ablation: F = k e, no adaptation and no feed-forward."""
-
-    law = "proportional"
+class _StatelessTracker:
+    """What the non-adaptive trackers share: checked r, gains and dt; nothing to
+    reset and no adaptive parameters (norms are zero)."""
 
     def __init__(self, r: int, gains: TrackerGains | None = None, dt: float = 0.002,
                  batch_shape: tuple[int, ...] = ()) -> None:
@@ -260,14 +259,20 @@ class ProportionalTracker:
     def reset(self, starts: Array | None = None) -> None:
         """Nothing to reset (stateless)."""
 
+    def norms(self) -> tuple[float, float, float]:
+        return (0.0, 0.0, 0.0)
+
+
+class ProportionalTracker(_StatelessTracker):
+    """Ablation: F = k e, no adaptation and no feed-forward."""
+
+    law = "proportional"
+
     def update(self, v: Array, v_d: Array, vdot_d: Array,
                freeze: bool | Array = False, x: Array | None = None) -> Array:
         v = _check_vector("v", v, self._shape)
         v_d = _check_vector("v_d", v_d, self._shape)
         return self.gains.k * (v_d - v)
-
-    def norms(self) -> tuple[float, float, float]:
-        return (0.0, 0.0, 0.0)
 
 
 class ReducedModel(Protocol):
@@ -278,7 +283,7 @@ class ReducedModel(Protocol):
     ) -> tuple[Array, Array, Array]: ...
 
 
-class ComputedTorqueTracker:
+class ComputedTorqueTracker(_StatelessTracker):
     """Baseline with a given (possibly wrong) model, for comparison only.
 
     F = H vdot_d + c(x, v) + G + k e, i.e. exact feed-forward plus the same
@@ -290,14 +295,8 @@ class ComputedTorqueTracker:
 
     def __init__(self, r: int, model: ReducedModel, gains: TrackerGains | None = None,
                  dt: float = 0.002, batch_shape: tuple[int, ...] = ()) -> None:
-        self.r = _check_r(r)
+        super().__init__(r, gains, dt, batch_shape)
         self.model = model
-        self.gains = gains or TrackerGains()
-        self.dt = check_number("tracker: sample period dt", dt)
-        self._shape = (*tuple(batch_shape), r)
-
-    def reset(self, starts: Array | None = None) -> None:
-        """Stateless."""
 
     def update(self, v: Array, v_d: Array, vdot_d: Array,
                freeze: bool | Array = False, x: Array | None = None) -> Array:
@@ -308,9 +307,6 @@ class ComputedTorqueTracker:
         vdot_d = _check_vector("vdot_d", vdot_d, self._shape)
         H, c, G = self.model.reduced_model(np.asarray(x, dtype=float), v)
         return np.einsum("...ij,...j->...i", H, vdot_d) + c + G + self.gains.k * (v_d - v)
-
-    def norms(self) -> tuple[float, float, float]:
-        return (0.0, 0.0, 0.0)
 
 
 def make_tracker(

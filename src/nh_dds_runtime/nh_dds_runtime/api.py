@@ -133,20 +133,25 @@ _callback_groups = _module(
     ReentrantCallbackGroup=_groups.ReentrantCallbackGroup,
 )
 
+# rclpy has these at the top level and again in rclpy.utilities.
+_context_functions = dict(
+    ok=ok,
+    shutdown=shutdown,
+    try_shutdown=try_shutdown,
+    get_default_context=_context.get_default_context,
+    get_rmw_implementation_identifier=get_rmw_implementation_identifier,
+)
+
 rclpy = _module(
     "__init__",
     "rclpy subset implemented on Cyclone DDS by nh_dds_runtime.",
     init=init,
-    ok=ok,
-    shutdown=shutdown,
-    try_shutdown=try_shutdown,
+    **_context_functions,
     create_node=create_node,
     spin=spin,
     spin_once=spin_once,
     spin_until_future_complete=spin_until_future_complete,
     get_global_executor=_executor.get_global_executor,
-    get_default_context=_context.get_default_context,
-    get_rmw_implementation_identifier=get_rmw_implementation_identifier,
     import_message=import_message,
     node=_module("node", "rclpy.node", Node=Node),
     executors=_module(
@@ -178,11 +183,7 @@ rclpy = _module(
         "utilities",
         "rclpy.utilities",
         remove_ros_args=remove_ros_args,
-        ok=ok,
-        shutdown=shutdown,
-        try_shutdown=try_shutdown,
-        get_default_context=_context.get_default_context,
-        get_rmw_implementation_identifier=get_rmw_implementation_identifier,
+        **_context_functions,
     ),
     context=_module("context", "rclpy.context", Context=_context.Context),
     qos=_module(

@@ -96,6 +96,24 @@ class _Gen:
             self.fmt += f"{pad}x"
             self.advance(pad)
 
+    def pend(self, code: str, count: int | None = None) -> None:
+        """Add one ``code`` value (or an array of ``count``) to the pending format,
+        aligned to its item size."""
+        size = struct.calcsize(code)
+        self.align(size)
+        self.fmt += code if count is None else f"{count}{code}"
+        self.advance(size if count is None else size * count)
+
+    def after_sequence(self, size: int) -> None:
+        """What is known of the offset after a sequence of ``size``-byte items: a
+        multiple of 4 (count) plus whole items."""
+        if size >= 4:
+            self.mod, self.rem = 4, 0
+        elif size == 2:
+            self.mod, self.rem = 2, 0
+        else:
+            self.unknown()
+
     def flush(self) -> None:
         raise NotImplementedError
 
@@ -116,11 +134,8 @@ class _Encoder(_Gen):
         return f"out += _Z[(4 - len(out)) & {mask}]"
 
     def scalar(self, code: str, expr: str) -> None:
-        size = struct.calcsize(code)
-        self.align(size)
-        self.fmt += code
+        self.pend(code)
         self.items.append(expr)
-        self.advance(size)
 
     def string(self, expr: str, bound: int, where: str) -> None:
         t = self.tmp("_s")
@@ -145,7 +160,7 @@ class _Encoder(_Gen):
         self.line(f"if {t}:")
         self.depth += 1
         if pad is None:
-            self.line(f"out += _Z[(4 - len(out)) & {min(size, 8) - 1}]")
+            self.line(self.runtime_align(min(size, 8) - 1))
         elif pad:
             self.line(f"out += _Z[{pad}]")
         if code in ("?", "B"):
@@ -155,12 +170,7 @@ class _Encoder(_Gen):
         else:
             self.line(f"out += _struct.pack('<%d{code}' % len({t}), *{t})")
         self.depth -= 1
-        if size >= 4:
-            self.mod, self.rem = 4, 0
-        elif size == 2:
-            self.mod, self.rem = 2, 0
-        else:
-            self.unknown()
+        self.after_sequence(size)
 
 
 class _Decoder(_Gen):
@@ -191,20 +201,14 @@ class _Decoder(_Gen):
         return f"pos += (4 - pos) & {mask}"
 
     def scalar(self, code: str, var: str) -> None:
-        size = struct.calcsize(code)
-        self.align(size)
-        self.fmt += code
+        self.pend(code)
         self.targets.append((var, self.nvals, -1))
         self.nvals += 1
-        self.advance(size)
 
     def fixed(self, code: str, count: int, var: str) -> None:
-        size = struct.calcsize(code)
-        self.align(size)
-        self.fmt += f"{count}{code}"
+        self.pend(code, count)
         self.targets.append((var, self.nvals, count))
         self.nvals += count
-        self.advance(size * count)
 
     def string(self, var: str) -> None:
         n = self.tmp("_n")
@@ -225,7 +229,7 @@ class _Decoder(_Gen):
         self.line(f"if {n}:")
         self.depth += 1
         if pad is None:
-            self.line(f"pos += (4 - pos) & {min(size, 8) - 1}")
+            self.line(self.runtime_align(min(size, 8) - 1))
         elif pad:
             self.line(f"pos += {pad}")
         end = f"pos + {n}" if size == 1 else f"pos + {size} * {n}"
@@ -241,12 +245,7 @@ class _Decoder(_Gen):
         self.depth -= 1
         self.line("else:")
         self.line(f"    {var} = []")
-        if size >= 4:
-            self.mod, self.rem = 4, 0
-        elif size == 2:
-            self.mod, self.rem = 2, 0
-        else:
-            self.unknown()
+        self.after_sequence(size)
 
 
 def _fields(typename: str, fielddefs: Callable[[str], tuple]) -> list[tuple[str, tuple]]:
@@ -282,15 +281,12 @@ def _encode_value(gen: _Encoder, desc: tuple, expr: str, where: str, fielddefs: 
     if elem[0] == Nodetype.BASE and elem[1][0] != "string":
         code = _CODE[elem[1][0]]
         if kind == Nodetype.ARRAY:
-            itemsize = struct.calcsize(code)
-            gen.align(itemsize)
             if code == "B":
-                gen.fmt += f"{size}s"
+                gen.pend("s", size)  # one bytes item, same layout as size x "B"
                 gen.items.append(f"bytes({t})")
             else:
-                gen.fmt += f"{size}{code}"
+                gen.pend(code, size)
                 gen.items.append(f"*{t}")
-            gen.advance(itemsize * size)
         else:
             gen.primitive_seq(code, t)
         return

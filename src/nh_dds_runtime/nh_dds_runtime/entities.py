@@ -25,22 +25,31 @@ from .raw_io import ANY_STATE, take_all, write
 __all__ = ["GuardCondition", "MessageInfo", "Publisher", "Subscription", "Timer"]
 
 
-class Publisher:
-    """rclpy Publisher: ``publish(msg)`` or ``publish(serialized_bytes)``."""
+class _TopicEndpoint:
+    """What a publisher and a subscription share: node, type, topic, profile and the
+    handle and GUID of their one DDS writer or reader."""
 
     def __init__(self, node: Any, msg_type: type, topic_name: str, qos: QoSProfile,
-                 writer: DataWriter) -> None:
+                 entity: DataWriter | DataReader) -> None:
         self._node = node
         self.msg_type = msg_type
         self.topic_name = topic_name
         self.qos_profile = qos
-        self._writer = writer
-        self._ref = writer._ref
-        self._gid = writer.guid.bytes
+        self._ref = entity._ref
+        self._gid = entity.guid.bytes
 
     @property
     def topic(self) -> str:
         return self.topic_name
+
+
+class Publisher(_TopicEndpoint):
+    """rclpy Publisher: ``publish(msg)`` or ``publish(serialized_bytes)``."""
+
+    def __init__(self, node: Any, msg_type: type, topic_name: str, qos: QoSProfile,
+                 writer: DataWriter) -> None:
+        super().__init__(node, msg_type, topic_name, qos, writer)
+        self._writer = writer
 
     def publish(self, msg: Any) -> None:
         if type(msg) is self.msg_type:
@@ -104,20 +113,15 @@ def _wants_info(callback: Callable) -> bool:
         ) from None
 
 
-class Subscription:
+class Subscription(_TopicEndpoint):
     """rclpy Subscription; ``raw=True`` delivers the serialized CDR bytes (with header)."""
 
     def __init__(self, node: Any, msg_type: type, topic_name: str, callback: Callable,
                  qos: QoSProfile, reader: DataReader, raw: bool) -> None:
-        self._node = node
-        self.msg_type = msg_type
-        self.topic_name = topic_name
+        super().__init__(node, msg_type, topic_name, qos, reader)
         self.callback = callback
-        self.qos_profile = qos
         self.raw = raw
         self._reader = reader
-        self._ref = reader._ref
-        self._gid = reader.guid.bytes
         self.read_condition = ReadCondition(reader, ANY_STATE)
         self._deserialize = msg_type.deserialize
         self._with_info = _wants_info(callback)
@@ -130,10 +134,6 @@ class Subscription:
         self.decode_errors = 0
         self._decode_logged = -1e9
         self._decode_suppressed = 0
-
-    @property
-    def topic(self) -> str:
-        return self.topic_name
 
     def take_all(self) -> list[tuple[bytes, Any]]:
         """All valid samples currently in the reader (serialized bytes, sample info)."""

@@ -6,7 +6,12 @@ wake the executor (new entities, timer resets, guard triggers, shutdown from ano
 thread or a signal); the wait timeout is the nearest timer deadline. After a wake-up
 all due timers and all samples of all readers are taken at once and queued, so a burst
 costs one wait, not one per message. ``spin_once`` still runs one queued callback per
-call, as rclpy does; ``spin`` drains the queue.
+call, as rclpy does; ``spin`` drains the queue. Service servers (every node has seven:
+the parameter services and ``~/get_type_description``) are asked for requests only at
+a wake-up that brought nothing else, or at every :data:`SERVICE_POLL_EVERY`-th one:
+a read condition reports nothing cheaper than an empty take, and at a 500 Hz control
+loop's wake-ups those takes were ~10 % of a composed graph's step; a request then
+waits at most that many wake-ups (a few ms in a lockstep run).
 
 Callback groups (``callback_groups``) are honoured as rclpy does. The single-threaded
 hot path (the 500 Hz control loop) calls a queued callback directly: one thread runs
@@ -72,6 +77,10 @@ class ConditionReachedException(Exception):
     """``wait_for_ready_callbacks``' condition became true."""
 
 
+#: service servers are asked for requests at least at every this many wake-ups
+SERVICE_POLL_EVERY = 16
+
+
 def _entity_of(fn: Any) -> Any:
     """The timer, subscription, service, client or guard a queued callback belongs to
     (None for a task)."""
@@ -94,7 +103,9 @@ class Executor:
         self._attached: dict[int, Any] = {}
         self._dirty = True
         self._spin_thread: int | None = None
-        self._subs: list[Any] = []
+        self._subs: list[Any] = []  # subscriptions and clients: taken at every wake-up
+        self._servers: list[Any] = []  # service servers: see the module docstring
+        self._collects = 0
         self._timers: list[Any] = []
         self._guards: list[Any] = []
         self._session: Any = None
@@ -402,19 +413,20 @@ class Executor:
         """Attach/detach ReadConditions to match the nodes' subscriptions."""
         with self._lock:
             self._dirty = False
-            subs, timers, guards = [], [], []
+            subs, servers, timers, guards = [], [], [], []
             for node in self._nodes:
                 subs.extend(node._subscriptions)
-                subs.extend(node._services)
+                servers.extend(node._services)
                 subs.extend(node._clients)
                 timers.extend(node._timers)
                 guards.extend(node._guards)
             self._custom_groups = any(
                 type(getattr(e, "callback_group", None)) not in BUILTIN_GROUPS
-                for e in (*subs, *timers, *guards) if getattr(e, "callback_group", None)
+                for e in (*subs, *servers, *timers, *guards)
+                if getattr(e, "callback_group", None)
             )
             self._update_gated()
-            wanted = {id(s.read_condition): s.read_condition for s in subs}
+            wanted = {id(s.read_condition): s.read_condition for s in (*subs, *servers)}
             for key in list(self._attached):
                 if key not in wanted:
                     try:
@@ -425,7 +437,8 @@ class Executor:
                 if key not in self._attached:
                     self._waitset.attach(cond)
                     self._attached[key] = cond
-            self._subs, self._timers, self._guards = subs, timers, guards
+            self._subs, self._servers = subs, servers
+            self._timers, self._guards = timers, guards
 
     def _timeout_ns(self, timeout_sec: float | None) -> int:
         if timeout_sec is None or timeout_sec < 0:
@@ -468,19 +481,28 @@ class Executor:
         self._collect()
 
     def _collect(self) -> None:
-        """Queue every due timer, every available sample and every triggered guard."""
+        """Queue every due timer, every available sample and every triggered guard
+        (service requests as the module docstring says)."""
         ready = self._ready
+        before = len(ready)
         for timer in self._timers:
             if timer.take_if_due():
                 ready.append(timer.execute)
-        for sub in self._subs:
-            if sub._destroyed:
-                continue
-            for data, info in sub.take_all():
-                ready.append(partial(sub.dispatch, data, info))
+        self._take(self._subs)
         for guard in self._guards:
             if guard.take():
                 ready.append(guard.execute)
+        self._collects += 1
+        if len(ready) == before or self._collects % SERVICE_POLL_EVERY == 0:
+            self._take(self._servers)
+
+    def _take(self, readers: list[Any]) -> None:
+        ready = self._ready
+        for reader in readers:
+            if reader._destroyed:
+                continue
+            for data, info in reader.take_all():
+                ready.append(partial(reader.dispatch, data, info))
 
 
 class SingleThreadedExecutor(Executor):

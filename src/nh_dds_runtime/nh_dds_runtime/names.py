@@ -46,6 +46,16 @@ def validate_node_name(name: str) -> str:
     return name
 
 
+def _check_tokens(path: str, error: str, hint: str = "") -> None:
+    """Every '/'-separated token of ``path`` must be a name token (``_TOKEN``)."""
+    for token in path.split("/"):
+        if not _TOKEN.match(token):
+            raise InvalidNameError(
+                f"{error}: token '{token}' must be letters, digits and underscores, "
+                f"not starting with a digit{hint}"
+            )
+
+
 def validate_namespace(namespace: str | None) -> str:
     """Return the absolute namespace (rcl accepts '' and relative namespaces)."""
     ns = namespace or "/"
@@ -54,12 +64,7 @@ def validate_namespace(namespace: str | None) -> str:
     if ns != "/":
         if ns.endswith("/"):
             raise InvalidNameError(f"Invalid namespace: '{ns}' must not end with '/'")
-        for token in ns[1:].split("/"):
-            if not _TOKEN.match(token):
-                raise InvalidNameError(
-                    f"Invalid namespace: '{ns}': token '{token}' must be letters, digits and "
-                    "underscores, not starting with a digit"
-                )
+        _check_tokens(ns[1:], f"Invalid namespace: '{ns}'")
     return ns
 
 
@@ -87,13 +92,7 @@ def expand_topic_name(name: str, node_name: str, namespace: str) -> str:
         name = ("" if namespace == "/" else namespace) + "/" + name
     if name.endswith("/") and name != "/":
         raise InvalidNameError(f"Invalid topic name: '{original}' must not end with '/'")
-    tokens = name[1:].split("/")
-    for token in tokens:
-        if not _TOKEN.match(token):
-            raise InvalidNameError(
-                f"Invalid topic name: '{original}': token '{token}' must be letters, digits "
-                "and underscores, not starting with a digit (no '//', no '~' inside)"
-            )
+    _check_tokens(name[1:], f"Invalid topic name: '{original}'", " (no '//', no '~' inside)")
     if len(name) > MAX_NAME_LENGTH:
         raise InvalidNameError(f"Invalid topic name: '{original}' is too long")
     return name

@@ -128,22 +128,21 @@ class _Endpoints:
         delete_entity(self.writer)
 
 
-class Service:
-    """rclpy Service: ``callback(request, response)`` returns the response to send."""
+class _ServiceEndpoint:
+    """What a service and a client share: their reader/writer pair (``_Endpoints``),
+    the resolved name and profile, and taking the samples their reader holds."""
 
-    def __init__(self, node: Any, srv_type: type, srv_name: str, callback: Any,
-                 qos: QoSProfile) -> None:
+    def __init__(self, node: Any, srv_type: type, srv_name: str, qos: QoSProfile,
+                 *, is_service: bool) -> None:
         self._node = node
         self.srv_type = srv_type
-        self.callback = callback
-        self._dds = _Endpoints(node, srv_type, srv_name, qos, is_service=True)
+        self._dds = _Endpoints(node, srv_type, srv_name, qos, is_service=is_service)
         self.srv_name = self._dds.fqn
         self.qos_profile = self._dds.profile
         self.read_condition = self._dds.read_condition
         self._reader_gid = self._dds.reader.guid.bytes
         self._writer_gid = self._dds.writer.guid.bytes
         self._destroyed = False
-        self.decode_errors = 0
 
     @property
     def service_name(self) -> str:
@@ -151,6 +150,16 @@ class Service:
 
     def take_all(self) -> list[tuple[bytes, Any]]:
         return take_all(self._dds.reader._ref, self.srv_name, quiet=self._destroyed)
+
+
+class Service(_ServiceEndpoint):
+    """rclpy Service: ``callback(request, response)`` returns the response to send."""
+
+    def __init__(self, node: Any, srv_type: type, srv_name: str, callback: Any,
+                 qos: QoSProfile) -> None:
+        super().__init__(node, srv_type, srv_name, qos, is_service=True)
+        self.callback = callback
+        self.decode_errors = 0
 
     def dispatch(self, data: bytes, info: Any) -> None:
         """Answer one request sample (malformed ones are counted and dropped)."""
@@ -215,28 +224,16 @@ class Service:
         self._dds.delete()
 
 
-class Client:
+class Client(_ServiceEndpoint):
     """rclpy Client: ``call_async`` -> Future, ``call`` (blocks; spin elsewhere),
     ``wait_for_service``, ``service_is_ready``."""
 
     def __init__(self, node: Any, srv_type: type, srv_name: str, qos: QoSProfile) -> None:
-        self._node = node
-        self.srv_type = srv_type
-        self._dds = _Endpoints(node, srv_type, srv_name, qos, is_service=False)
-        self.srv_name = self._dds.fqn
-        self.qos_profile = self._dds.profile
-        self.read_condition = self._dds.read_condition
-        self._reader_gid = self._dds.reader.guid.bytes
-        self._writer_gid = self._dds.writer.guid.bytes
+        super().__init__(node, srv_type, srv_name, qos, is_service=False)
         # the binding may hand the uint64 handle out as a signed int
         self._client_id = self._dds.writer.instance_handle & 0xFFFF_FFFF_FFFF_FFFF
         self._pending: dict[int, Future] = {}
         self._lock = threading.Lock()
-        self._destroyed = False
-
-    @property
-    def service_name(self) -> str:
-        return self.srv_name
 
     def call_async(self, request: Any) -> Future:
         """Send ``request``; the Future completes when the executor takes the response."""
@@ -274,9 +271,6 @@ class Client:
             for sequence, pending in list(self._pending.items()):
                 if pending is future:
                     del self._pending[sequence]
-
-    def take_all(self) -> list[tuple[bytes, Any]]:
-        return take_all(self._dds.reader._ref, self.srv_name, quiet=self._destroyed)
 
     def dispatch(self, data: bytes, info: Any) -> None:
         """Complete the pending call a response belongs to (other clients' are skipped)."""

@@ -42,15 +42,20 @@ def _rho3_full(z: Array) -> tuple[Array, Array, list[Array]]:
     return rho, rs, [z1**3 * q, z2**3 * q, 0.5 * z3 * q]
 
 
-class SmoothTimeVarying(ChainedLaw):
-    """Law (9): smooth, asymptotically (not exponentially) stabilizing."""
+class _ThreeStateLaw(ChainedLaw):
+    """Laws (9) and (10): three chained states, dilation (1, 1, 2), the same rho."""
 
-    name = "smooth_time_varying"
     chained_dim = 3
     dilation = (1, 1, 2)
 
     def _rho(self, z: Array) -> Array:
         return _rho3(z)
+
+
+class SmoothTimeVarying(_ThreeStateLaw):
+    """Law (9): smooth, asymptotically (not exponentially) stabilizing."""
+
+    name = "smooth_time_varying"
 
     def _w(self, t: Array, z: Array) -> Array:
         z1, z2, z3 = split_last(z)
@@ -69,15 +74,10 @@ class SmoothTimeVarying(ChainedLaw):
         return LawTerms(w, J, dt, rho, vec(z.shape[:-1], g))
 
 
-class RhoExponential(ChainedLaw):
+class RhoExponential(_ThreeStateLaw):
     """Law (10): rho-exponentially stabilizing, smooth except at z = 0."""
 
     name = "rho_exponential"
-    chained_dim = 3
-    dilation = (1, 1, 2)
-
-    def _rho(self, z: Array) -> Array:
-        return _rho3(z)
 
     def _w(self, t: Array, z: Array) -> Array:
         z1, z2, z3 = split_last(z)

@@ -90,6 +90,12 @@ class SpaceRobotModel(ReducedModel):
         b = self.M * (1.0 + c)
         return a, b, self.J + a
 
+    def _cos_q(self, th2: Array) -> tuple[Array, Array]:
+        """cos th2 and q = M sin th2 / K^2, the factors of C(x, v) and c(x, v)."""
+        c = np.cos(th2)
+        K = self.J + self.M * (3.0 + 2.0 * c)
+        return c, self.M * np.sin(th2) / (K * K)
+
     # ------------------------------------------------------------------ matrices
     def full_inertia(self, x: Array) -> Array:
         a, b, K = self._abK(x[..., 2])
@@ -111,9 +117,7 @@ class SpaceRobotModel(ReducedModel):
         th2 = x[..., 2]
         v1, v2 = v[..., 0], v[..., 1]
         J, M = self.J, self.M
-        c, s = np.cos(th2), np.sin(th2)
-        K = J + M * (3.0 + 2.0 * c)
-        q = M * s / (K * K)
+        c, q = self._cos_q(th2)
         rows = [
             [-q * J * J * v2, -q * J * (J * v1 + (J + M) * v2)],
             [q * J * J * v1, q * M * (1.0 + c) * (J + M * (2.0 + c)) * v2],
@@ -124,9 +128,7 @@ class SpaceRobotModel(ReducedModel):
         th2 = x[..., 2]
         v1, v2 = v[..., 0], v[..., 1]
         J, M = self.J, self.M
-        c, s = np.cos(th2), np.sin(th2)
-        K = J + M * (3.0 + 2.0 * c)
-        q = M * s / (K * K)
+        c, q = self._cos_q(th2)
         c1 = -q * J * v2 * (2.0 * J * v1 + (J + M) * v2)
         c2 = q * (J * J * v1 * v1 + M * (1.0 + c) * (J + M * (2.0 + c)) * v2 * v2)
         return np.stack(np.broadcast_arrays(c1, c2), axis=-1)
