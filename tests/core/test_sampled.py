@@ -221,3 +221,71 @@ def test_states_outside_the_envelope_are_rejected_before_the_math() -> None:
     t += 2 * MS
     assert _feed(inp, system, [999.0, -999.0, 3.0], t, [999.0, -999.0])[0] is not None
     assert inp.rejected["outside_envelope"] == 4 and inp.time_jumps == 0
+
+
+# ------------------------------------------------------------------- batches
+# The in-process simulator runs the same classes on a batch of starts: each start
+# must get exactly what a class of its own would give it (clip, freeze, guard).
+
+
+def test_a_batch_tracker_equals_one_tracker_per_start() -> None:
+    rng = np.random.default_rng(7)
+    system = make_system("two_wheel")
+    b, limit = 4, 3.0
+    batch = SampledTracker(system, make_tracker("adaptive", 2, TrackerGains(k=20.0), 0.002,
+                                                batch_shape=(b,)), limit)
+    singles = [_tracker(limit) for _ in range(b)]
+    for s in singles:
+        s.core = make_tracker("adaptive", 2, TrackerGains(k=20.0), 0.002)
+    saw_mixed = False
+    for k in range(60):
+        x = rng.uniform(-1.0, 1.0, (b, 3))
+        v, v_d, vdot_d = (rng.normal(scale=0.1, size=(b, 2)) for _ in range(3))
+        v_d[k % b] *= 30.0  # one start at a time far from its target: it saturates
+        cmd = batch.step(k, x, v, v_d, vdot_d)
+        one = [s.step(k, x[i], v[i], v_d[i], vdot_d[i]) for i, s in enumerate(singles)]
+        np.testing.assert_allclose(cmd.effort, [c.effort for c in one], rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(cmd.saturated, [c.saturated for c in one])
+        saw_mixed |= bool(cmd.saturated.any() and not cmd.saturated.all())
+        assert np.all(np.abs(cmd.effort) <= limit)
+    assert saw_mixed  # the per-start freeze was exercised
+    np.testing.assert_allclose(batch.core.norms()[2], [s.core.norms()[2] for s in singles],
+                               rtol=1e-12)
+
+
+def test_a_non_finite_force_resets_only_its_start() -> None:
+    system = make_system("two_wheel")
+    core = make_tracker("adaptive", 2, TrackerGains(k=10.0), 0.002, batch_shape=(3,))
+    t = SampledTracker(system, core, effort_limit=1e3)
+    x, v = np.zeros((3, 3)), np.zeros((3, 2))
+    v_d, a = np.full((3, 2), 0.5), np.ones((3, 2))
+    for k in range(3):
+        t.step(k, x, v, v_d, a)
+    core._theta[..., 1] = np.inf  # start 1's adaptation overflowed
+    cmd = t.step(3, x, v, v_d, a)
+    np.testing.assert_array_equal(cmd.reset, [False, True, False])
+    assert np.all(np.isfinite(cmd.effort)) and not cmd.effort[1].any()
+    assert not core.theta[1].any() and core.theta[0].any() and core.theta[2].any()
+
+
+def test_a_batch_stabilizer_equals_one_per_start_and_flags_bad_starts() -> None:
+    rng = np.random.default_rng(3)
+    batch = _stabilizer("two_wheel")
+    singles = [_stabilizer("two_wheel") for _ in range(5)]
+    x = rng.uniform(-1.0, 1.0, (5, 3))
+    v = rng.normal(scale=0.1, size=(5, 2))
+    for k in range(3):
+        out = batch.step(k * 2 * MS, x, v)
+        for i, s in enumerate(singles):
+            one = s.step(k * 2 * MS, x[i], v[i])
+            np.testing.assert_allclose(out.v_d[i], one.v_d, rtol=0, atol=1e-14)
+            np.testing.assert_allclose(out.vdot_d[i], one.vdot_d, rtol=0, atol=1e-13)
+            assert out.rho[i] == one.rho and out.status[i] == one.status == STATUS_OK
+    v_d = np.zeros((2, 2))
+    v_d[1, 0] = math.nan
+    batch.core = SimpleNamespace(compute=lambda t, x, v: SimpleNamespace(
+        v_d=v_d, vdot_d=np.zeros((2, 2)), rho=np.ones(2), inside_ball=np.zeros(2, bool),
+        z=np.zeros((2, 3))))
+    bad = batch.step(10 * MS, np.zeros((2, 3)), np.zeros((2, 2)))
+    np.testing.assert_array_equal(bad.status, [STATUS_OK, STATUS_INVALID_STATE])
+    assert np.all(np.isfinite(bad.v_d)) and "starts [1]" in bad.reason
