@@ -137,3 +137,24 @@ def test_sigterm_ends_spin_cleanly(domain_id) -> None:
         talker.kill()
     assert talker.returncode == 0, err
     assert "talker: clean shutdown" in out
+
+
+@pytest.mark.parametrize("hook", ["_update_gated", "_timeout_ns"])
+def test_shutdown_from_a_signal_handler_inside_the_wait_preparation_is_clean(ros, hook) -> None:
+    """A SIGTERM handler runs in the spinning thread between any two lines: a shutdown
+    while the executor attaches conditions (CI saw AttributeError there) or computes
+    its timeout must end the spin, not raise."""
+    node = Node("interrupted")
+    node.create_subscription(Int, "/interrupted", lambda m: None, 10)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    original = getattr(executor, hook)
+
+    def shut_down_midway(*args):
+        executor.shutdown()  # what the signal handler does
+        return original(*args)
+
+    setattr(executor, hook, shut_down_midway)
+    executor.spin_once(timeout_sec=1.0)  # returns: no AttributeError, no DDSException
+    assert executor._waitset is None
+    node.destroy_node()

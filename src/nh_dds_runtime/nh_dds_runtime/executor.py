@@ -411,6 +411,12 @@ class Executor:
 
     def _sync(self) -> None:
         """Attach/detach ReadConditions to match the nodes' subscriptions."""
+        # A signal handler may shut the executor down between any two lines here (the
+        # same thread re-enters the lock): the wait set is held locally, so a deleted
+        # one raises DDSException, which _wait_for_work treats as the shutdown it is.
+        ws = self._waitset
+        if ws is None or self._is_shutdown:
+            return
         with self._lock:
             self._dirty = False
             subs, servers, timers, guards = [], [], [], []
@@ -430,12 +436,12 @@ class Executor:
             for key in list(self._attached):
                 if key not in wanted:
                     try:
-                        self._waitset.detach(self._attached.pop(key))
+                        ws.detach(self._attached.pop(key))
                     except DDSException:
                         pass
             for key, cond in wanted.items():
                 if key not in self._attached:
-                    self._waitset.attach(cond)
+                    ws.attach(cond)
                     self._attached[key] = cond
             self._subs, self._servers = subs, servers
             self._timers, self._guards = timers, guards
@@ -464,14 +470,17 @@ class Executor:
             raise ExternalShutdownException()
         try:
             self._ensure_waitset()
+            ws, wake = self._waitset, self._wake_gc  # held locally: see _sync
             if self._dirty:
                 self._sync()
-            self._waitset.wait(self._timeout_ns(timeout_sec))
+            if self._is_shutdown:
+                return
+            ws.wait(self._timeout_ns(timeout_sec))
             if self._is_shutdown:
                 return
             if not ctx.ok():
                 raise ExternalShutdownException()
-            self._wake_gc.take()
+            wake.take()
         except (DDSException, NotInitializedException):
             if self._is_shutdown:
                 return
