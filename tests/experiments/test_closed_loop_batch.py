@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from nh_adaptive_tracker.tracker import AdaptiveTracker, TrackerGains
 from nh_experiments.closed_loop import ClosedLoopConfig, PerStart, simulate, simulate_batch
+from nh_kinematics.errors import NhInputError
 from nh_plant.disturbance import KeyedGaussianDisturbance
 from nh_plant.errors import PlantSingularStateError
 
@@ -188,3 +189,33 @@ def test_max_undisturbed_control_force_is_the_peak_over_all_force_components() -
         peak = float(np.max(np.abs(res.force)))
         assert pd.max_undisturbed_control_force(cfg) == pytest.approx(peak, rel=1e-12)
         assert float(pd.disturbance_scale(res)) == pytest.approx(peak, rel=1e-12)
+
+
+def test_freeze_fails_a_start_whose_v_d_is_not_finite_and_raise_mode_raises() -> None:
+    """A non-finite stabilizer output of one start (zeroed by the sampled stabilizer)
+    fails that start in freeze mode, as a non-finite force does; without the guard the
+    run stops with an error naming the start."""
+    from types import SimpleNamespace
+
+    from nh_experiments.freeze_guard import FreezeGuard
+
+    x0 = STARTS["two_wheel"][:2]
+    cfg = ClosedLoopConfig(system="two_wheel", x0=x0[0], gains=TrackerGains(k=100.0))
+
+    def broken(t, x, v):  # start 1's output is not finite
+        v_d = np.zeros((2, 2))
+        v_d[1] = np.nan
+        return SimpleNamespace(v_d=v_d, vdot_d=np.zeros((2, 2)), rho=np.ones(2),
+                               inside_ball=np.zeros(2, bool), z=np.zeros((2, 3)))
+
+    loop = cl.ClosedLoop(cfg, batch_shape=(2,))
+    loop.sampled_stabilizer.core = SimpleNamespace(compute=broken)
+    with pytest.raises(NhInputError, match=r"starts \[1\]"):
+        loop.control(0, x0, np.zeros((2, 2)))
+    loop = cl.ClosedLoop(cfg, batch_shape=(2,))
+    guard = FreezeGuard(loop, x0)
+    loop.sampled_stabilizer.core = SimpleNamespace(compute=broken)
+    guard.before(0, 0.0, x0, np.zeros((2, 2)))
+    desired, cmd = loop.control(0, x0, np.zeros((2, 2)))
+    np.testing.assert_array_equal(guard.alive, [True, False])
+    assert guard.failed_at[1] == 0.0 and np.all(np.isfinite(cmd.effort))

@@ -33,7 +33,7 @@ once, with three differences that do not exist for one start:
   the same disturbance whatever batch it is in;
 * ``on_singular="freeze"`` stops a start that comes within
   :data:`~nh_experiments.freeze_guard.FREEZE_MARGIN` of its chart's singular set, whose plant step
-  fails, whose tracker output is not finite or whose state goes further
+  fails, whose stabilizer or tracker output is not finite or whose state goes further
   than :data:`~nh_experiments.freeze_guard.DIVERGED_DISTANCE` from the goal (the loop diverged):
   its state is held from then on, its time is reported in
   ``SimResult.failed_at``, and the other starts go on.  (The default,
@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from typing import Any
 
@@ -57,6 +58,7 @@ from nh_kinematic_stabilizer.laws import default_law_name, make_law
 from nh_kinematic_stabilizer.polar import PolarMoveToPose
 from nh_kinematic_stabilizer.sampled import (
     STATUS_INVALID_STATE,
+    STATUS_OK,
     STATUS_SINGULAR,
     DesiredSample,
     SampledStabilizer,
@@ -265,17 +267,24 @@ class ClosedLoop:
         self.sampled_stabilizer = SampledStabilizer(self.stabilizer)
         self.sampled_tracker = None if self.tracker is None else SampledTracker(
             self.system, self.tracker, c.effort_limit, with_norms=False)
+        #: hook of a batch run in freeze mode: mask of starts whose v_d was not finite
+        #: (None: such a start fails the run)
+        self.on_invalid: Callable[[np.ndarray], None] | None = None
 
     def control(self, k: int, x: np.ndarray, v: np.ndarray
                 ) -> tuple[DesiredSample, CommandSample | None]:
         """Steps 2-4 of sample k: the stabilizer's and the tracker's output."""
         stamp = k * self.dt_ns
         desired = self.sampled_stabilizer.step(stamp, x, v)
-        if not np.ndim(desired.status) and desired.status != 0:
-            error = SingularStateError if desired.status == STATUS_SINGULAR else NhInputError
-            raise error(f"sample {k}: {desired.reason}")
-        if np.any(desired.status == STATUS_INVALID_STATE):
-            raise NhInputError(f"sample {k}: {desired.reason}")
+        status = desired.status
+        if not np.ndim(status):
+            if status != STATUS_OK:
+                error = SingularStateError if status == STATUS_SINGULAR else NhInputError
+                raise error(f"sample {k}: {desired.reason}")
+        elif desired.reason:  # some start's v_d was not finite (zeroed by the stabilizer)
+            if self.on_invalid is None:
+                raise NhInputError(f"sample {k}: {desired.reason}")
+            self.on_invalid(status == STATUS_INVALID_STATE)
         if self.sampled_tracker is None:
             return desired, None
         return desired, self.sampled_tracker.step(stamp, x, v, desired.v_d, desired.vdot_d)

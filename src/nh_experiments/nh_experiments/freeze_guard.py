@@ -1,9 +1,10 @@
 """``on_singular="freeze"`` of a batch run (closed_loop.py's module docstring).
 
 A start that comes within :data:`FREEZE_MARGIN` of its chart's singular set,
-whose plant step fails, whose tracker output is not finite or whose state goes
-further than :data:`DIVERGED_DISTANCE` from the goal is stopped: its state is
-held from then on and its time reported, while the other starts go on.
+whose plant step fails, whose stabilizer or tracker output is not finite or
+whose state goes further than :data:`DIVERGED_DISTANCE` from the goal is
+stopped: its state is held from then on and its time reported, while the other
+starts go on.
 """
 
 from __future__ import annotations
@@ -45,6 +46,13 @@ class FreezeGuard:
         self.last_rho = np.zeros(b)
         self.last_z = np.zeros((b, loop.system.chained_dim))
         self._t = 0.0
+        loop.on_invalid = self.fail_invalid
+
+    def fail_invalid(self, invalid: np.ndarray) -> None:
+        """Fail the live starts whose stabilizer output was not finite."""
+        bad = self.alive & invalid
+        if bad.any():
+            self._kill(bad, self._t)
 
     def after(self, cmd: CommandSample) -> tuple[np.ndarray, np.ndarray]:
         """Fail the live starts whose force was not finite (the tracker zeroed them and
