@@ -24,15 +24,13 @@ The kinematics (actuator map) is all it knows of the robot.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from nh_kinematics.base import KinematicSystem
 
 
-@dataclass(frozen=True)
-class CommandSample:
+class CommandSample(NamedTuple):
     """One effort command and its diagnostics (for a batch: one entry per start)."""
 
     stamp_ns: int
@@ -100,7 +98,8 @@ class SampledTracker:
         if bad is not None:
             self.core.reset(bad)
         limit = self.effort_limit
-        if np.abs(T).max() > limit:  # one reduction decides; per start only then
+        peak = max(map(abs, T.tolist())) if T.ndim == 1 else np.abs(T).max()
+        if peak > limit:  # one reduction decides; per start only then
             saturated = np.any(np.abs(T) > limit, axis=-1)
             T = np.clip(T, -limit, limit)
         else:
@@ -120,8 +119,9 @@ class SampledTracker:
 
 
 def _finite(a: np.ndarray) -> bool:
-    # one sum is finite iff every entry is (barring overflow, which is also refused)
-    return math.isfinite(a.sum())
+    # one sum is finite iff every entry is (barring overflow, which is also refused);
+    # one state sums in Python (numpy's sum costs ~1.5 us on a 2-vector)
+    return math.isfinite(sum(a.tolist()) if a.ndim == 1 else a.sum())
 
 
 __all__ = ["CommandSample", "SampledTracker"]

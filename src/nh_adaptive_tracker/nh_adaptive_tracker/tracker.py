@@ -193,23 +193,27 @@ class AdaptiveTracker:
         v_d = _batch_last(_check_shape("v_d", v_d, shape))
         vdot_d = _batch_last(_check_shape("vdot_d", vdot_d, shape))
         # one float sum is finite iff every entry of the three is (barring overflow,
-        # then look closer): for one state 3x cheaper than isfinite on each
-        if not math.isfinite(v.sum() + v_d.sum() + vdot_d.sum()):
+        # then look closer); one state sums in Python (numpy's sum costs ~1.5 us there)
+        if v.ndim == 1:
+            total = sum(v.tolist()) + sum(v_d.tolist()) + sum(vdot_d.tolist())
+        else:
+            total = v.sum() + v_d.sum() + vdot_d.sum()
+        if not math.isfinite(total):
             _check_finite(v=v, v_d=v_d, vdot_d=vdot_d)
         e = v_d - v
         y = regressor(v, v_d, vdot_d)
         u = e[:, None] * y[None, :]  # the integrand e y^T
         prev, theta = self._prev, self._theta
         if prev is not None:
-            held = np.asarray(freeze, dtype=bool)
-            if not held.any():
+            mask = None if type(freeze) is bool else np.asarray(freeze, dtype=bool)
+            if not (freeze if mask is None else mask.any()):  # nothing held
                 theta *= self._decay
                 prev += u
                 prev *= self._gain
                 theta += prev
-            elif held.ndim:  # some starts of a batch hold theirs
+            elif mask is not None and mask.ndim:  # some starts of a batch hold theirs
                 moved = self._decay * theta + self._gain * (prev + u)
-                self._theta = theta = np.where(held, theta, moved)
+                self._theta = theta = np.where(mask, theta, moved)
         self._prev = u
         # Theta y (one state: a matrix-vector product, 2x cheaper than einsum there)
         F = theta @ y if y.ndim == 1 else np.einsum("ijb,jb->ib", theta, y)
@@ -236,13 +240,15 @@ class AdaptiveTracker:
 
     def norms(self) -> tuple[float, float, float] | tuple[Array, Array, Array]:
         """(|f|, |A|_F, |B|_F): floats for one state, arrays ``[B]`` for a batch."""
-        sq = self._theta * self._theta
         r = self.r
-        out = (sq[:, 0].sum(axis=0), sq[:, 1:1 + r].sum(axis=(0, 1)),
-               sq[:, 1 + r:].sum(axis=(0, 1)))
-        if self.batch_shape:
-            return tuple(np.sqrt(a) for a in out)  # type: ignore[return-value]
-        return tuple(math.sqrt(a) for a in out)  # type: ignore[return-value]
+        if not self.batch_shape:  # one state: Python floats (the node's per-message path)
+            rows = self._theta.tolist()
+            return (math.sqrt(sum(row[0] * row[0] for row in rows)),
+                    math.sqrt(sum(a * a for row in rows for a in row[1:1 + r])),
+                    math.sqrt(sum(b * b for row in rows for b in row[1 + r:])))
+        sq = self._theta * self._theta
+        return (np.sqrt(sq[:, 0].sum(axis=0)), np.sqrt(sq[:, 1:1 + r].sum(axis=(0, 1))),
+                np.sqrt(sq[:, 1 + r:].sum(axis=(0, 1))))
 
 
 class _StatelessTracker:

@@ -47,7 +47,8 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from typing import NamedTuple
+from collections.abc import Sequence
+from typing import Any, NamedTuple
 
 import numpy as np
 from nh_kinematics.base import chained_vector_field, mat, split_last, vec
@@ -152,9 +153,30 @@ class ChainedLaw(ABC):
     @abstractmethod
     def _full(self, t: Array, z: Array) -> LawTerms: ...
 
+    # By component (the stabilizer's hot path, see nh_kinematics.base.ChainedParts):
+    # ``zs`` Python floats for one state, arrays for a batch.  These defaults go
+    # through the array hooks; generated laws call their functions directly.
+    def _rho_parts(self, zs: Sequence[Any]) -> Any:
+        """rho of chained components."""
+        return self._rho(np.stack(np.broadcast_arrays(*zs), axis=-1))[()]
+
+    def _full_parts(self, t: Any, zs: Sequence[Any]) -> Sequence[Any]:
+        """``(w1, w2, dw1/dz.., dw2/dz.., dw1/dt, dw2/dt, rho, drho/dz..)`` flat."""
+        terms = self._full(np.asarray(t, dtype=float), np.stack(np.broadcast_arrays(*zs), -1))
+        d = self.chained_dim
+        return (*split_last(terms.w), *(terms.dw_dz[..., i, j] for i in range(2)
+                                        for j in range(d)),
+                *split_last(terms.dw_dt), terms.rho, *split_last(terms.drho_dz))
+
 
 def _shape(t: Array, z: Array) -> tuple[int, ...]:
     return np.broadcast_shapes(np.shape(t), z.shape[:-1])
+
+
+def _numpy_parts(zs: Sequence[Any]) -> list[Any]:
+    """Python floats as numpy scalars (the numpy functions rely on numpy's division
+    semantics at z = 0, where Python floats would raise ZeroDivisionError)."""
+    return [np.float64(z) if type(z) is float else z for z in zs]
 
 
 def _scalar_terms(d: int, vals: tuple[float, ...]) -> LawTerms:
@@ -190,10 +212,22 @@ class _GeneratedLaw(ChainedLaw):
     def _scalar_params(self) -> bool:
         return True
 
+    def _rho_parts(self, zs: Sequence[Any]) -> Any:
+        if type(zs[0]) is float:
+            return self._g_rho_scalar(*zs)[0]
+        return self._g_rho_numpy(*_numpy_parts(zs))[0]
+
+    def _full_parts(self, t: Any, zs: Sequence[Any]) -> Sequence[Any]:
+        params = self._gen_params()
+        one_time = isinstance(t, float) or np.ndim(t) == 0
+        if type(zs[0]) is float and one_time and self._scalar_params():
+            return self._g_full_scalar(float(t), *zs, *params)
+        return self._g_full_numpy(np.asarray(t)[()], *_numpy_parts(zs), *params)
+
     def _rho(self, z: Array) -> Array:
         if z.ndim == 1:
-            return np.float64(self._g_rho_scalar(*z.tolist())[0])
-        return self._g_rho_numpy(*split_last(z))[0]
+            return np.float64(self._rho_parts(z.tolist()))
+        return self._rho_parts(split_last(z))
 
     def _w(self, t: Array, z: Array) -> Array:
         if z.ndim == 1 and np.ndim(t) == 0 and self._scalar_params():
@@ -204,10 +238,9 @@ class _GeneratedLaw(ChainedLaw):
     def _full(self, t: Array, z: Array) -> LawTerms:
         d = self.chained_dim
         if z.ndim == 1 and np.ndim(t) == 0 and self._scalar_params():
-            vals = self._g_full_scalar(float(t), *z.tolist(), *self._gen_params())
-            return _scalar_terms(d, vals)
+            return _scalar_terms(d, self._full_parts(t, z.tolist()))
         t = t[()]
-        v = self._g_full_numpy(t, *split_last(z), *self._gen_params())
+        v = self._full_parts(t, split_last(z))
         shape = _shape(t, z)
         n = 2 * d
         return LawTerms(

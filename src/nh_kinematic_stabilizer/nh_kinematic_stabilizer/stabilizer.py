@@ -26,14 +26,17 @@ For a system with chained chart ``z(x)`` and input transform ``v = Tm(x) w``:
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+import operator
+from collections.abc import Sequence
+from typing import Any, NamedTuple
 
 import numpy as np
+from nh_kinematics.base import chained_field_parts, split_last, stack_parts
 from nh_kinematics.errors import check_number
 
-from nh_kinematics import KinematicSystem, NhInputError, chained_vector_field
+from nh_kinematics import KinematicSystem, NhInputError
 
-from .laws import ChainedLaw, LawTerms, default_law_name, make_law
+from .laws import ChainedLaw, default_law_name, make_law
 
 Array = np.ndarray
 
@@ -51,6 +54,8 @@ class StabilizerOutput(NamedTuple):
 
 def smoothstep(rho: Array, eps: float) -> tuple[Array, Array]:
     """Quintic blend ``s(rho)`` from 0 (rho <= eps/2) to 1 (rho >= eps) and ``ds/drho``."""
+    if type(rho) is float and rho >= eps:  # outside the ball (the common case)
+        return 1.0, 0.0
     h = 0.5 * eps
     q = (rho - h) / h
     if np.ndim(q) == 0:
@@ -86,6 +91,8 @@ def smooth_clip(
     (b the band's edge) approaches the bound without reaching it (tanh''(0) = 0
     makes the joins C^2).  An infinite bound is not clipped.
     """
+    if type(tau) is float and lo + soft_lo <= tau <= hi - soft_hi:  # one state, linear part
+        return tau, 1.0
     out, d = tau, 1.0
     if math.isfinite(hi):
         out, d = _soft_limit(out, hi - soft_hi, soft_hi, 1.0)
@@ -93,6 +100,11 @@ def smooth_clip(
         out, d2 = _soft_limit(out, lo + soft_lo, soft_lo, -1.0)
         d = d * d2
     return out, d
+
+
+def _dot(a: Sequence[Any], b: Sequence[Any]) -> Any:
+    """Sum of products of two component lists."""
+    return sum(map(operator.mul, a, b))
 
 
 class KinematicStabilizer:
@@ -159,58 +171,73 @@ class KinematicStabilizer:
         )
 
     # ------------------------------------------------------------------ core
-    def _law_terms(self, t: Array, z: Array) -> LawTerms:
-        """Law terms with the z2 saturation (module docstring, step 1) and time scale."""
-        terms = self.law._full(t * self.time_scale if self.time_scale != 1.0 else t, z)
+    # Written by component (nh_kinematics.base.ChainedParts): Python floats for one
+    # state -- the node's hot path, a tenth of numpy's cost on 2-vectors -- and
+    # arrays for a batch, with the same statements.
+    def _law_parts(self, t: Any, zs: Sequence[Any]) -> tuple[Any, ...]:
+        """``(w1, w2, dw1/dz, dw2/dz, dw1/dt, dw2/dt, drho/dz)`` of the law with the z2
+        saturation (module docstring, step 1) and the time scale."""
+        a = self.time_scale
+        f = self.law._full_parts(t * a if a != 1.0 else t, zs)
+        d = self.law.chained_dim
+        w1, w2 = f[0], f[1]
+        J1, J2 = f[2 : 2 + d], f[2 + d : 2 + 2 * d]
+        dt1, dt2 = f[2 + 2 * d], f[3 + 2 * d]
+        drho = f[5 + 2 * d :]
         if self._saturate:
-            terms = self._saturated(terms, z)
-        if self.time_scale != 1.0:
+            k = self.law.z2_gain
+            z2 = zs[1]
+            lo, hi = self.z2_interval
+            c, dc = smooth_clip(z2 + w2 / k, lo, hi, *self._soft)
+            w2 = k * (c - z2)
+            # d(w2)/dz = dc (k e2 + dw2/dz) - k e2 ;  d(w2)/dt = dc dw2/dt
+            J2 = [dc * j for j in J2]
+            J2[1] += k * (dc - 1.0)
+            dt2 = dc * dt2
+        if a != 1.0:
             # w_s(t, z) = a w(a t, z): the same closed-loop paths, traversed a times as fast.
-            a = self.time_scale
-            terms = terms._replace(w=a * terms.w, dw_dz=a * terms.dw_dz, dw_dt=a * a * terms.dw_dt)
-        return terms
-
-    def _saturated(self, terms: LawTerms, z: Array) -> LawTerms:
-        """The z2 saturation of step 1 applied to (unscaled) law terms."""
-        k = self.law.z2_gain
-        w, J, dt = terms.w, terms.dw_dz, terms.dw_dt  # fresh arrays: edited in place
-        z2 = z[..., 1]
-        tau = z2 + w[..., 1] / k
-        lo, hi = self.z2_interval
-        c, dc = smooth_clip(tau, lo, hi, *self._soft)
-        w[..., 1] = k * (c - z2)
-        # d(w2)/dz = dc (k e2 + dw2/dz) - k e2 ;  d(w2)/dt = dc dw2/dt
-        J[..., 1, :] *= np.asarray(dc)[..., None]
-        J[..., 1, 1] += k * (dc - 1.0)
-        dt[..., 1] *= dc
-        return terms
+            w1, w2, dt1, dt2 = a * w1, a * w2, a * a * dt1, a * a * dt2
+            J1, J2 = [a * j for j in J1], [a * j for j in J2]
+        return w1, w2, J1, J2, dt1, dt2, drho
 
     def compute(self, t: float | Array, x: object, v: object) -> StabilizerOutput:
         """v_d, vdot_d (module docstring) at time t, state x, measured velocity v."""
         ta = self.law._t(t)
-        z, Tm, w_meas, Tm_rate = self.system.chained_terms(x, v, self.singular_margin)
-        rho = self.law._rho(z)
-        inner = np.asarray(rho <= 0.5 * self.eps)
-        # v_d = 0 there: evaluate the law at z = 0 (finite, no 1/rho blow-up)
-        lt = self._law_terms(ta, np.where(inner[..., None], 0.0, z) if inner.any() else z)
-        w = lt.w
-        zdot = chained_vector_field(z, w_meas)
-        wdot = lt.dw_dt + (lt.dw_dz @ zdot[..., None])[..., 0]
-        v_ss = (Tm @ w[..., None])[..., 0]
-        vdot_ss = (Tm_rate @ w[..., None] + Tm @ wdot[..., None])[..., 0]
+        z, ((a, b), (c, d)), w_meas, ((ra, rb), (rc, rd)) = self.system.chained_parts(
+            x, v, self.singular_margin)
+        rho = self.law._rho_parts(z)
+        # v_d = 0 in the inner ball: evaluate the law at z = 0 (finite, no 1/rho blow-up)
+        zl = z
+        if type(rho) is float:
+            if rho <= 0.5 * self.eps:
+                zl = [0.0] * len(z)
+        else:
+            inner = rho <= 0.5 * self.eps
+            if inner.any():
+                zl = [np.where(inner, 0.0, zk) for zk in z]
+        w1, w2, J1, J2, dt1, dt2, drho = self._law_parts(ta, zl)
+        zdot = chained_field_parts(z, w_meas)
+        wd1 = dt1 + _dot(J1, zdot)
+        wd2 = dt2 + _dot(J2, zdot)
         s, ds = smoothstep(rho, self.eps)
-        rhodot = (lt.drho_dz * zdot).sum(axis=-1)
-        sv = np.asarray(s)[..., None]
-        v_d = sv * v_ss
-        vdot_d = sv * vdot_ss + np.asarray(ds * rhodot)[..., None] * v_ss
-        return StabilizerOutput(
-            v_d, vdot_d, np.asarray(rho), np.asarray(rho <= self.eps), z, sv * w
-        )
+        v1, v2 = a * w1 + b * w2, c * w1 + d * w2
+        g = ds * _dot(drho, zdot)  # s'(rho) rhodot
+        vd1 = s * (ra * w1 + rb * w2 + a * wd1 + b * wd2) + g * v1
+        vd2 = s * (rc * w1 + rd * w2 + c * wd1 + d * wd2) + g * v2
+        if type(z[0]) is type(w1) is float:  # one state on the scalar law path: one array
+            buf = np.array((s * v1, s * v2, vd1, vd2, s * w1, s * w2, rho, *z))
+            return StabilizerOutput(buf[0:2], buf[2:4], buf[6], np.bool_(rho <= self.eps),
+                                    buf[7:], buf[4:6])
+        return StabilizerOutput(stack_parts((s * v1, s * v2)), stack_parts((vd1, vd2)),
+                                np.asarray(rho), np.asarray(rho <= self.eps), stack_parts(z),
+                                stack_parts((s * w1, s * w2)))
 
     def chained_input(self, t: float | Array, z: object) -> Array:
         """``w**(t, z)``: the law with the z2 saturation, before the Theorem 1 blend."""
         za = self.law._z(z)
-        return self._law_terms(self.law._t(t), za).w
+        zs = za.tolist() if za.ndim == 1 else split_last(za)
+        w1, w2 = self._law_parts(self.law._t(t), zs)[:2]
+        return stack_parts((w1, w2))
 
     def desired_velocity(self, t: float | Array, x: object) -> Array:
         """v_d only (used for closed-loop kinematic simulation ``xdot = R(x) v_d``)."""

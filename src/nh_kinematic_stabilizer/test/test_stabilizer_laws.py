@@ -496,6 +496,27 @@ def test_batch_and_time_broadcasting() -> None:
     np.testing.assert_allclose(many.v_d[1], stab.compute(1.0, x[0, 0], v[0, 0]).v_d, rtol=1e-14)
 
 
+@pytest.mark.parametrize(("case", "law_name"), list(_stab_cases()))
+def test_one_state_path_equals_the_batch_path(case, law_name: str) -> None:
+    """compute is written once by component: Python floats with ``math`` for one state,
+    numpy for a batch.  Rows of a batch over every region (outside the ball, the
+    smoothing shell, the inner ball, the goal itself, a time scale) equal one state."""
+    rng = np.random.default_rng(SEED + 12)
+    for scale, eps, time_scale in ((0.8, 1e-3, 1.0), (0.05, 0.05, 2.0), (1e-3, 0.5, 1.0)):
+        stab = _make_stab(case, law_name, eps=eps, time_scale=time_scale)
+        x = sample_states(stab.system, rng, 12, scale=scale)
+        x[0] = stab.system.goal
+        v = rng.normal(size=(12, 2))
+        t = rng.uniform(0, 10, size=12)
+        out = stab.compute(t, x, v)
+        parts = stab.system.chained_parts(x[1], v[1])
+        assert all(type(c) is float for c in (*parts.z, *parts.w))  # the math path
+        for i in range(12):
+            one = stab.compute(float(t[i]), x[i], v[i])
+            for name, a, b in zip(one._fields, one, out, strict=True):
+                np.testing.assert_allclose(a, b[i], rtol=1e-12, atol=1e-14, err_msg=name)
+
+
 def test_four_state_omega_is_the_time_scale() -> None:
     """With delta = 0, omega with (k1, alpha) scaled by it is the stabilizer's time scale a:
     ``w(t, z; a k1, a alpha, omega = a) = a w(a t, z; k1, alpha, 1)``, with Jacobians.

@@ -18,7 +18,8 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from typing import NamedTuple
+from types import ModuleType
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -32,11 +33,16 @@ def wrap_angle(a: Array | float) -> Array:
     return math.pi - (math.pi - a) % (2.0 * math.pi)
 
 
+def chained_field_parts(zs: Sequence[Any], ws: Sequence[Any]) -> list[Any]:
+    """Chained form (8)/(22) by component: ``z1' = w1, z2' = w2, z_{k+1}' = z_k w1``."""
+    w1, w2 = ws
+    return [w1, w2] + [zk * w1 for zk in zs[1:-1]]
+
+
 def chained_vector_field(z: Array, w: Array) -> Array:
-    """Chained form (8)/(22): ``z1' = w1, z2' = w2, z_{k+1}' = z_k w1`` (k >= 2)."""
-    zs, (w1, w2) = split_last(z), split_last(w)
+    """Chained form (8)/(22) on arrays ``z[..., d]``, ``w[..., 2]``."""
     shape = np.broadcast_shapes(z.shape[:-1], w.shape[:-1])
-    return vec(shape, [w1, w2] + [zk * w1 for zk in zs[1:-1]])
+    return vec(shape, chained_field_parts(split_last(z), split_last(w)))
 
 
 class ChartPart(NamedTuple):
@@ -61,6 +67,35 @@ class ChainedTerms(NamedTuple):
     Tm_rate: Array
 
 
+class ChainedParts(NamedTuple):
+    """:class:`ChainedTerms` by component, for code written once for both paths.
+
+    One state: Python floats (computed with ``math``); a batch: arrays of the
+    batch shape (computed with numpy).  Constant entries may stay floats.
+    ``Tm`` and ``Tm_rate`` are ``((a, b), (c, d))`` row by row.
+    """
+
+    z: Sequence[Any]
+    Tm: tuple[tuple[Any, Any], tuple[Any, Any]]
+    w: Sequence[Any]
+    Tm_rate: tuple[tuple[Any, Any], tuple[Any, Any]]
+
+
+def components(a: Array) -> tuple[list[Any], ModuleType]:
+    """Components ``a[..., k]`` and the module to compute with: Python floats and ``math``
+    for one vector (a tenth of numpy's per-operation cost), arrays and numpy for a batch."""
+    if a.ndim == 1:
+        return a.tolist(), math
+    return [a[..., k] for k in range(a.shape[-1])], np
+
+
+def stack_parts(entries: Sequence[Any]) -> Array:
+    """``[..., k]`` array from components (floats, or arrays broadcasting together)."""
+    if all(type(e) is float for e in entries):
+        return np.array(entries)
+    return vec(np.broadcast_shapes(*(np.shape(e) for e in entries)), entries)
+
+
 class KinematicSystem(ABC):
     """Kinematic description of one nonholonomic system (see module docstring)."""
 
@@ -83,6 +118,8 @@ class KinematicSystem(ABC):
         g = g.copy()
         g.flags.writeable = False
         self.goal: Array = g
+        #: the goal as Python floats (the one-state path computes with ``math``)
+        self._goal: tuple[float, ...] = tuple(g.tolist())
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -118,6 +155,9 @@ class KinematicSystem(ABC):
     # ------------------------------------------------------------- validation
     def _vector(self, a: object, size: int, quantity: str, names: Sequence[str]) -> Array:
         """Float array with trailing length ``size`` and only finite entries."""
+        if type(a) is np.ndarray and a.shape == (size,) and a.dtype == np.float64 and \
+                math.isfinite(sum(a.tolist())):  # the hot path: one well-formed vector
+            return a
         try:
             arr = np.asarray(a, dtype=float)
         except (TypeError, ValueError):
@@ -145,7 +185,7 @@ class KinematicSystem(ABC):
 
     def _validate_goal(self, goal: Array) -> None:
         """Reject goals outside the chart (subclasses add their own rules)."""
-        parts = self._chart_parts(goal)
+        parts = self._chart_parts(goal.tolist())
         for part in parts:
             if not part.margin > 0.0:
                 raise NhInputError(
@@ -154,14 +194,17 @@ class KinematicSystem(ABC):
                 )
 
     # ------------------------------------------------------------------ chart
-    def _chart_parts(self, x: Array) -> tuple[ChartPart, ...]:
-        """The chart's inequalities at validated ``x`` (none: chart is everywhere)."""
+    def _chart_parts(self, xs: Sequence[Any]) -> tuple[ChartPart, ...]:
+        """The chart's inequalities at the components ``xs`` of a validated state (floats
+        for one state, arrays for a batch); none: the chart is everywhere."""
         return ()
 
     def _require_chart(self, x: Array, margin: float = 0.0, only: str | None = None) -> None:
         """Raise SingularStateError unless every chart margin exceeds ``margin``."""
-        for part in self._chart_parts(x):
+        for part in self._chart_parts(x.tolist() if x.ndim == 1 else split_last(x)):
             if only is not None and part.quantity != only:
+                continue
+            if x.ndim == 1 and part.margin > margin:  # one state: no array round trip
                 continue
             ok = np.asarray(part.margin > margin)
             if ok.all():
@@ -179,7 +222,7 @@ class KinematicSystem(ABC):
     def chart_margin(self, x: object) -> Array:
         """Distance to the singular set (> 0 inside the chart; inf if there is none)."""
         xa = self._state(x)
-        parts = self._chart_parts(xa)
+        parts = self._chart_parts(xa.tolist() if xa.ndim == 1 else split_last(xa))
         if not parts:
             return np.full(xa.shape[:-1], np.inf)
         m = parts[0].margin
@@ -220,6 +263,10 @@ class KinematicSystem(ABC):
         self._require_chart(xa)
         return self._z(xa)
 
+    def _z(self, x: Array) -> Array:
+        xs, xp = components(x)
+        return vec(x.shape[:-1], self._z_parts(xs, xp))
+
     def chained_input_matrix(self, x: object) -> Array:
         """Tm(x)[..., r, r] with ``v = Tm w``."""
         xa = self._state(x)
@@ -254,13 +301,21 @@ class KinematicSystem(ABC):
         """
         xa = self._state(x)
         va = self._velocity(v)
-        self._require_chart(xa, margin)
-        return self._terms(xa, va)
+        p = self.chained_parts(xa, va, margin)
+        xshape = xa.shape[:-1]
+        shape = np.broadcast_shapes(xshape, va.shape[:-1])
+        return ChainedTerms(vec(xshape, p.z), mat(xshape, p.Tm), vec(shape, p.w),
+                            mat(shape, p.Tm_rate))
 
-    def _terms(self, x: Array, v: Array) -> ChainedTerms:
-        xdot = (self._R(x) @ v[..., None])[..., 0]
-        w = (self._Tm_inv(x) @ v[..., None])[..., 0]
-        return ChainedTerms(self._z(x), self._Tm(x), w, self._Tm_rate(x, xdot))
+    def chained_parts(self, x: object, v: object, margin: float = 0.0) -> ChainedParts:
+        """:meth:`chained_terms` by component (:class:`ChainedParts`): the stabilizer's
+        hot path, one formula for one state (``math``) and a batch (numpy)."""
+        xa = self._state(x)
+        va = self._velocity(v)
+        self._require_chart(xa, margin)
+        if xa.ndim == 1 and va.ndim == 1:
+            return self._chained_parts(xa.tolist(), va.tolist(), math)
+        return self._chained_parts(split_last(xa), split_last(va), np)
 
     # -------------------------------------------------------------- actuators
     def generalized_force_map(self, x: object) -> Array:
@@ -287,7 +342,13 @@ class KinematicSystem(ABC):
     def _R(self, x: Array) -> Array: ...
 
     @abstractmethod
-    def _z(self, x: Array) -> Array: ...
+    def _z_parts(self, xs: Sequence[Any], xp: ModuleType) -> list[Any]:
+        """z(x) by component (see :class:`ChainedParts`)."""
+
+    @abstractmethod
+    def _chained_parts(self, xs: Sequence[Any], vs: Sequence[Any], xp: ModuleType
+                       ) -> ChainedParts:
+        """z, Tm, w = Tm^-1 v and dTm/dt along ``xdot = R v`` by component."""
 
     @abstractmethod
     def _Tm(self, x: Array) -> Array: ...
@@ -341,25 +402,29 @@ def mat(shape: tuple[int, ...], rows: Sequence[Sequence[Array | float]]) -> Arra
     return out
 
 
-def planar_goal_frame(x: Array, goal: Array) -> tuple[Array, Array, Array]:
+def planar_goal_frame(xs: Sequence[Any], goal: Sequence[float]) -> tuple[Any, Any, Any]:
     """Position and heading in the goal frame: rotate ``(x - xg, y - yg)`` by ``-thg``.
 
-    Returns ``(xl, yl, thl)`` with ``thl = wrap(th - thg)`` in (-pi, pi].  The
-    kinematics of both mobile robots are invariant under this rigid motion.
+    ``xs``: the state's components.  Returns ``(xl, yl, thl)`` with
+    ``thl = wrap(th - thg)`` in (-pi, pi].  The kinematics of both mobile robots
+    are invariant under this rigid motion.
     """
     cg, sg = math.cos(goal[2]), math.sin(goal[2])
-    xs = split_last(x)
     dx = xs[0] - goal[0]
     dy = xs[1] - goal[1]
     return cg * dx + sg * dy, -sg * dx + cg * dy, wrap_angle(xs[2] - goal[2])
 
 
 __all__ = [
+    "ChainedParts",
     "ChainedTerms",
     "ChartPart",
     "KinematicSystem",
+    "chained_field_parts",
     "chained_vector_field",
-        "split_last",
+    "components",
+    "split_last",
+    "stack_parts",
     "vec",
     "mat",
     "matrix",

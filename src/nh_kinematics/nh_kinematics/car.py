@@ -17,23 +17,28 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from types import ModuleType
+from typing import Any
 
 import numpy as np
 
 from .base import (
     Array,
-    ChainedTerms,
+    ChainedParts,
     ChartPart,
     KinematicSystem,
+    components,
     mat,
     planar_goal_frame,
     split_last,
-    vec,
     wrap_angle,
 )
 from .errors import NhInputError, check_number
 
 _HALF_PI = 0.5 * math.pi
+#: the heading's chart inequality, named in the goal's terms (goal heading zero or not)
+_HEADING_CHART = {True: ("theta", "|theta| < pi/2"),
+                  False: ("theta - theta_goal", "|theta - theta_goal| < pi/2")}
 
 
 class CarRobot(KinematicSystem):
@@ -66,12 +71,13 @@ class CarRobot(KinematicSystem):
                 "only there), so no other steering angle is an equilibrium of the stabilizer"
             )
 
-    def _chart_parts(self, x: Array) -> tuple[ChartPart, ...]:
-        _, _, th, ph = split_last(x)
-        thl = wrap_angle(th - self.goal[2])
-        th_name = "theta" if self.goal[2] == 0.0 else "theta - theta_goal"
+    def _chart_parts(self, xs: Sequence[Any]) -> tuple[ChartPart, ...]:
+        _, _, th, ph = xs
+        thg = self._goal[2]
+        thl = wrap_angle(th - thg)
+        th_name, th_chart = _HEADING_CHART[thg == 0.0]
         return (
-            ChartPart(th_name, thl, _HALF_PI - abs(thl), "|" + th_name + "| < pi/2"),
+            ChartPart(th_name, thl, _HALF_PI - abs(thl), th_chart),
             ChartPart("phi", ph, _HALF_PI - abs(ph), "|phi| < pi/2"),
         )
 
@@ -100,29 +106,30 @@ class CarRobot(KinematicSystem):
             [[np.cos(th), 0.0], [np.sin(th), 0.0], [np.tan(ph) / self.l, 0.0], [0.0, 1.0]],
         )
 
-    def _z(self, x: Array) -> Array:
-        xl, yl, thl = planar_goal_frame(x, self.goal)
-        ph = split_last(x)[3]
-        c = np.cos(thl)
-        return vec(x.shape[:-1], [xl, np.tan(ph) / (self.l * c**3), np.tan(thl), yl])
+    def _frame(self, xs: Sequence[Any], xp: ModuleType) -> tuple[Any, ...]:
+        """Goal-frame position ``xl, yl`` and ``cos, sin`` of thl and of phi."""
+        xl, yl, thl = planar_goal_frame(xs, self._goal)
+        ph = xs[3]
+        return xl, yl, xp.cos(thl), xp.sin(thl), xp.cos(ph), xp.sin(ph)
 
-    def _angles(self, x: Array) -> tuple[Array, Array, Array, Array]:
-        _, _, th, ph = split_last(x)
-        thl = th - self.goal[2]  # wrapping is irrelevant inside sin/cos
-        return np.cos(thl), np.sin(thl), np.cos(ph), np.sin(ph)
+    def _z_parts(self, xs: Sequence[Any], xp: ModuleType) -> list[Any]:
+        xl, yl, c, s, cp, sp = self._frame(xs, xp)
+        return [xl, (sp / cp) / (self.l * c**3), s / c, yl]  # as in _chained_parts
 
-    def _Tm_entries(self, c: Array, s: Array, cp: Array, sp: Array) -> list[list[Array | float]]:
-        return [
-            [1.0 / c, 0.0],
-            [-3.0 * s * sp * sp / (self.l * c * c), self.l * c**3 * cp * cp],
-        ]
+    def _Tm_entries(self, c: Any, s: Any, cp: Any, sp: Any) -> tuple[tuple[Any, Any], ...]:
+        return (
+            (1.0 / c, 0.0),
+            (-3.0 * s * sp * sp / (self.l * c * c), self.l * c**3 * cp * cp),
+        )
 
     def _Tm(self, x: Array) -> Array:
-        return mat(x.shape[:-1], self._Tm_entries(*self._angles(x)))
+        xs, xp = components(x)
+        return mat(x.shape[:-1], self._Tm_entries(*self._frame(xs, xp)[2:]))
 
     def _Tm_inv(self, x: Array) -> Array:
         """Lower-triangular inverse ``[[c, 0], [3 s tp^2/(l^2 c^4), 1/(l c^3 cp^2)]]``."""
-        c, s, cp, sp = self._angles(x)
+        xs, xp = components(x)
+        c, s, cp, sp = self._frame(xs, xp)[2:]
         tp = sp / cp
         return mat(
             x.shape[:-1],
@@ -130,34 +137,36 @@ class CarRobot(KinematicSystem):
         )
 
     def _rate_entries(
-        self, c: Array, s: Array, cp: Array, sp: Array, thd: Array, phd: Array
-    ) -> list[list[Array | float]]:
+        self, c: Any, s: Any, cp: Any, sp: Any, thd: Any, phd: Any
+    ) -> tuple[tuple[Any, Any], ...]:
         """Hand-derived partials of Tm in (theta, phi) contracted with (thdot, phidot)."""
         l = self.l
         c2 = c * c
-        return [
-            [s / c2 * thd, 0.0],
-            [
+        return (
+            (s / c2 * thd, 0.0),
+            (
                 (-3.0 / l)
                 * (sp * sp * (c2 + 2.0 * s * s) / (c2 * c) * thd + 2.0 * sp * cp * s / c2 * phd),
                 -l * c2 * cp * (3.0 * s * cp * thd + 2.0 * c * sp * phd),
-            ],
-        ]
+            ),
+        )
 
     def _Tm_rate(self, x: Array, xdot: Array) -> Array:
         _, _, thd, phd = split_last(xdot)
-        return mat(x.shape[:-1], self._rate_entries(*self._angles(x), thd, phd))
+        xs, xp = components(x)
+        return mat(x.shape[:-1], self._rate_entries(*self._frame(xs, xp)[2:], thd, phd))
 
-    def _terms(self, x: Array, v: Array) -> ChainedTerms:
-        c, s, cp, sp = self._angles(x)
-        u, phd = split_last(v)
-        tp = sp / cp
-        shape = x.shape[:-1]
+    def _chained_parts(self, xs: Sequence[Any], vs: Sequence[Any], xp: ModuleType
+                       ) -> ChainedParts:
+        xl, yl, c, s, cp, sp = self._frame(xs, xp)
+        u, phd = vs
         l = self.l
-        w = vec(shape, [c * u, (phd + 3.0 * s * sp * sp * u / (l * c)) / (l * c**3 * cp * cp)])
-        Tm = mat(shape, self._Tm_entries(c, s, cp, sp))
-        rate = mat(shape, self._rate_entries(c, s, cp, sp, u * tp / l, phd))
-        return ChainedTerms(self._z(x), Tm, w, rate)
+        tp = sp / cp
+        lc3 = l * c**3
+        z = [xl, tp / lc3, s / c, yl]
+        w = (c * u, (phd + 3.0 * s * sp * sp * u / (l * c)) / (lc3 * cp * cp))
+        rate = self._rate_entries(c, s, cp, sp, u * tp / l, phd)
+        return ChainedParts(z, self._Tm_entries(c, s, cp, sp), w, rate)
 
     def _M(self, x: Array) -> Array:
         _, _, th, ph = split_last(x)

@@ -35,17 +35,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from types import ModuleType
+from typing import Any
 
 import numpy as np
 
 from .base import (
     Array,
-    ChainedTerms,
+    ChainedParts,
     ChartPart,
     KinematicSystem,
     mat,
     split_last,
-    vec,
 )
 from .errors import check_number
 
@@ -74,8 +75,8 @@ class HoppingRobot(KinematicSystem):
     def params(self) -> dict[str, float]:
         return {"mass_ratio": self.mu}
 
-    def _chart_parts(self, x: Array) -> tuple[ChartPart, ...]:
-        r = split_last(x)[2]
+    def _chart_parts(self, xs: Sequence[Any]) -> tuple[ChartPart, ...]:
+        r = xs[2]
         return (ChartPart("r", r, r, "r > 0"),)
 
     def chained_z2_interval(self, margin: float = 0.0) -> tuple[float, float]:
@@ -99,38 +100,39 @@ class HoppingRobot(KinematicSystem):
         ig = 1.0 / self._g(r)
         return mat(x.shape[:-1], [[ig - 1.0, 0.0], [ig, 0.0], [0.0, 1.0]])
 
-    def _z(self, x: Array) -> Array:
-        g = self.goal
-        th1, th2, r = split_last(x)
+    def _z_parts(self, xs: Sequence[Any], xp: ModuleType) -> list[Any]:
+        g = self._goal
+        th1, th2, r = xs
         r0sq = g[2] ** 2
         d2 = th2 - g[1]
-        return vec(x.shape[:-1], [d2, self.mu * (r0sq - r * r), th1 - g[0] + self.mu * r0sq * d2])
+        return [d2, self.mu * (r0sq - r * r), th1 - g[0] + self.mu * r0sq * d2]
 
-    def _Tm_of(self, shape: tuple[int, ...], r: Array) -> Array:
-        return mat(shape, [[self._g(r), 0.0], [0.0, -0.5 / (self.mu * r)]])
+    def _Tm_entries(self, r: Any) -> tuple[tuple[Any, Any], ...]:
+        return ((self._g(r), 0.0), (0.0, -0.5 / (self.mu * r)))
+
+    def _Tm_rate_entries(self, r: Any, rd: Any) -> tuple[tuple[Any, Any], ...]:
+        """``d/dt (1 + mu r^2) = 2 mu r rdot``, ``d/dt (-1/(2 mu r)) = rdot / (2 mu r^2)``."""
+        return ((2.0 * self.mu * r * rd, 0.0), (0.0, 0.5 * rd / (self.mu * r * r)))
 
     def _Tm_inv_of(self, shape: tuple[int, ...], r: Array) -> Array:
         return mat(shape, [[1.0 / self._g(r), 0.0], [0.0, -2.0 * self.mu * r]])
 
-    def _Tm_rate_of(self, shape: tuple[int, ...], r: Array, rd: Array) -> Array:
-        """``d/dt (1 + mu r^2) = 2 mu r rdot``, ``d/dt (-1/(2 mu r)) = rdot / (2 mu r^2)``."""
-        return mat(shape, [[2.0 * self.mu * r * rd, 0.0], [0.0, 0.5 * rd / (self.mu * r * r)]])
-
     def _Tm(self, x: Array) -> Array:
-        return self._Tm_of(x.shape[:-1], split_last(x)[2])
+        return mat(x.shape[:-1], self._Tm_entries(split_last(x)[2]))
 
     def _Tm_inv(self, x: Array) -> Array:
         return self._Tm_inv_of(x.shape[:-1], split_last(x)[2])
 
     def _Tm_rate(self, x: Array, xdot: Array) -> Array:
-        return self._Tm_rate_of(x.shape[:-1], split_last(x)[2], split_last(xdot)[2])
+        return mat(x.shape[:-1], self._Tm_rate_entries(split_last(x)[2], split_last(xdot)[2]))
 
-    def _terms(self, x: Array, v: Array) -> ChainedTerms:
-        r = split_last(x)[2]
-        psid, rd = split_last(v)
-        shape = x.shape[:-1]
-        w = vec(shape, [psid / self._g(r), -2.0 * self.mu * r * rd])
-        return ChainedTerms(self._z(x), self._Tm_of(shape, r), w, self._Tm_rate_of(shape, r, rd))
+    def _chained_parts(self, xs: Sequence[Any], vs: Sequence[Any], xp: ModuleType
+                       ) -> ChainedParts:
+        r = xs[2]
+        psid, rd = vs
+        w = (psid / self._g(r), -2.0 * self.mu * r * rd)
+        return ChainedParts(self._z_parts(xs, xp), self._Tm_entries(r), w,
+                            self._Tm_rate_entries(r, rd))
 
     def _M(self, x: Array) -> Array:
         return mat(x.shape[:-1], [[-1.0, 0.0], [1.0, 0.0], [0.0, 1.0]])

@@ -29,17 +29,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from types import ModuleType
+from typing import Any
 
 import numpy as np
 
 from .base import (
     Array,
-    ChainedTerms,
+    ChainedParts,
     ChartPart,
     KinematicSystem,
     mat,
     split_last,
-    vec,
 )
 from .errors import NhInputError, check_number
 
@@ -124,12 +125,16 @@ class SpaceRobot(KinematicSystem):
 
     def A1(self, th2: Array | float) -> Array:
         """``A1 = -(p2 + 2 p4 c)/(p1 + 2 p4 c)``."""
-        c = np.cos(th2)
-        return -(self._q[1] + 2.0 * self._q[3] * c) / self._D(c)
+        return self._A1_of(np.cos(th2))
 
     def A2(self, th2: Array | float) -> Array:
         """``A2 = -(p3 + p4 c)/(p1 + 2 p4 c)``."""
-        c = np.cos(th2)
+        return self._A2_of(np.cos(th2))
+
+    def _A1_of(self, c: Any) -> Any:
+        return -(self._q[1] + 2.0 * self._q[3] * c) / self._D(c)
+
+    def _A2_of(self, c: Any) -> Any:
         return -(self._q[2] + self._q[3] * c) / self._D(c)
 
     def A1_prime(self, th2: Array | float) -> Array:
@@ -139,15 +144,16 @@ class SpaceRobot(KinematicSystem):
     def P(self, th2: Array | float) -> Array:
         """Antiderivative of A2 (module docstring), smooth for all th2."""
         th = np.asarray(th2, dtype=float)
+        return self._P_of(th, np.cos(th), np.sin(th), np.arctan)
+
+    def _P_of(self, th: Any, c: Any, s: Any, atan: Any) -> Any:
         k = self._k
-        G = (2.0 / self._S) * (
-            0.5 * th - np.arctan((1.0 - k) * np.sin(th) / ((1.0 + k) + (1.0 - k) * np.cos(th)))
-        )
+        G = (2.0 / self._S) * (0.5 * th - atan((1.0 - k) * s / ((1.0 + k) + (1.0 - k) * c)))
         return -0.5 * th - (self._q[2] - 0.5 * self._q[0]) * G
 
     # ------------------------------------------------------------------ chart
-    def _chart_parts(self, x: Array) -> tuple[ChartPart, ...]:
-        th2 = split_last(x)[2]
+    def _chart_parts(self, xs: Sequence[Any]) -> tuple[ChartPart, ...]:
+        th2 = xs[2]
         k = getattr(self, "_interval_index", None)
         if k is None:  # validating the goal itself: its own interval
             k = math.floor(float(th2) / math.pi)
@@ -172,23 +178,17 @@ class SpaceRobot(KinematicSystem):
     # ------------------------------------------------------------- kinematics
     def _R(self, x: Array) -> Array:
         c = np.cos(split_last(x)[2])
-        q = self._q
-        Dinv = 1.0 / self._D(c)
-        return mat(
-            x.shape[:-1],
-            [
-                [-(q[1] + 2.0 * q[3] * c) * Dinv, -(q[2] + q[3] * c) * Dinv],
-                [1.0, 0.0],
-                [0.0, 1.0],
-            ],
-        )
+        return mat(x.shape[:-1], [[self._A1_of(c), self._A2_of(c)], [1.0, 0.0], [0.0, 1.0]])
 
-    def _z(self, x: Array) -> Array:
-        g = self.goal
-        phi, th1, th2 = split_last(x)
+    def _z_parts(self, xs: Sequence[Any], xp: ModuleType) -> list[Any]:
+        return self._z_of(xs, xp.cos(xs[2]), xp.sin(xs[2]), xp)
+
+    def _z_of(self, xs: Sequence[Any], c: Any, s: Any, xp: ModuleType) -> list[Any]:
+        g = self._goal
+        phi, th1, th2 = xs
         d1 = th1 - g[1]
-        z3 = phi - g[0] - (self.P(th2) - self._Pg) - self._A1g * d1
-        return vec(x.shape[:-1], [d1, self.A1(th2) - self._A1g, z3])
+        P = self._P_of(th2, c, s, math.atan if xp is math else np.arctan)
+        return [d1, self._A1_of(c) - self._A1g, phi - g[0] - (P - self._Pg) - self._A1g * d1]
 
     def _Tm(self, x: Array) -> Array:
         th2 = split_last(x)[2]
@@ -210,16 +210,16 @@ class SpaceRobot(KinematicSystem):
         rate = self._inv_rate(np.cos(th2), np.sin(th2), split_last(xdot)[2])
         return mat(x.shape[:-1], [[0.0, 0.0], [0.0, rate]])
 
-    def _terms(self, x: Array, v: Array) -> ChainedTerms:
-        th2 = split_last(x)[2]
-        th1d, th2d = split_last(v)
-        c, s = np.cos(th2), np.sin(th2)
+    def _chained_parts(self, xs: Sequence[Any], vs: Sequence[Any], xp: ModuleType
+                       ) -> ChainedParts:
+        th2 = xs[2]
+        th1d, th2d = vs
+        c, s = xp.cos(th2), xp.sin(th2)
         D = self._D(c)
-        shape = x.shape[:-1]
-        Tm = mat(shape, [[1.0, 0.0], [0.0, D * D / (self._K * s)]])
-        w = vec(shape, [th1d, self._K * s / (D * D) * th2d])
-        rate = mat(shape, [[0.0, 0.0], [0.0, self._inv_rate(c, s, th2d)]])
-        return ChainedTerms(self._z(x), Tm, w, rate)
+        Tm = ((1.0, 0.0), (0.0, D * D / (self._K * s)))
+        w = (th1d, self._K * s / (D * D) * th2d)
+        rate = ((0.0, 0.0), (0.0, self._inv_rate(c, s, th2d)))
+        return ChainedParts(self._z_of(xs, c, s, xp), Tm, w, rate)
 
     # -------------------------------------------------------------- actuators
     def _M(self, x: Array) -> Array:

@@ -13,17 +13,19 @@ Chained form (8) in the goal frame (xl, yl, thl), valid everywhere:
 from __future__ import annotations
 
 from collections.abc import Sequence
+from types import ModuleType
+from typing import Any
 
 import numpy as np
 
 from .base import (
     Array,
-    ChainedTerms,
+    ChainedParts,
     KinematicSystem,
+    components,
     mat,
     planar_goal_frame,
     split_last,
-    vec,
 )
 from .errors import check_number
 
@@ -63,41 +65,35 @@ class TwoWheelRobot(KinematicSystem):
         th = split_last(x)[2]
         return mat(x.shape[:-1], [[-np.sin(th), 0.0], [np.cos(th), 0.0], [0.0, 1.0]])
 
-    def _z(self, x: Array) -> Array:
-        xl, yl, thl = planar_goal_frame(x, self.goal)
-        c, s = np.cos(thl), np.sin(thl)
-        return vec(x.shape[:-1], [thl, -xl * s + yl * c, xl * c + yl * s])
-
-    def _z23(self, x: Array) -> tuple[Array, Array, Array, Array]:
-        """``z2, z3`` in rotation-invariant form (dx, dy from the goal, absolute th), c, s."""
-        px, py, th = split_last(x)
-        dx, dy = px - self.goal[0], py - self.goal[1]
-        c, s = np.cos(th), np.sin(th)
-        return -dx * s + dy * c, dx * c + dy * s, c, s
+    def _z_parts(self, xs: Sequence[Any], xp: ModuleType) -> list[Any]:
+        xl, yl, thl = planar_goal_frame(xs, self._goal)
+        c, s = xp.cos(thl), xp.sin(thl)
+        return [thl, -xl * s + yl * c, xl * c + yl * s]
 
     def _Tm(self, x: Array) -> Array:
-        z3 = self._z23(x)[1]
+        z3 = self._z(x)[..., 2]
         return mat(x.shape[:-1], [[z3, 1.0], [1.0, 0.0]])
 
     def _Tm_inv(self, x: Array) -> Array:
-        z3 = self._z23(x)[1]
+        z3 = self._z(x)[..., 2]
         return mat(x.shape[:-1], [[0.0, 1.0], [1.0, -z3]])
 
     def _Tm_rate(self, x: Array, xdot: Array) -> Array:
         """Only Tm[0,0] = z3 varies: ``dz3 = cos th dx + sin th dy + z2 dth``."""
-        z2, _, c, s = self._z23(x)
+        xs, xp = components(x)
+        z2 = self._z_parts(xs, xp)[1]
+        c, s = xp.cos(xs[2]), xp.sin(xs[2])
         xd, yd, thd = split_last(xdot)
         return mat(x.shape[:-1], [[c * xd + s * yd + z2 * thd, 0.0], [0.0, 0.0]])
 
-    def _terms(self, x: Array, v: Array) -> ChainedTerms:
-        z2, z3, _, _ = self._z23(x)
-        u, om = split_last(v)
-        shape = x.shape[:-1]
-        Tm = mat(shape, [[z3, 1.0], [1.0, 0.0]])
-        w = vec(shape, [om, u - z3 * om])
+    def _chained_parts(self, xs: Sequence[Any], vs: Sequence[Any], xp: ModuleType
+                       ) -> ChainedParts:
+        z = self._z_parts(xs, xp)
+        z2, z3 = z[1], z[2]
+        u, om = vs
         # along xdot = R v: dz3/dt = z2 omega (chained form)
-        rate = mat(shape, [[z2 * om, 0.0], [0.0, 0.0]])
-        return ChainedTerms(self._z(x), Tm, w, rate)
+        return ChainedParts(z, ((z3, 1.0), (1.0, 0.0)), (om, u - z3 * om),
+                            ((z2 * om, 0.0), (0.0, 0.0)))
 
     def _M(self, x: Array) -> Array:
         th = split_last(x)[2]

@@ -91,6 +91,10 @@ def test_chained_terms_match_individual_methods(system: KinematicSystem) -> None
     one = system.chained_terms(x[3], v[3])
     for a, b in zip(one, terms, strict=True):
         assert_close(a, b[3], 1e-15)
+    # one state is computed by component in Python floats (math), a batch in numpy
+    parts = system.chained_parts(x[3], v[3])
+    assert all(type(c) is float for c in (*parts.z, *parts.w))
+    assert isinstance(system.chained_parts(x, v).z[0], np.ndarray)
 
 
 def test_goal_maps_to_zero_and_is_in_chart(system: KinematicSystem) -> None:
