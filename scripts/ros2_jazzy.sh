@@ -54,7 +54,10 @@ build_workspace() {
           | xargs -0 sha256sum | sha256sum | cut -c1-16)
   stamp="$stamp-$(command -v ros2)"
   if [ "$(cat "$WS/install/.nh-build-stamp" 2>/dev/null)" != "$stamp" ]; then
-    say "colcon build --symlink-install in $WS"
+    say "colcon build --symlink-install in $WS (clean: the package metadata changed)"
+    # colcon never removes what a package stopped installing (a moved console script
+    # would stay listed by `ros2 pkg executables`), so a changed stamp rebuilds clean.
+    rm -rf "$WS/build" "$WS/install"
     if ! (cd "$WS" && colcon build --symlink-install --base-paths src \
             --event-handlers console_cohesion- >"$WS/colcon-build.log" 2>&1); then
       echo "[ros2] colcon build failed (log: $WS/colcon-build.log):" >&2

@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
+from mcap.reader import make_reader
 from nh_analysis.__main__ import main as analyze
 from nh_analysis.run_data import load_run
 from nh_bag.reader import open_bag
@@ -69,8 +70,13 @@ def test_bag_cut_inside_the_header_recovers_nothing(chunky_bag: Path, tmp_path: 
 def test_corrupted_chunk_is_skipped_and_the_rest_analysed(chunky_bag: Path,
                                                           tmp_path: Path, capsys) -> None:
     data = bytearray(chunky_bag.read_bytes())
-    mid = len(data) // 2
-    data[mid:mid + 64] = bytes(64)  # zero 64 bytes inside a compressed chunk
+    # zero 64 bytes in the middle of the middle chunk's compressed records (located with
+    # the independent mcap reader, so the hit does not depend on the bag's content)
+    with chunky_bag.open("rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    chunk = chunks[len(chunks) // 2]
+    mid = chunk.chunk_start_offset + chunk.chunk_length // 2
+    data[mid:mid + 64] = bytes(64)
     bad = tmp_path / "corrupt.mcap"
     bad.write_bytes(bytes(data))
     run = load_run(bad)

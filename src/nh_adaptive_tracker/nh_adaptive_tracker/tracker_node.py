@@ -284,15 +284,17 @@ class TrackerNode(Node):
             self.last_input_ns = self.get_clock().now().nanoseconds
         self.publish(cmd.effort)
         self.publish_diagnostics(cmd.stamp_ns, cmd.tracking_error, cmd.force, cmd.effort,
-                                 cmd.saturated, stale=False)
+                                 cmd.saturated, stale=False, norms=cmd.norms)
 
-    def publish_diagnostics(self, stamp: int, e, F, T, saturated: bool, stale: bool) -> None:
+    def publish_diagnostics(self, stamp: int, e, F, T, saturated: bool, stale: bool,
+                            norms: tuple[float, float, float] | None = None) -> None:
+        """``norms``: the adaptive norms if the caller has them (else read from the core)."""
         diag = self._diag  # refilled every time, like the command message
         set_stamp(diag.header.stamp, stamp)
         diag.tracking_error = np.asarray(e, dtype=float).tolist()
         diag.reduced_force = np.asarray(F, dtype=float).tolist()
         diag.effort = np.asarray(T, dtype=float).tolist()
-        diag.f_norm, diag.a_norm, diag.b_norm = self.tracker.norms()
+        diag.f_norm, diag.a_norm, diag.b_norm = norms or self.tracker.norms()
         diag.saturated = saturated
         diag.stale_input = stale
         diag.rejected_messages = self.rejected

@@ -57,9 +57,19 @@ def rk4_zoh(
     h2: Any = 0.5 * h
     h6: Any = h / 6.0
     hh: Any = h
-    if xp is not math:  # numpy: 0-d array operands are cheaper than Python floats
-        h2, h6, hh = np.array(h2), np.array(h6), np.array(hh)
     y = ys + yc
+    if xp is math:  # one state: the same operations, in comprehensions (no helper calls)
+        for _ in range(substeps):
+            s = y[:ns]
+            k1 = rates(s, args, xp)
+            k2 = rates([h2 * b + a for a, b in zip(s, k1, strict=False)], args, xp)
+            k3 = rates([h2 * b + a for a, b in zip(s, k2, strict=False)], args, xp)
+            k4 = rates([hh * b + a for a, b in zip(s, k3, strict=False)], args, xp)
+            y = [(((c + d) * 2.0 + b) + e) * h6 + a
+                 for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=True)]
+        return y
+    # numpy: 0-d array operands are cheaper than Python floats
+    h2, h6, hh = np.array(h2), np.array(h6), np.array(hh)
     for _ in range(substeps):
         s = y[:ns]
         k1 = rates(s, args, xp)
@@ -79,7 +89,8 @@ def rk4_zoh(
 
 
 def _stage(y: list[Any], h: Any, k: list[Any]) -> list[Any]:
-    """Stage argument y + h k (componentwise, for the non-cyclic components)."""
+    """Stage argument y + h k (componentwise, for the non-cyclic components; computed
+    as h k + a, like the scalar path)."""
     out = []
     for a, b in zip(y, k, strict=False):
         t = h * b
@@ -89,7 +100,8 @@ def _stage(y: list[Any], h: Any, k: list[Any]) -> list[Any]:
 
 
 def _combine(a: Any, b: Any, c: Any, d: Any, e: Any, h6: Any) -> Any:
-    """RK4 update a + h/6 (k1 + 2 k2 + 2 k3 + k4) for one component."""
+    """RK4 update a + h/6 (k1 + 2 k2 + 2 k3 + k4) for one component (the scalar path
+    above writes the same operations in the same order)."""
     m = c + d
     m += m
     m += b
