@@ -1,6 +1,6 @@
 """The private cyclonedds calls the runtime relies on are still there and still behave.
 
-The ROS-free runtime uses four things cyclonedds (PyPI) does not promise to keep:
+The ROS-free runtime uses five things cyclonedds (PyPI) does not promise to keep:
 
 * ``cyclonedds._clayer.ddspy_write(writer._ref, bytes)`` -- write serialized CDR bytes
   as they are (publishing ``bytes``, the recorder's and replay's raw path);
@@ -8,7 +8,9 @@ The ROS-free runtime uses four things cyclonedds (PyPI) does not promise to keep
   their SampleInfo (``valid_data``, ``source_timestamp``: the bag's publish_time);
 * ``cyclonedds.idl._main.IdlMeta`` -- the metaclass that builds an ``IdlStruct`` class
   from a computed namespace (message classes generated from .msg definitions);
-* ``cyclonedds.idl._support.Endianness`` -- the byte order of the generated codecs.
+* ``cyclonedds.idl._support.Endianness`` -- the byte order of the generated codecs;
+* ``WaitSet._waitset_wait`` and ``WaitSet.attached`` -- which attached conditions
+  triggered (the executor takes only from readers that have data).
 
 Supported: cyclonedds 11.0.1 (requirements.lock; the README's "Running without ROS"
 says so). Each test below names what changed when one of these goes away, so an
@@ -117,5 +119,54 @@ def test_raw_write_and_take_round_trip(domain_id: int) -> None:
         assert hasattr(info, "source_timestamp"), (
             f"cyclonedds {INSTALLED}: SampleInfo has no source_timestamp (bag publish_time)")
         assert before - 1_000_000_000 < info.source_timestamp < time.time_ns() + 1_000_000_000
+    finally:
+        del participant, domain
+
+
+def test_wait_set_reports_which_conditions_triggered(domain_id: int) -> None:
+    """WaitSet keeps ``attached`` as (entity, c_int) pairs, attaches with the c_int's
+    address, and ``_waitset_wait`` fills the triggered attachments: the executor takes
+    only from readers that have data (raw_io.wait_triggered)."""
+    waitset_cls = _private("cyclonedds.core", "WaitSet")
+    assert hasattr(waitset_cls, "_waitset_wait"), (
+        f"cyclonedds {INSTALLED}: WaitSet._waitset_wait is gone; raw_io.wait_triggered "
+        "needs it (else the executor must take from every reader)")
+    from cyclonedds.core import GuardCondition, ReadCondition, WaitSet
+    from cyclonedds.domain import Domain, DomainParticipant
+    from cyclonedds.pub import DataWriter
+    from cyclonedds.qos import Policy, Qos
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+    from nh_dds_runtime.interfaces import import_message
+    from nh_dds_runtime.network import localhost_config
+    from nh_dds_runtime.raw_io import ANY_STATE, TriggerList, take_all, wait_triggered
+
+    String = import_message("std_msgs/msg/String")  # noqa: N806
+    domain = Domain(domain_id, localhost_config())
+    participant = DomainParticipant(domain_id)
+    try:
+        qos = Qos(Policy.Reliability.Reliable(max_blocking_time=100_000_000),
+                  Policy.History.KeepAll, Policy.DataRepresentation(use_cdrv0_representation=True))
+        topics = [Topic(participant, f"rt/trigger_check_{i}", String) for i in range(2)]
+        readers = [DataReader(participant, t, qos=qos) for t in topics]
+        conds = [ReadCondition(r, ANY_STATE) for r in readers]
+        guard = GuardCondition(participant)
+        ws = WaitSet(participant)
+        for entity in (*conds, guard):
+            ws.attach(entity)
+        assert isinstance(ws.attached, list) and len(ws.attached) == 3, (
+            f"cyclonedds {INSTALLED}: WaitSet.attached is not the (entity, arg) list")
+        triggers = TriggerList(ws)
+        assert wait_triggered(ws, 1_000_000, triggers) == []  # a timeout: nothing
+        writer = DataWriter(participant, topics[1], qos=qos)
+        writer.write(String(data="x"))
+        found = wait_triggered(ws, 10_000_000_000, triggers)
+        assert found is not None and [id(e) for e in found] == [id(conds[1])], (
+            f"cyclonedds {INSTALLED}: the wait no longer names the triggered condition: "
+            f"{found!r}")
+        assert take_all(readers[1]._ref, "check")
+        guard.set(True)
+        found = wait_triggered(ws, 10_000_000_000, triggers)
+        assert found is not None and [id(e) for e in found] == [id(guard)], found
     finally:
         del participant, domain

@@ -218,6 +218,10 @@ class Timer:
         self.callback = callback
         self.timer_period_ns = int(period_ns)
         self.clock = clock
+        # asked at every wake-up of the executor: the clock's kind is fixed, look it up once
+        self._ros_clock = isinstance(clock, ROSClock)
+        self._wall_ns = time.time_ns if (clock.clock_type == ClockType.SYSTEM_TIME
+                                         and not self._ros_clock) else time.monotonic_ns
         self._lock = threading.Lock()
         self._canceled = not autostart
         self._last_call: int | None = None
@@ -228,14 +232,12 @@ class Timer:
             clock.add_jump_listener(self._on_jump)
 
     def _sim(self) -> bool:
-        return isinstance(self.clock, ROSClock) and self.clock.ros_time_is_active
+        return self._ros_clock and self.clock.ros_time_is_active
 
     def _now(self) -> int:
-        if self._sim():
+        if self._ros_clock and self.clock.ros_time_is_active:
             return self.clock.now_ns()
-        if self.clock.clock_type == ClockType.SYSTEM_TIME and not isinstance(self.clock, ROSClock):
-            return time.time_ns()
-        return time.monotonic_ns()
+        return self._wall_ns()
 
     def _on_jump(self, before: int, after: int) -> None:
         with self._lock:
@@ -250,9 +252,9 @@ class Timer:
 
     def ns_until_due(self) -> int | None:
         """Nanoseconds until due on the monotonic clock; None if canceled or on sim time."""
-        if self._canceled or self._sim():
+        if self._canceled or (self._ros_clock and self.clock.ros_time_is_active):
             return None
-        return self._next - self._now()
+        return self._next - self._wall_ns()
 
     def take_if_due(self) -> bool:
         """If due, advance the schedule like rcl_timer_call and return True."""

@@ -4,14 +4,12 @@ The wait set holds a ReadCondition per subscription, service and client (a servi
 takes requests, a client responses, the same way) and one GuardCondition used to
 wake the executor (new entities, timer resets, guard triggers, shutdown from another
 thread or a signal); the wait timeout is the nearest timer deadline. After a wake-up
-all due timers and all samples of all readers are taken at once and queued, so a burst
-costs one wait, not one per message. ``spin_once`` still runs one queued callback per
-call, as rclpy does; ``spin`` drains the queue. Service servers (every node has seven:
-the parameter services and ``~/get_type_description``) are asked for requests only at
-a wake-up that brought nothing else, or at every :data:`SERVICE_POLL_EVERY`-th one:
-a read condition reports nothing cheaper than an empty take, and at a 500 Hz control
-loop's wake-ups those takes were ~10 % of a composed graph's step; a request then
-waits at most that many wake-ups (a few ms in a lockstep run).
+all due timers and all samples of the readers the wait reported triggered are taken at
+once and queued, so a burst costs one wait, not one per message. ``spin_once`` still
+runs one queued callback per call, as rclpy does; ``spin`` drains the queue. Only
+triggered readers are taken (``raw_io.wait_triggered``): an empty take costs as much as
+a full one, and every node has a dozen readers (its topics, the six parameter services
+and ``~/get_type_description``) of which a control-loop wake-up fills one or two.
 
 Callback groups (``callback_groups``) are honoured as rclpy does. The single-threaded
 hot path (the 500 Hz control loop) calls a queued callback directly: one thread runs
@@ -49,6 +47,7 @@ from .callback_groups import BUILTIN_GROUPS, ReentrantCallbackGroup
 from .callback_task import Task
 from .context import Context, NotInitializedException, delete_entity, get_default_context
 from .entities import Timer
+from .raw_io import TriggerList, wait_triggered
 
 __all__ = [
     "ConditionReachedException",
@@ -78,7 +77,6 @@ class ConditionReachedException(Exception):
 
 
 #: service servers are asked for requests at least at every this many wake-ups
-SERVICE_POLL_EVERY = 16
 
 
 def _entity_of(fn: Any) -> Any:
@@ -105,7 +103,7 @@ class Executor:
         self._spin_thread: int | None = None
         self._subs: list[Any] = []  # subscriptions and clients: taken at every wake-up
         self._servers: list[Any] = []  # service servers: see the module docstring
-        self._collects = 0
+        self._triggers: TriggerList | None = None  # rebuilt by _sync
         self._timers: list[Any] = []
         self._guards: list[Any] = []
         self._session: Any = None
@@ -403,6 +401,7 @@ class Executor:
             # first spin, or the context was shut down and initialized again
             self._session = session
             self._attached.clear()
+            self._triggers = None  # until _sync has seen the new wait set
             self._waitset = WaitSet(session.participant)
             self._wake_gc = GuardCondition(session.participant)
             self._waitset.attach(self._wake_gc)
@@ -445,6 +444,7 @@ class Executor:
                     self._attached[key] = cond
             self._subs, self._servers = subs, servers
             self._timers, self._guards = timers, guards
+            self._triggers = TriggerList(ws)
 
     def _timeout_ns(self, timeout_sec: float | None) -> int:
         if timeout_sec is None or timeout_sec < 0:
@@ -475,40 +475,46 @@ class Executor:
                 self._sync()
             if self._is_shutdown:
                 return
-            ws.wait(self._timeout_ns(timeout_sec))
+            triggers = self._triggers
+            timeout = self._timeout_ns(timeout_sec)
+            if triggers is None:
+                ws.wait(timeout)
+                triggered = None
+            else:
+                found = wait_triggered(ws, timeout, triggers)
+                triggered = None if found is None else {id(e) for e in found}
             if self._is_shutdown:
                 return
             if not ctx.ok():
                 raise ExternalShutdownException()
-            wake.take()
+            if triggered is None or id(wake) in triggered:
+                wake.take()
         except (DDSException, NotInitializedException):
             if self._is_shutdown:
                 return
             if not ctx.ok():  # shut down (maybe torn down) while we were waiting
                 raise ExternalShutdownException() from None
             raise
-        self._collect()
+        self._collect(triggered)
 
-    def _collect(self) -> None:
-        """Queue every due timer, every available sample and every triggered guard
-        (service requests as the module docstring says)."""
+    def _collect(self, triggered: set[int] | None) -> None:
+        """Queue every due timer, every sample of the readers whose conditions triggered
+        (``id`` of each; None: look at every reader) and every triggered guard."""
         ready = self._ready
-        before = len(ready)
         for timer in self._timers:
             if timer.take_if_due():
                 ready.append(timer.execute)
-        self._take(self._subs)
+        self._take(self._subs, triggered)
         for guard in self._guards:
             if guard.take():
                 ready.append(guard.execute)
-        self._collects += 1
-        if len(ready) == before or self._collects % SERVICE_POLL_EVERY == 0:
-            self._take(self._servers)
+        self._take(self._servers, triggered)
 
-    def _take(self, readers: list[Any]) -> None:
+    def _take(self, readers: list[Any], triggered: set[int] | None) -> None:
         ready = self._ready
         for reader in readers:
-            if reader._destroyed:
+            if reader._destroyed or (triggered is not None
+                                     and id(reader.read_condition) not in triggered):
                 continue
             for data, info in reader.take_all():
                 ready.append(partial(reader.dispatch, data, info))

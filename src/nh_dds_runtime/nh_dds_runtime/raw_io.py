@@ -7,17 +7,19 @@ of the message, which no IDL type describes.
 
 Private cyclonedds API, isolated here: ``cyclonedds._clayer.ddspy_write`` and
 ``ddspy_take`` (the binding's own raw write/take under ``DataWriter.write`` and
-``DataReader.take``).
+``DataReader.take``), and the wait set's ``_waitset_wait`` with its list of triggered
+attachments, which ``WaitSet.wait`` does not pass on (:func:`wait_triggered`).
 """
 
 from __future__ import annotations
 
+import ctypes
 from typing import Any
 
 from cyclonedds._clayer import ddspy_take, ddspy_write
-from cyclonedds.core import DDSException, InstanceState, SampleState, ViewState
+from cyclonedds.core import DDSException, InstanceState, SampleState, ViewState, WaitSet
 
-__all__ = ["ANY_STATE", "take_all", "write"]
+__all__ = ["ANY_STATE", "TriggerList", "take_all", "wait_triggered", "write"]
 
 ANY_STATE = SampleState.Any | ViewState.Any | InstanceState.Any
 TAKE_BATCH = 256
@@ -45,3 +47,32 @@ def take_all(reader_ref: int, what: str, quiet: bool = False) -> list[tuple[byte
         out.extend(item for item in batch if item[1].valid_data)
         if len(batch) < TAKE_BATCH:
             return out
+
+
+class TriggerList:
+    """Room for the attachments ``dds_waitset_wait`` reports triggered, and which entity
+    each one is: the executor then takes only from readers that have data (an empty
+    take costs as much as a full one, and a node has a dozen readers).
+
+    ``WaitSet.attach`` passes the address of a ``c_int`` it keeps as the attachment
+    argument, so that address names the entity.  Build one after every change of what
+    is attached.
+    """
+
+    def __init__(self, waitset: WaitSet) -> None:
+        attached = list(waitset.attached)
+        self.entities: dict[int, Any] = {ctypes.addressof(arg): e for e, arg in attached}
+        self.slots = (ctypes.c_void_p * (len(attached) + 1))()
+
+
+def wait_triggered(waitset: WaitSet, timeout_ns: int, into: TriggerList) -> list[Any] | None:
+    """Wait like ``WaitSet.wait``; the entities that triggered (none on a timeout), or
+    None if more triggered than ``into`` has room for (then look at every entity)."""
+    slots = into.slots
+    n = waitset._waitset_wait(waitset._ref, slots, len(slots), timeout_ns)
+    if n < 0:
+        raise DDSException(n, f"Occurred while waiting in {waitset!r}")
+    if n > len(slots):
+        return None
+    get = into.entities.get
+    return [get(slots[i]) for i in range(n)]
