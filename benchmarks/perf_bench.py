@@ -19,11 +19,16 @@ wall time, so throughputs are the best of 3 repeats (the least disturbed).
 from __future__ import annotations
 
 import gc
+import json
 import math
+import os
 import resource
+import subprocess
+import sys
 import time
 import tracemalloc
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -175,6 +180,42 @@ __all__ = ["BATCH_SIZES", "SYSTEMS", "batch_block_times", "batch_rate", "closed_
            "peak_memory", "per_call_times"]
 
 
+MESSAGE_PATH = Path(__file__).with_name("message_path.py")
+PATH_PARTS = ("encode", "write", "decode", "callback")
+
+
+def message_path_runs(t_final: float, repeats: int) -> list[dict[str, Any]]:
+    """``repeats`` composed lockstep runs of benchmarks/message_path.py (each its own
+    process): per node and step, encode / write / decode / callback, and the executor."""
+    runs = []
+    for i in range(repeats):
+        cmd = [sys.executable, str(MESSAGE_PATH), "--t-final", str(t_final),
+               "--domain-id", str(180 + (os.getpid() + i) % 15)]
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+        lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+        if proc.returncode or not lines:
+            raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}): "
+                               f"{proc.stderr[-800:]}")
+        runs.append(json.loads(lines[-1]))
+    return runs
+
+
+def _spread(values: list[float]) -> str:
+    v = sorted(values)
+    return f"{num(v[0])} / {num(v[len(v) // 2])} / {num(v[-1])}"
+
+
+def message_path_rows(runs: list[dict[str, Any]]) -> list[list[str]]:
+    """One row per node: min / median / max over the runs of each part (us per step)."""
+    rows = []
+    n_nodes = len(runs[0]["us_per_step"])
+    for node in runs[0]["us_per_step"]:
+        parts = [_spread([r["us_per_step"][node].get(k, 0.0) for r in runs]) for k in PATH_PARTS]
+        executor = _spread([r["executor_us_per_step"] / n_nodes for r in runs])
+        rows.append([node, *parts, executor])
+    return rows
+
+
 def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
     """``./nh bench`` section ``perf``."""
     from sections import SectionOutput
@@ -206,6 +247,9 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
                                       for c in split.values()])
     mem = peak_memory("two_wheel", 100 if ctx.quick else 1000, steps)
     data["memory"] = mem
+    path_runs = message_path_runs(2.0 if ctx.quick else 20.0, 1 if ctx.quick else 3)
+    data["message_path"] = path_runs
+    spin = [r["spin_us_per_step"] for r in path_runs]
     md = [f"Per call, single state, microseconds `median / p99` over {n_calls} calls along a "
           "reference-gain trajectory (targets of issue #12 in the header; the Sampled* "
           "columns are the nodes' per-message code around the same cores):", "",
@@ -221,6 +265,17 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
           f"Where a batched step goes at batch {big} (microseconds per call, median / p99):", "",
           table(["system", "stabilizer.compute", "tracker.update (batch)",
                  "efforts_from_force", "plant.step"], rows_split), "",
+          "Per-message path of a composed lockstep step (`benchmarks/message_path.py`: the "
+          "container's three nodes on the runtime's executor, timers around the codec, the "
+          "DDS write, the callbacks and spin_once), microseconds per step, min / median / max "
+          f"over {len(path_runs)} runs; target (issue #12) <= 25 per node for encode/fill and "
+          "for executor dispatch. `callback` is the node's own code (message fills, input "
+          "checks, pairing, the control law); `executor` is the executor's CPU (wait, collect, "
+          "take, queueing) shared out per node:", "",
+          table(["node", "encode", "write (DDS)", "decode", "callback", "executor (per node)"],
+                message_path_rows(path_runs)), "",
+          f"Whole step (CPU of spin_once): {_spread(spin)} us, i.e. "
+          f"{_spread([1e6 / s for s in spin])} steps/s if nothing else ran.", "",
           f"Memory: tracemalloc peak {num(mem['tracemalloc_peak_mib'])} MiB for a batch of "
           f"{mem['batch']} two-wheel starts recorded every step over {steps} steps; process "
           f"peak RSS {num(mem['process_peak_rss_mib'])} MiB (whole bench so far).", ""]

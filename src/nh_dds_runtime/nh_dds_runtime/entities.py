@@ -246,14 +246,13 @@ class Timer:
         for executor in list(self._node._executors):
             executor.wake()
 
-    @property
-    def is_sim(self) -> bool:
-        return self._sim()
-
-    def ns_until_due(self) -> int | None:
-        """Nanoseconds until due on the monotonic clock; None if canceled or on sim time."""
-        if self._canceled or (self._ros_clock and self.clock.ros_time_is_active):
+    def wait_hint_ns(self) -> int | None:
+        """How long an executor may wait for this timer: ns until due on the wall clock,
+        0 if due on simulated time (which only ``/clock`` moves), None if no limit."""
+        if self._canceled:
             return None
+        if self._ros_clock and self.clock.ros_time_is_active:
+            return 0 if self.clock.now_ns() >= self._next else None
         return self._next - self._wall_ns()
 
     def take_if_due(self) -> bool:

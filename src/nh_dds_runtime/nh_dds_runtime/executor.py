@@ -104,6 +104,7 @@ class Executor:
         self._subs: list[Any] = []  # subscriptions and clients: taken at every wake-up
         self._servers: list[Any] = []  # service servers: see the module docstring
         self._triggers: TriggerList | None = None  # rebuilt by _sync
+        self._reader_order: dict[int, tuple[int, Any]] = {}
         self._timers: list[Any] = []
         self._guards: list[Any] = []
         self._session: Any = None
@@ -445,6 +446,9 @@ class Executor:
             self._subs, self._servers = subs, servers
             self._timers, self._guards = timers, guards
             self._triggers = TriggerList(ws)
+            #: id(read condition) -> (position, reader): subscriptions and clients first
+            self._reader_order = {id(r.read_condition): (i, r)
+                                  for i, r in enumerate((*subs, *servers))}
 
     def _timeout_ns(self, timeout_sec: float | None) -> int:
         if timeout_sec is None or timeout_sec < 0:
@@ -452,11 +456,9 @@ class Executor:
         else:
             timeout = int(timeout_sec * 1e9)
         for timer in self._timers:
-            due = timer.ns_until_due()
+            due = timer.wait_hint_ns()
             if due is not None and due < timeout:
                 timeout = due
-            elif due is None and timer.is_sim and timer.is_ready():
-                timeout = 0
         for guard in self._guards:
             if guard._triggered:
                 timeout = 0
@@ -504,17 +506,24 @@ class Executor:
         for timer in self._timers:
             if timer.take_if_due():
                 ready.append(timer.execute)
-        self._take(self._subs, triggered)
+        if triggered is None:
+            subs, servers = self._subs, self._servers
+        else:  # the triggered readers, in the order of the nodes' readers
+            order = self._reader_order
+            hits = sorted(order[c] for c in triggered if c in order)
+            first_server = len(self._subs)
+            subs = [r for i, r in hits if i < first_server]
+            servers = [r for i, r in hits if i >= first_server]
+        self._take(subs)
         for guard in self._guards:
             if guard.take():
                 ready.append(guard.execute)
-        self._take(self._servers, triggered)
+        self._take(servers)
 
-    def _take(self, readers: list[Any], triggered: set[int] | None) -> None:
+    def _take(self, readers: list[Any]) -> None:
         ready = self._ready
         for reader in readers:
-            if reader._destroyed or (triggered is not None
-                                     and id(reader.read_condition) not in triggered):
+            if reader._destroyed:
                 continue
             for data, info in reader.take_all():
                 ready.append(partial(reader.dispatch, data, info))

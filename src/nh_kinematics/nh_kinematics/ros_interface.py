@@ -93,11 +93,13 @@ def encode_state(
     x: np.ndarray,
     v: np.ndarray,
     integrated_positions: np.ndarray | None = None,
+    joint_rates: np.ndarray | None = None,
 ) -> RosState:
-    """Driver view of (x, v). ``integrated_positions`` are wheel angles kept by the plant."""
+    """Driver view of (x, v). ``integrated_positions`` are wheel angles kept by the plant;
+    ``joint_rates`` its ``B(x)^T v`` if it has them already (else computed here)."""
     x = np.asarray(x, dtype=float)
     v = np.asarray(v, dtype=float)
-    qdot = system.actuator_map(x).T @ v
+    qdot = system.actuator_map(x).T @ v if joint_rates is None else joint_rates
     q = np.zeros(2)
     name = system.name
     if name == "two_wheel":

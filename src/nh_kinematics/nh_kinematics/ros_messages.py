@@ -388,11 +388,12 @@ def _floats(values: Any) -> list[float]:
 def fill_odometry(msg: Any, system: KinematicSystem, state: RosState) -> None:
     """Copy a RosState into a nav_msgs/Odometry (odom -> base_link, body-frame twist)."""
     lay = layout(system)
-    msg.header.frame_id = lay.odom_frame
-    msg.child_frame_id = lay.base_frame
     pose = msg.pose.pose
+    if msg.child_frame_id != lay.base_frame:  # a reused message keeps its frames
+        msg.header.frame_id = lay.odom_frame
+        msg.child_frame_id = lay.base_frame
+        pose.position.z = 0.0
     pose.position.x, pose.position.y = state.position
-    pose.position.z = 0.0
     qx, qy, qz, qw = yaw_to_quaternion(state.yaw)
     pose.orientation.x, pose.orientation.y = qx, qy
     pose.orientation.z, pose.orientation.w = qz, qw

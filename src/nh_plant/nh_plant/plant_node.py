@@ -449,7 +449,7 @@ class PlantNode(Node):
             self.clock_pub.publish(self._clock_msg)
         else:
             stamp = self.get_clock().now().nanoseconds
-        state = encode_state(self.system, self.x, self.v, self.wheel_angles)
+        state = encode_state(self.system, self.x, self.v, self.wheel_angles, self._joint_rates)
         set_stamp(js.header.stamp, stamp)
         fill_joint_state(js, self.system, state, self.applied)
         set_stamp(odom.header.stamp, stamp)
