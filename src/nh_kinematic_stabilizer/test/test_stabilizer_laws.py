@@ -517,6 +517,21 @@ def test_one_state_path_equals_the_batch_path(case, law_name: str) -> None:
                 np.testing.assert_allclose(a, b[i], rtol=1e-12, atol=1e-14, err_msg=name)
 
 
+def test_one_state_at_the_chart_edge_behaves_like_a_batch() -> None:
+    """Python floats raise where numpy gives inf (rdot / (2 mu r^2) at a leg r = 1e-170,
+    inside the chart r > 0 when no singular margin is asked): the one-state path then
+    falls back to numpy, so the node sees the same non-finite output as a batch (and its
+    guard answers STATUS_INVALID_STATE)."""
+    stab = KinematicStabilizer(make_system("hopping"), singular_margin=0.0, z2_margin=0.0)
+    x, v = np.array([0.0, 0.0, 1e-170]), np.array([0.3, 1.0])
+    with np.errstate(all="ignore"):
+        one = stab.compute(0.5, x, v)
+        many = stab.compute(0.5, x[None], v[None])
+    for name, a, b in zip(one._fields, one, many, strict=True):
+        np.testing.assert_array_equal(np.isfinite(a), np.isfinite(b[0]), err_msg=name)
+    assert not np.all(np.isfinite(one.vdot_d))
+
+
 def test_four_state_omega_is_the_time_scale() -> None:
     """With delta = 0, omega with (k1, alpha) scaled by it is the stabilizer's time scale a:
     ``w(t, z; a k1, a alpha, omega = a) = a w(a t, z; k1, alpha, 1)``, with Jacobians.

@@ -314,7 +314,10 @@ class KinematicSystem(ABC):
         va = self._velocity(v)
         self._require_chart(xa, margin)
         if xa.ndim == 1 and va.ndim == 1:
-            return self._chained_parts(xa.tolist(), va.tolist(), math)
+            try:
+                return self._chained_parts(xa.tolist(), va.tolist(), math)
+            except (ZeroDivisionError, OverflowError):
+                pass  # at the chart's very edge (sin th2 ~ 1e-300): numpy's inf, as a batch
         return self._chained_parts(split_last(xa), split_last(va), np)
 
     # -------------------------------------------------------------- actuators
