@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import cProfile
+import faulthandler
 import os
 import resource
 import signal
@@ -190,6 +191,10 @@ def run_nodes(factories: Sequence[Callable[[], Any]], name: str,
     """
     argv = list(args if args is not None else sys.argv)
     dds_log.install()  # Cyclone DDS's own log lines: at most one of a kind per second
+    # A crash in C code (SIGSEGV, SIGABRT) prints every thread's Python stack into the
+    # node's log (the real stderr: descriptor 2 is the DDS log pipe now), so a rare
+    # crash says where it happened.
+    faulthandler.enable(file=sys.stderr, all_threads=True)
     try:
         # The project's reader first (rcl's rules, one-line errors, duplicate keys refused)
         # on both backends; rclpy's own parse then sees only what this one accepted.
