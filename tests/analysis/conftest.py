@@ -19,14 +19,18 @@ GRAPH_T_FINAL = 2.0
 
 @pytest.fixture(scope="session")
 def graph_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A real 2 s two-wheel lockstep run of the node graph, recorded (``./nh graph``)."""
+    """A real 2 s two-wheel lockstep run of the node graph, recorded (``./nh graph``),
+    chunks closed every 0.1 s."""
     run_dir = tmp_path_factory.mktemp("graph")
     did, fd = claim_domain(os.getpid() % 200 + 101)
     try:
         proc = subprocess.run(
             [sys.executable, "-m", "nh_bringup.graph", "--system", "two_wheel", "--t-final",
              str(GRAPH_T_FINAL), "--run-dir", str(run_dir), "--quiet", "--domain-id", str(did),
-             "--timeout", "120"],
+             "--timeout", "120",
+             # a chunk every 0.1 s of wall time: many chunks however fast the run goes
+             # (the cut tests need complete chunks before the cut)
+             "-p", "recorder:flush_every:=0.1"],
             env=node_env(did), capture_output=True, text=True, timeout=180)
     finally:
         os.close(fd)

@@ -90,7 +90,7 @@ def test_corrupted_chunk_is_skipped_and_the_rest_analysed(chunky_bag: Path,
 
 @pytest.mark.parametrize("fraction", [0.4, 0.8])
 def test_truncated_graph_bag(graph_bag: Path, tmp_path: Path, capsys, fraction: float) -> None:
-    """A real recorder bag (chunks closed every second) cut short."""
+    """A real recorder bag (chunks closed every 0.1 s) cut short."""
     size = graph_bag.stat().st_size
     cut = _cut(graph_bag, tmp_path / f"graph{int(fraction * 10)}.mcap", int(size * fraction))
     text, m = _analyse(cut, tmp_path, capsys)
