@@ -201,8 +201,11 @@ def message_path_runs(t_final: float, repeats: int) -> list[dict[str, Any]]:
 
 
 def _spread(values: list[float]) -> str:
-    v = sorted(values)
-    return f"{num(v[0])} / {num(v[len(v) // 2])} / {num(v[-1])}"
+    """``min / median / max`` of repeated runs (graph_bench.spread, formatted)."""
+    from graph_bench import spread  # imported here: the graph bench pulls in nh_bringup
+
+    s = spread(values)
+    return f"{num(s['min'])} / {num(s['median'])} / {num(s['max'])}"
 
 
 def message_path_rows(runs: list[dict[str, Any]]) -> list[list[str]]:

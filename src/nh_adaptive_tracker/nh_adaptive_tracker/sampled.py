@@ -28,6 +28,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from nh_kinematics.base import KinematicSystem
+from nh_kinematics.errors import sums_finite
 
 
 class CommandSample(NamedTuple):
@@ -82,13 +83,13 @@ class SampledTracker:
         """The command for one accepted pair (or one sample of every start of a batch)."""
         F = self.core.update(v, v_d, vdot_d, freeze=self.saturated & self.anti_windup, x=x)
         bad = None  # starts of a batch whose force or effort was not finite
-        if not _finite(F):
+        if not sums_finite(F):
             bad = ~np.all(np.isfinite(F), axis=-1)
             if not bad.ndim:
                 return self._reset_to_zero(stamp_ns, v, v_d)
             F = np.where(bad[:, None], 0.0, F)
         T = self.system.efforts_from_force(x, F)
-        if not _finite(T):
+        if not sums_finite(T):
             bad_T = ~np.all(np.isfinite(T), axis=-1)
             if not bad_T.ndim:
                 return self._reset_to_zero(stamp_ns, v, v_d)
@@ -116,12 +117,6 @@ class SampledTracker:
         self.saturated = False
         return CommandSample(stamp_ns, np.zeros(self.system.p), np.zeros(self.system.r),
                              v_d - v, self.core.norms(), False, reset=True)
-
-
-def _finite(a: np.ndarray) -> bool:
-    # one sum is finite iff every entry is (barring overflow, which is also refused);
-    # one state sums in Python (numpy's sum costs ~1.5 us on a 2-vector)
-    return math.isfinite(sum(a.tolist()) if a.ndim == 1 else a.sum())
 
 
 __all__ = ["CommandSample", "SampledTracker"]

@@ -49,7 +49,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-from nh_kinematics.errors import NhInputError, check_number, check_numbers
+from nh_kinematics.errors import NhInputError, check_number, check_numbers, sums_finite
 
 TRACKER_LAWS = ("adaptive", "proportional", "computed_torque")
 Array = np.ndarray
@@ -192,13 +192,7 @@ class AdaptiveTracker:
         v = _batch_last(_check_shape("v", v, shape))
         v_d = _batch_last(_check_shape("v_d", v_d, shape))
         vdot_d = _batch_last(_check_shape("vdot_d", vdot_d, shape))
-        # one float sum is finite iff every entry of the three is (barring overflow,
-        # then look closer); one state sums in Python (numpy's sum costs ~1.5 us there)
-        if v.ndim == 1:
-            total = sum(v.tolist()) + sum(v_d.tolist()) + sum(vdot_d.tolist())
-        else:
-            total = v.sum() + v_d.sum() + vdot_d.sum()
-        if not math.isfinite(total):
+        if not sums_finite(v, v_d, vdot_d):  # then look closer (overflow, or which one)
             _check_finite(v=v, v_d=v_d, vdot_d=vdot_d)
         e = v_d - v
         y = regressor(v, v_d, vdot_d)

@@ -76,8 +76,6 @@ class ConditionReachedException(Exception):
     """``wait_for_ready_callbacks``' condition became true."""
 
 
-#: service servers are asked for requests at least at every this many wake-ups
-
 
 def _entity_of(fn: Any) -> Any:
     """The timer, subscription, service, client or guard a queued callback belongs to
@@ -102,7 +100,7 @@ class Executor:
         self._dirty = True
         self._spin_thread: int | None = None
         self._subs: list[Any] = []  # subscriptions and clients: taken at every wake-up
-        self._servers: list[Any] = []  # service servers: see the module docstring
+        self._servers: list[Any] = []  # service servers: taken after the guards
         self._triggers: TriggerList | None = None  # rebuilt by _sync
         self._reader_order: dict[int, tuple[int, Any]] = {}
         self._timers: list[Any] = []

@@ -19,11 +19,10 @@ before they get here): a singular start of a batch raises.
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
-from nh_kinematics.errors import SingularStateError
+from nh_kinematics.errors import SingularStateError, sums_finite
 from nh_kinematics.ros_messages import NS_PER_S
 
 from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
@@ -76,7 +75,7 @@ class SampledStabilizer:
         vdot_d = np.asarray(res.vdot_d, dtype=float)
         if batch:
             return self._batch_sample(stamp_ns, v_d, vdot_d, res)
-        if not math.isfinite(sum(v_d.tolist()) + sum(vdot_d.tolist())):
+        if not sums_finite(v_d, vdot_d):
             return self._zero(stamp_ns, STATUS_INVALID_STATE, "non-finite v_d computed")
         return DesiredSample(stamp_ns, STATUS_OK, v_d, vdot_d, float(res.rho),
                              bool(res.inside_ball), np.asarray(res.z, dtype=float))
@@ -87,7 +86,7 @@ class SampledStabilizer:
         ``STATUS_INVALID_STATE``."""
         status = np.full(v_d.shape[:-1], STATUS_OK)
         reason = ""
-        if not math.isfinite(v_d.sum() + vdot_d.sum()):  # rare: then look per start
+        if not sums_finite(v_d, vdot_d):  # rare: then look per start
             ok = np.all(np.isfinite(v_d), axis=-1) & np.all(np.isfinite(vdot_d), axis=-1)
             status[~ok] = STATUS_INVALID_STATE
             v_d = np.where(ok[:, None], v_d, 0.0)

@@ -23,7 +23,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .errors import NhInputError, SingularStateError, check_number
+from .errors import NhInputError, SingularStateError, check_number, sums_finite
 
 Array = np.ndarray
 
@@ -156,7 +156,7 @@ class KinematicSystem(ABC):
     def _vector(self, a: object, size: int, quantity: str, names: Sequence[str]) -> Array:
         """Float array with trailing length ``size`` and only finite entries."""
         if type(a) is np.ndarray and a.shape == (size,) and a.dtype == np.float64 and \
-                math.isfinite(sum(a.tolist())):  # the hot path: one well-formed vector
+                sums_finite(a):  # the hot path: one well-formed vector
             return a
         try:
             arr = np.asarray(a, dtype=float)

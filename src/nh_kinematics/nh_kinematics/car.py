@@ -113,8 +113,11 @@ class CarRobot(KinematicSystem):
         return xl, yl, xp.cos(thl), xp.sin(thl), xp.cos(ph), xp.sin(ph)
 
     def _z_parts(self, xs: Sequence[Any], xp: ModuleType) -> list[Any]:
-        xl, yl, c, s, cp, sp = self._frame(xs, xp)
-        return [xl, (sp / cp) / (self.l * c**3), s / c, yl]  # as in _chained_parts
+        return self._z_of(*self._frame(xs, xp))
+
+    def _z_of(self, xl: Any, yl: Any, c: Any, s: Any, cp: Any, sp: Any) -> list[Any]:
+        """``z = (xl, tan ph / (l c^3), tan thl, yl)`` from the goal frame."""
+        return [xl, (sp / cp) / (self.l * c**3), s / c, yl]
 
     def _Tm_entries(self, c: Any, s: Any, cp: Any, sp: Any) -> tuple[tuple[Any, Any], ...]:
         return (
@@ -158,15 +161,13 @@ class CarRobot(KinematicSystem):
 
     def _chained_parts(self, xs: Sequence[Any], vs: Sequence[Any], xp: ModuleType
                        ) -> ChainedParts:
-        xl, yl, c, s, cp, sp = self._frame(xs, xp)
+        frame = self._frame(xs, xp)
+        _, _, c, s, cp, sp = frame
         u, phd = vs
         l = self.l
-        tp = sp / cp
-        lc3 = l * c**3
-        z = [xl, tp / lc3, s / c, yl]
-        w = (c * u, (phd + 3.0 * s * sp * sp * u / (l * c)) / (lc3 * cp * cp))
-        rate = self._rate_entries(c, s, cp, sp, u * tp / l, phd)
-        return ChainedParts(z, self._Tm_entries(c, s, cp, sp), w, rate)
+        w = (c * u, (phd + 3.0 * s * sp * sp * u / (l * c)) / (l * c**3 * cp * cp))
+        rate = self._rate_entries(c, s, cp, sp, u * (sp / cp) / l, phd)
+        return ChainedParts(self._z_of(*frame), self._Tm_entries(c, s, cp, sp), w, rate)
 
     def _M(self, x: Array) -> Array:
         _, _, th, ph = split_last(x)

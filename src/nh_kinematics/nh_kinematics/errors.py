@@ -1,5 +1,6 @@
 """Exceptions shared by every core package (see docs/CORE_API.md), and the one
-validator of numeric arguments (gains, parameters, periods, per-start arrays).
+validator of numeric arguments (gains, parameters, periods, per-start arrays), and the
+one finiteness check of the per-message hot paths (:func:`sums_finite`).
 
 Both exceptions derive from ``ValueError`` so callers that only know the standard
 library still catch them; messages always name the system and the offending quantity.
@@ -69,4 +70,16 @@ def check_numbers(what: str, value: object, size: int, bound: Bound = "> 0",
     return arr
 
 
-__all__ = ["Bound", "NhInputError", "SingularStateError", "check_number", "check_numbers"]
+def sums_finite(*arrays: np.ndarray) -> bool:
+    """True if every entry of ``arrays`` is finite, from one sum: a sum is finite iff every
+    term is (barring overflow, which callers then refuse or look at closer).  A single
+    vector is summed in Python (numpy's sum costs ~1.5 us on a 2-vector, the per-message
+    hot path); anything larger by numpy."""
+    total = 0.0
+    for a in arrays:
+        total += sum(a.tolist()) if a.ndim == 1 else a.sum()
+    return math.isfinite(total)
+
+
+__all__ = ["Bound", "NhInputError", "SingularStateError", "check_number", "check_numbers",
+           "sums_finite"]

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from nh_kinematics.errors import NhInputError, check_number, check_numbers
+from nh_kinematics.errors import NhInputError, check_number, check_numbers, sums_finite
 
 
 class _OtherError(ValueError):
@@ -57,3 +57,15 @@ def test_per_start_arrays() -> None:
         check_numbers("bias", [math.nan, 1.0], 2, "any")
     with pytest.raises(NhInputError, match="not a number or an array"):
         check_numbers("k", ["a", "b"], 2)
+
+
+def test_sums_finite_one_vector_and_batches() -> None:
+    one, batch = np.array([1.0, -2.0]), np.ones((3, 2))
+    assert sums_finite(one) and sums_finite(one, batch)
+    for bad in (math.nan, math.inf, -math.inf):
+        assert not sums_finite(np.array([1.0, bad]))
+        b = batch.copy()
+        b[2, 1] = bad
+        assert not sums_finite(one, b)
+    # overflow of finite values is refused too (the callers then look closer)
+    assert not sums_finite(np.array([1e308, 1e308]))
