@@ -131,7 +131,9 @@ def test_services_interoperate_byte_for_byte(ros2, runtime) -> None:
                 assert peer.poll() is None, f"rclpy peer exited: {peer.stderr.read()}"
         _wait_for("all requests and replies on the taps",
                   lambda: [len(t.poll()) for t in (*taps.values(), *replies.values())]
-                  == [3, 2, 3, 2], lambda: {k: len(t.samples) for k, t in taps.items()})
+                  == [3, 2, 3, 2],
+                  lambda: {**{f"request {k}": len(t.samples) for k, t in taps.items()},
+                           **{f"reply {k}": len(t.samples) for k, t in replies.items()}})
     finally:
         peer.stdin.close()
         peer.wait(timeout=30)
