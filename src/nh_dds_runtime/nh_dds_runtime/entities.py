@@ -235,8 +235,11 @@ class Timer:
         return self._ros_clock and self.clock.ros_time_is_active
 
     def _now(self) -> int:
-        if self._ros_clock and self.clock.ros_time_is_active:
-            return self.clock.now_ns()
+        # asked at every wake-up: the ROSClock's fields are read directly (no property and
+        # now_ns calls; same package)
+        clock = self.clock
+        if self._ros_clock and clock._ros_time_active:
+            return clock._ros_time_ns
         return self._wall_ns()
 
     def _on_jump(self, before: int, after: int) -> None:
@@ -251,14 +254,17 @@ class Timer:
         0 if due on simulated time (which only ``/clock`` moves), None if no limit."""
         if self._canceled:
             return None
-        if self._ros_clock and self.clock.ros_time_is_active:
-            return 0 if self.clock.now_ns() >= self._next else None
+        clock = self.clock
+        if self._ros_clock and clock._ros_time_active:
+            return 0 if clock._ros_time_ns >= self._next else None
         return self._next - self._wall_ns()
 
     def take_if_due(self) -> bool:
         """If due, advance the schedule like rcl_timer_call and return True."""
         if self._canceled or self._destroyed:
             return False
+        if self._now() < self._next:  # not due (asked at every wake-up): no lock needed, as
+            return False              # the schedule only moves under it and is re-read there
         with self._lock:
             now = self._now()
             if now < self._next:

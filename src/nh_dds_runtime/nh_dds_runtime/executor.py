@@ -49,6 +49,11 @@ from .context import Context, NotInitializedException, delete_entity, get_defaul
 from .entities import Timer
 from .raw_io import TriggerList, wait_triggered
 
+_NEVER = 2**63
+# a wait can return a little before its timeout: timers are asked from this much before
+# the soonest hint (asking early costs one call per timer, as without the skip)
+_TIMER_SLACK_NS = 200_000
+
 __all__ = [
     "ConditionReachedException",
     "Executor",
@@ -104,6 +109,9 @@ class Executor:
         self._triggers: TriggerList | None = None  # rebuilt by _sync
         self._reader_order: dict[int, tuple[int, Any]] = {}
         self._timers: list[Any] = []
+        # monotonic ns before which no timer can be due (from the last wait's hints): a
+        # wake-up for a message then skips asking every timer (the lockstep case)
+        self._timers_due_ns = 0
         self._guards: list[Any] = []
         self._session: Any = None
         # callback groups and tasks (see the module docstring)
@@ -395,6 +403,8 @@ class Executor:
             waited = True
 
     def _ensure_waitset(self) -> None:
+        if self._waitset is not None and self._context._session is self._session:
+            return  # the usual case, without the context's lock (a shutdown: ok() says)
         session = self._context.session
         if self._waitset is None or session is not self._session:
             # first spin, or the context was shut down and initialized again
@@ -453,10 +463,16 @@ class Executor:
             timeout = dds_infinity
         else:
             timeout = int(timeout_sec * 1e9)
+        soonest = None
         for timer in self._timers:
             due = timer.wait_hint_ns()
-            if due is not None and due < timeout:
-                timeout = due
+            if due is not None and (soonest is None or due < soonest):
+                soonest = due
+        if soonest is None:
+            self._timers_due_ns = _NEVER
+        else:
+            timeout = min(timeout, soonest)
+            self._timers_due_ns = time.monotonic_ns() + soonest - _TIMER_SLACK_NS
         for guard in self._guards:
             if guard._triggered:
                 timeout = 0
@@ -482,7 +498,7 @@ class Executor:
                 triggered = None
             else:
                 found = wait_triggered(ws, timeout, triggers)
-                triggered = None if found is None else {id(e) for e in found}
+                triggered = None if found is None else set(map(id, found))
             if self._is_shutdown:
                 return
             if not ctx.ok():
@@ -501,17 +517,20 @@ class Executor:
         """Queue every due timer, every sample of the readers whose conditions triggered
         (``id`` of each; None: look at every reader) and every triggered guard."""
         ready = self._ready
-        for timer in self._timers:
-            if timer.take_if_due():
-                ready.append(timer.execute)
+        if time.monotonic_ns() >= self._timers_due_ns:
+            for timer in self._timers:
+                if timer.take_if_due():
+                    ready.append(timer.execute)
         if triggered is None:
             subs, servers = self._subs, self._servers
         else:  # the triggered readers, in the order of the nodes' readers
-            order = self._reader_order
-            hits = sorted(order[c] for c in triggered if c in order)
+            hits = sorted(filter(None, map(self._reader_order.get, triggered)))
             first_server = len(self._subs)
-            subs = [r for i, r in hits if i < first_server]
-            servers = [r for i, r in hits if i >= first_server]
+            if not hits or hits[-1][0] < first_server:  # no service traffic (the usual case)
+                subs, servers = [r for _, r in hits], []
+            else:
+                subs = [r for i, r in hits if i < first_server]
+                servers = [r for i, r in hits if i >= first_server]
         self._take(subs)
         for guard in self._guards:
             if guard.take():

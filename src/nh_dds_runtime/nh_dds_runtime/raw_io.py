@@ -74,5 +74,4 @@ def wait_triggered(waitset: WaitSet, timeout_ns: int, into: TriggerList) -> list
         raise DDSException(n, f"Occurred while waiting in {waitset!r}")
     if n > len(slots):
         return None
-    get = into.entities.get
-    return [get(slots[i]) for i in range(n)]
+    return list(map(into.entities.get, slots[:n]))

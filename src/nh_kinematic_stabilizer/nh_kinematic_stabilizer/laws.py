@@ -219,8 +219,8 @@ class _GeneratedLaw(ChainedLaw):
 
     def _full_parts(self, t: Any, zs: Sequence[Any]) -> Sequence[Any]:
         params = self._gen_params()
-        one_time = isinstance(t, float) or np.ndim(t) == 0
-        if type(zs[0]) is float and one_time and self._scalar_params():
+        if type(zs[0]) is float and (type(t) is float or np.ndim(t) == 0) and \
+                self._scalar_params():
             return self._g_full_scalar(float(t), *zs, *params)
         return self._g_full_numpy(np.asarray(t)[()], *_numpy_parts(zs), *params)
 

@@ -72,7 +72,7 @@ def _soft_limit(tau: Array, b: float, soft: float, sign: float) -> tuple[Array, 
     """Past the band edge ``b`` (on the side ``sign``: +1 upper, -1 lower) replace tau by
     ``b + sign soft tanh(sign (tau - b)/soft)``; elsewhere tau itself (bit-exact)."""
     u = sign * (tau - b)
-    if np.ndim(u) == 0:
+    if type(u) is float or np.ndim(u) == 0:
         if u <= 0.0:
             return tau, 1.0
         th = math.tanh(float(u) / soft)
@@ -202,7 +202,7 @@ class KinematicStabilizer:
 
     def compute(self, t: float | Array, x: object, v: object) -> StabilizerOutput:
         """v_d, vdot_d (module docstring) at time t, state x, measured velocity v."""
-        ta = self.law._t(t)
+        ta = t if type(t) is float and math.isfinite(t) else self.law._t(t)
         z, ((a, b), (c, d)), w_meas, ((ra, rb), (rc, rd)) = self.system.chained_parts(
             x, v, self.singular_margin)
         rho = self.law._rho_parts(z)

@@ -28,6 +28,10 @@ from .errors import NhInputError, SingularStateError, check_number, sums_finite
 Array = np.ndarray
 
 
+#: numpy's float64 dtype (a singleton: ``dtype is _FLOAT64`` is the cheap exact test)
+_FLOAT64 = np.dtype(np.float64)
+
+
 def wrap_angle(a: Array | float) -> Array:
     """Wrap an angle to (-pi, pi]: ``pi - mod(pi - a, 2 pi)``."""
     return math.pi - (math.pi - a) % (2.0 * math.pi)
@@ -155,7 +159,7 @@ class KinematicSystem(ABC):
     # ------------------------------------------------------------- validation
     def _vector(self, a: object, size: int, quantity: str, names: Sequence[str]) -> Array:
         """Float array with trailing length ``size`` and only finite entries."""
-        if type(a) is np.ndarray and a.shape == (size,) and a.dtype == np.float64 and \
+        if type(a) is np.ndarray and a.shape == (size,) and a.dtype is _FLOAT64 and \
                 sums_finite(a):  # the hot path: one well-formed vector
             return a
         try:
@@ -245,7 +249,29 @@ class KinematicSystem(ABC):
     # ------------------------------------------------------------- kinematics
     def constraint_map(self, x: object) -> Array:
         """R(x)[..., n, r] with ``xdot = R(x) v``."""
-        return self._R(self._state(x))
+        xa = self._state(x)
+        self._check_R_domain(xa)
+        return self._R(xa)
+
+    def configuration_rate(self, x: object, v: object) -> Array:
+        """``xdot = R(x) v`` [..., n] (one state by components: the plant node's and the
+        driver view's per-step path)."""
+        xa, va = self._state(x), self._velocity(v)
+        self._check_R_domain(xa)
+        if xa.ndim == 1 and va.ndim == 1:
+            v1, v2 = va.tolist()
+            return np.array([a * v1 + b * v2 for a, b in self._R_entries(xa.tolist(), math)])
+        return (self._R(xa) @ va[..., None])[..., 0]
+
+    def joint_rates(self, x: object, v: object) -> Array:
+        """``B(x)^T v`` [..., p]: the rates of the actuated joints (with ``F = B T`` the
+        power ``F . v = T . B^T v``)."""
+        xa, va = self._state(x), self._velocity(v)
+        if xa.ndim == 1 and va.ndim == 1:
+            v1, v2 = va.tolist()
+            (a, b), (c, d) = self._B_entries(xa.tolist(), math)
+            return np.array([a * v1 + c * v2, b * v1 + d * v2])
+        return (np.swapaxes(self._B(xa), -1, -2) @ va[..., None])[..., 0]
 
     def constraint_matrix(self, x: object) -> Array | None:
         """A(x)[..., m, n] with ``A xdot = 0`` (explicit constraints); None if symmetric."""
@@ -310,6 +336,20 @@ class KinematicSystem(ABC):
     def chained_parts(self, x: object, v: object, margin: float = 0.0) -> ChainedParts:
         """:meth:`chained_terms` by component (:class:`ChainedParts`): the stabilizer's
         hot path, one formula for one state (``math``) and a batch (numpy)."""
+        if type(x) is type(v) is np.ndarray and x.shape == (self.n,) and \
+                v.shape == (self.r,) and x.dtype is _FLOAT64 and v.dtype is _FLOAT64:
+            # the node's hot path, one well-formed state: validated on the lists (anything
+            # wrong falls through to the general path, which says what)
+            xs, vs = x.tolist(), v.tolist()
+            if math.isfinite(sum(xs) + sum(vs)):
+                for part in self._chart_parts(xs):
+                    if not part.margin > margin:
+                        break  # outside: the general path raises
+                else:
+                    try:
+                        return self._chained_parts(xs, vs, math)
+                    except (ZeroDivisionError, OverflowError):
+                        pass  # at the chart's edge (sin th2 ~ 1e-300): numpy's inf, as a batch
         xa = self._state(x)
         va = self._velocity(v)
         self._require_chart(xa, margin)
@@ -317,7 +357,7 @@ class KinematicSystem(ABC):
             try:
                 return self._chained_parts(xa.tolist(), va.tolist(), math)
             except (ZeroDivisionError, OverflowError):
-                pass  # at the chart's very edge (sin th2 ~ 1e-300): numpy's inf, as a batch
+                pass
         return self._chained_parts(split_last(xa), split_last(va), np)
 
     # -------------------------------------------------------------- actuators
@@ -333,6 +373,10 @@ class KinematicSystem(ABC):
         """Efforts T with ``B(x) T = F`` (exact inverse: here p = r and B is invertible)."""
         xa = self._state(x)
         Fa = self._vector(F, self.r, "F", self.velocity_names)
+        if xa.ndim == 1 and Fa.ndim == 1:  # one state (the tracker's per-sample path)
+            F1, F2 = Fa.tolist()
+            (a, b), (c, d) = self._B_inv_entries(xa.tolist(), math)
+            return np.array([a * F1 + b * F2, c * F1 + d * F2])
         return (self._B_inv(xa) @ Fa[..., None])[..., 0]
 
     # ------------------------------------------------------------------ hooks
@@ -341,8 +385,17 @@ class KinematicSystem(ABC):
     def default_goal(cls) -> Array:
         """The paper's goal configuration."""
 
+    def _check_R_domain(self, x: Array) -> None:
+        """Raise if R(x) is undefined at a validated state (default: defined everywhere)."""
+        return None
+
     @abstractmethod
-    def _R(self, x: Array) -> Array: ...
+    def _R_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, ...], ...]:
+        """Rows of R(x) by component (see :class:`ChainedParts` for ``xs``, ``xp``)."""
+
+    def _R(self, x: Array) -> Array:
+        xs, xp = components(x)
+        return mat(x.shape[:-1], self._R_entries(xs, xp))
 
     @abstractmethod
     def _z_parts(self, xs: Sequence[Any], xp: ModuleType) -> list[Any]:
@@ -366,10 +419,20 @@ class KinematicSystem(ABC):
     def _M(self, x: Array) -> Array: ...
 
     @abstractmethod
-    def _B(self, x: Array) -> Array: ...
+    def _B_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, ...], ...]:
+        """Rows of B(x) = R^T M (r x p) by component."""
+
+    def _B(self, x: Array) -> Array:
+        xs, xp = components(x)
+        return mat(x.shape[:-1], self._B_entries(xs, xp))
 
     @abstractmethod
-    def _B_inv(self, x: Array) -> Array: ...
+    def _B_inv_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, ...], ...]:
+        """Rows of B(x)^-1 by component."""
+
+    def _B_inv(self, x: Array) -> Array:
+        xs, xp = components(x)
+        return mat(x.shape[:-1], self._B_inv_entries(xs, xp))
 
 
 def matrix(shape: tuple[int, ...], rows: int, cols: int) -> Array:
@@ -405,17 +468,23 @@ def mat(shape: tuple[int, ...], rows: Sequence[Sequence[Array | float]]) -> Arra
     return out
 
 
-def planar_goal_frame(xs: Sequence[Any], goal: Sequence[float]) -> tuple[Any, Any, Any]:
+def goal_frame(goal: Sequence[float]) -> tuple[float, float, float, float, float]:
+    """``(xg, yg, thg, cos thg, sin thg)`` of a planar goal, for :func:`planar_goal_frame`
+    (computed once per system, not per state)."""
+    return (goal[0], goal[1], goal[2], math.cos(goal[2]), math.sin(goal[2]))
+
+
+def planar_goal_frame(xs: Sequence[Any], frame: Sequence[float]) -> tuple[Any, Any, Any]:
     """Position and heading in the goal frame: rotate ``(x - xg, y - yg)`` by ``-thg``.
 
-    ``xs``: the state's components.  Returns ``(xl, yl, thl)`` with
-    ``thl = wrap(th - thg)`` in (-pi, pi].  The kinematics of both mobile robots
-    are invariant under this rigid motion.
+    ``xs``: the state's components; ``frame``: :func:`goal_frame` of the goal.  Returns
+    ``(xl, yl, thl)`` with ``thl = wrap(th - thg)`` in (-pi, pi].  The kinematics of
+    both mobile robots are invariant under this rigid motion.
     """
-    cg, sg = math.cos(goal[2]), math.sin(goal[2])
-    dx = xs[0] - goal[0]
-    dy = xs[1] - goal[1]
-    return cg * dx + sg * dy, -sg * dx + cg * dy, wrap_angle(xs[2] - goal[2])
+    xg, yg, thg, cg, sg = frame
+    dx = xs[0] - xg
+    dy = xs[1] - yg
+    return cg * dx + sg * dy, -sg * dx + cg * dy, wrap_angle(xs[2] - thg)
 
 
 __all__ = [
@@ -426,6 +495,7 @@ __all__ = [
     "chained_field_parts",
     "chained_vector_field",
     "components",
+    "goal_frame",
     "split_last",
     "stack_parts",
     "vec",

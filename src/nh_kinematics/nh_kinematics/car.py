@@ -28,6 +28,7 @@ from .base import (
     ChartPart,
     KinematicSystem,
     components,
+    goal_frame,
     mat,
     planar_goal_frame,
     split_last,
@@ -54,6 +55,7 @@ class CarRobot(KinematicSystem):
     def __init__(self, goal: Sequence[float] | Array | None = None, l: float = 0.5) -> None:
         self.l = check_number(f"{self.name}: parameter l", l)
         super().__init__(goal)
+        self._goal_frame = goal_frame(self._goal)
 
     @classmethod
     def default_goal(cls) -> Array:
@@ -93,22 +95,17 @@ class CarRobot(KinematicSystem):
             ],
         )
 
-    def constraint_map(self, x: object) -> Array:
-        xa = self._state(x)
-        if not np.all(np.abs(xa[..., 3]) < _HALF_PI):  # tan(phi) needs |phi| < pi/2
-            self._require_chart(xa, only="phi")
-        return self._R(xa)
+    def _check_R_domain(self, x: Array) -> None:
+        if not np.all(np.abs(x[..., 3]) < _HALF_PI):  # tan(phi) needs |phi| < pi/2
+            self._require_chart(x, only="phi")
 
-    def _R(self, x: Array) -> Array:
-        _, _, th, ph = split_last(x)
-        return mat(
-            x.shape[:-1],
-            [[np.cos(th), 0.0], [np.sin(th), 0.0], [np.tan(ph) / self.l, 0.0], [0.0, 1.0]],
-        )
+    def _R_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, Any], ...]:
+        _, _, th, ph = xs
+        return ((xp.cos(th), 0.0), (xp.sin(th), 0.0), (xp.tan(ph) / self.l, 0.0), (0.0, 1.0))
 
     def _frame(self, xs: Sequence[Any], xp: ModuleType) -> tuple[Any, ...]:
         """Goal-frame position ``xl, yl`` and ``cos, sin`` of thl and of phi."""
-        xl, yl, thl = planar_goal_frame(xs, self._goal)
+        xl, yl, thl = planar_goal_frame(xs, self._goal_frame)
         ph = xs[3]
         return xl, yl, xp.cos(thl), xp.sin(thl), xp.cos(ph), xp.sin(ph)
 
@@ -181,10 +178,10 @@ class CarRobot(KinematicSystem):
             ],
         )
 
-    def _B(self, x: Array) -> Array:
-        sp = np.sin(split_last(x)[3])
-        return mat(x.shape[:-1], [[1.0 + sp * sp, 0.0], [0.0, 1.0]])
+    def _B_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, Any], ...]:
+        sp = xp.sin(xs[3])
+        return ((1.0 + sp * sp, 0.0), (0.0, 1.0))
 
-    def _B_inv(self, x: Array) -> Array:
-        sp = np.sin(split_last(x)[3])
-        return mat(x.shape[:-1], [[1.0 / (1.0 + sp * sp), 0.0], [0.0, 1.0]])
+    def _B_inv_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, Any], ...]:
+        sp = xp.sin(xs[3])
+        return ((1.0 / (1.0 + sp * sp), 0.0), (0.0, 1.0))

@@ -95,10 +95,9 @@ class HoppingRobot(KinematicSystem):
         """``1 + mu r^2`` (the ratio psidot / th2dot)."""
         return 1.0 + self.mu * r * r
 
-    def _R(self, x: Array) -> Array:
-        r = split_last(x)[2]
-        ig = 1.0 / self._g(r)
-        return mat(x.shape[:-1], [[ig - 1.0, 0.0], [ig, 0.0], [0.0, 1.0]])
+    def _R_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, Any], ...]:
+        ig = 1.0 / self._g(xs[2])
+        return ((ig - 1.0, 0.0), (ig, 0.0), (0.0, 1.0))
 
     def _z_parts(self, xs: Sequence[Any], xp: ModuleType) -> list[Any]:
         g = self._goal
@@ -137,8 +136,8 @@ class HoppingRobot(KinematicSystem):
     def _M(self, x: Array) -> Array:
         return mat(x.shape[:-1], [[-1.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
 
-    def _B(self, x: Array) -> Array:
-        return mat(x.shape[:-1], [[1.0, 0.0], [0.0, 1.0]])
+    def _B_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, Any], ...]:
+        return ((1.0, 0.0), (0.0, 1.0))
 
-    def _B_inv(self, x: Array) -> Array:
-        return self._B(x)
+    def _B_inv_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, Any], ...]:
+        return self._B_entries(xs, xp)  # B = I

@@ -59,6 +59,8 @@ LAYOUTS: dict[str, RosLayout] = {
 
 # Joints whose position is integrated from their velocity (not part of x).
 _INTEGRATED_JOINTS = {"two_wheel": (0, 1), "car": (0,), "hopping": (), "space": ()}
+#: the coordinate of x whose rate is the body's yaw rate (the odometry's angular z)
+_YAW_RATE = {"two_wheel": 2, "car": 2, "hopping": 0, "space": 0}
 
 
 @dataclass
@@ -97,33 +99,31 @@ def encode_state(
 ) -> RosState:
     """Driver view of (x, v). ``integrated_positions`` are wheel angles kept by the plant;
     ``joint_rates`` its ``B(x)^T v`` if it has them already (else computed here)."""
-    x = np.asarray(x, dtype=float)
-    v = np.asarray(v, dtype=float)
-    qdot = system.actuator_map(x).T @ v if joint_rates is None else joint_rates
-    q = np.zeros(2)
     name = system.name
-    if name == "two_wheel":
-        th = x[2]
+    if name not in _YAW_RATE:
+        raise NhInputError(f"no ROS layout for system {name!r}")
+    qdot = system.joint_rates(x, v) if joint_rates is None else joint_rates
+    xs = np.asarray(x, dtype=float).tolist()
+    vs = np.asarray(v, dtype=float).tolist()
+    q = np.zeros(2)
+    if name == "two_wheel":  # v = (forward speed, yaw rate)
         return RosState(
             _with_integrated(q, integrated_positions, name), qdot,
-            (float(x[0]), float(x[1])), float(wrap_angle(th + 0.5 * math.pi)),
-            (float(v[0]), 0.0), float(v[1]),
+            (xs[0], xs[1]), float(wrap_angle(xs[2] + 0.5 * math.pi)), (vs[0], 0.0), vs[1],
         )
+    # the body's yaw rate: a component of xdot = R(x) v
+    yaw_rate = float(system.configuration_rate(x, v)[_YAW_RATE[name]])
     if name == "car":
-        q[1] = x[3]
-        thdot = float((system.constraint_map(x) @ v)[2])
+        q[1] = xs[3]
         return RosState(
             _with_integrated(q, integrated_positions, name), qdot,
-            (float(x[0]), float(x[1])), float(wrap_angle(x[2])), (float(v[0]), 0.0), thdot,
+            (xs[0], xs[1]), float(wrap_angle(xs[2])), (vs[0], 0.0), yaw_rate,
         )
-    xdot = system.constraint_map(x) @ v
     if name == "hopping":
-        q[:] = (x[1] - x[0], x[2])
-        return RosState(q, qdot, (0.0, 0.0), float(wrap_angle(x[0])), (0.0, 0.0), float(xdot[0]))
-    if name == "space":
-        q[:] = (x[1], x[2])
-        return RosState(q, qdot, (0.0, 0.0), float(wrap_angle(x[0])), (0.0, 0.0), float(xdot[0]))
-    raise NhInputError(f"no ROS layout for system {name!r}")
+        q[:] = (xs[1] - xs[0], xs[2])
+        return RosState(q, qdot, (0.0, 0.0), float(wrap_angle(xs[0])), (0.0, 0.0), yaw_rate)
+    q[:] = (xs[1], xs[2])  # space
+    return RosState(q, qdot, (0.0, 0.0), float(wrap_angle(xs[0])), (0.0, 0.0), yaw_rate)
 
 
 def _with_integrated(q: np.ndarray, integrated: np.ndarray | None, name: str) -> np.ndarray:

@@ -43,6 +43,7 @@ stand in for hardware).
 from __future__ import annotations
 
 import math
+import operator
 from collections import Counter, OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -70,7 +71,7 @@ def stamp_ns(stamp: Any) -> int:
 
 def set_stamp(stamp: Any, ns: int) -> None:
     """Write integer nanoseconds into a builtin_interfaces/Time."""
-    stamp.sec, stamp.nanosec = divmod(int(ns), NS_PER_S)
+    stamp.sec, stamp.nanosec = divmod(ns if type(ns) is int else int(ns), NS_PER_S)
 
 
 @dataclass
@@ -278,7 +279,7 @@ class StateInput:
         p, q = msg.pose.pose.position, msg.pose.pose.orientation
         t = msg.twist.twist
         values = (p.x, p.y, q.x, q.y, q.z, q.w, t.linear.x, t.linear.y, t.angular.z)
-        if not all(math.isfinite(float(a)) for a in values):
+        if not all(map(math.isfinite, values)):
             raise self._reject("non_finite", "odom: non-finite pose or twist")
         norm2 = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w
         if abs(norm2 - 1.0) > 1e-6:
@@ -350,8 +351,11 @@ class StateInput:
     def _check_envelope(self, x: np.ndarray, v: np.ndarray) -> None:
         """Reject a state outside the physical envelope (also catches an overflow to inf)."""
         pos, vel = self.envelope  # type: ignore[misc]
-        for values, limits, names, what in ((x.tolist(), pos, self.system.config_names, "x"),
-                                            (v.tolist(), vel, self.system.velocity_names, "v")):
+        xs, vs = x.tolist(), v.tolist()
+        if all(map(operator.le, map(abs, xs), pos)) and all(map(operator.le, map(abs, vs), vel)):
+            return  # the usual case, in C; else find the first offender (NaN fails <= too)
+        for values, limits, names, what in ((xs, pos, self.system.config_names, "x"),
+                                            (vs, vel, self.system.velocity_names, "v")):
             for a, lim, name in zip(values, limits, names, strict=True):
                 if not abs(a) <= lim:
                     raise self._reject(

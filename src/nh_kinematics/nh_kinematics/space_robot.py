@@ -176,9 +176,9 @@ class SpaceRobot(KinematicSystem):
         return mat(xa.shape[:-1], [[self._D(c), q[1] + 2.0 * q[3] * c, q[2] + q[3] * c]])
 
     # ------------------------------------------------------------- kinematics
-    def _R(self, x: Array) -> Array:
-        c = np.cos(split_last(x)[2])
-        return mat(x.shape[:-1], [[self._A1_of(c), self._A2_of(c)], [1.0, 0.0], [0.0, 1.0]])
+    def _R_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, Any], ...]:
+        c = xp.cos(xs[2])
+        return ((self._A1_of(c), self._A2_of(c)), (1.0, 0.0), (0.0, 1.0))
 
     def _z_parts(self, xs: Sequence[Any], xp: ModuleType) -> list[Any]:
         return self._z_of(xs, xp.cos(xs[2]), xp.sin(xs[2]), xp)
@@ -225,8 +225,8 @@ class SpaceRobot(KinematicSystem):
     def _M(self, x: Array) -> Array:
         return mat(x.shape[:-1], [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
 
-    def _B(self, x: Array) -> Array:
-        return mat(x.shape[:-1], [[1.0, 0.0], [0.0, 1.0]])
+    def _B_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, Any], ...]:
+        return ((1.0, 0.0), (0.0, 1.0))
 
-    def _B_inv(self, x: Array) -> Array:
-        return self._B(x)
+    def _B_inv_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, Any], ...]:
+        return self._B_entries(xs, xp)  # B = I

@@ -23,6 +23,7 @@ from .base import (
     ChainedParts,
     KinematicSystem,
     components,
+    goal_frame,
     mat,
     planar_goal_frame,
     split_last,
@@ -46,6 +47,7 @@ class TwoWheelRobot(KinematicSystem):
         self.p1 = check_number(f"{self.name}: parameter p1", p1)
         self.p2 = check_number(f"{self.name}: parameter p2", p2)
         super().__init__(goal)
+        self._goal_frame = goal_frame(self._goal)
 
     @classmethod
     def default_goal(cls) -> Array:
@@ -61,12 +63,12 @@ class TwoWheelRobot(KinematicSystem):
         th = split_last(xa)[2]
         return mat(xa.shape[:-1], [[np.cos(th), np.sin(th), 0.0]])
 
-    def _R(self, x: Array) -> Array:
-        th = split_last(x)[2]
-        return mat(x.shape[:-1], [[-np.sin(th), 0.0], [np.cos(th), 0.0], [0.0, 1.0]])
+    def _R_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, Any], ...]:
+        th = xs[2]
+        return ((-xp.sin(th), 0.0), (xp.cos(th), 0.0), (0.0, 1.0))
 
     def _z_parts(self, xs: Sequence[Any], xp: ModuleType) -> list[Any]:
-        xl, yl, thl = planar_goal_frame(xs, self._goal)
+        xl, yl, thl = planar_goal_frame(xs, self._goal_frame)
         c, s = xp.cos(thl), xp.sin(thl)
         return [thl, -xl * s + yl * c, xl * c + yl * s]
 
@@ -100,9 +102,9 @@ class TwoWheelRobot(KinematicSystem):
         a, b = -self.p1 * np.sin(th), self.p1 * np.cos(th)
         return mat(x.shape[:-1], [[a, a], [b, b], [self.p2, -self.p2]])
 
-    def _B(self, x: Array) -> Array:
-        return mat(x.shape[:-1], [[self.p1, self.p1], [self.p2, -self.p2]])
+    def _B_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, Any], ...]:
+        return ((self.p1, self.p1), (self.p2, -self.p2))
 
-    def _B_inv(self, x: Array) -> Array:
+    def _B_inv_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, Any], ...]:
         a, b = 0.5 / self.p1, 0.5 / self.p2
-        return mat(x.shape[:-1], [[a, b], [a, -b]])
+        return ((a, b), (a, -b))

@@ -154,6 +154,28 @@ def test_actuator_map_is_RT_M_and_inverted(system: KinematicSystem) -> None:
     T = rng.normal(size=(100, system.p))
     F = (B @ T[..., None])[..., 0]
     assert_close(system.efforts_from_force(x, F), T, 1e-12)
+    for i in range(0, 100, 9):  # one state: the by-component path
+        assert_close(system.efforts_from_force(x[i], F[i]), T[i], 1e-12)
+
+
+def test_configuration_and_joint_rates_are_the_maps_applied(system: KinematicSystem) -> None:
+    """``configuration_rate = R(x) v`` and ``joint_rates = B(x)^T v``, one state (the
+    by-component path) and a batch alike."""
+    rng = np.random.default_rng(RNG_SEED + 8)
+    x = sample_states(system, rng, 50)
+    v = rng.normal(size=(50, 2))
+    xdot = (system.constraint_map(x) @ v[..., None])[..., 0]
+    qdot = (np.swapaxes(system.actuator_map(x), -1, -2) @ v[..., None])[..., 0]
+    np.testing.assert_allclose(system.configuration_rate(x, v), xdot, rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(system.joint_rates(x, v), qdot, rtol=1e-14, atol=1e-15)
+    for i in range(0, 50, 7):
+        one = system.configuration_rate(x[i], v[i])
+        assert one.shape == (system.n,)
+        np.testing.assert_allclose(one, xdot[i], rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(system.joint_rates(x[i], v[i]), qdot[i], rtol=1e-14,
+                                   atol=1e-15)
+    with pytest.raises(NhInputError, match="finite"):
+        system.configuration_rate(x[0], [0.1, math.nan])
 
 
 def test_actuator_maps_match_paper() -> None:
@@ -322,6 +344,8 @@ def test_car_constraint_map_needs_only_steering_chart() -> None:
     assert np.all(np.isfinite(R))
     with pytest.raises(SingularStateError, match="phi"):
         car.constraint_map([0.0, 0.0, 0.0, math.pi / 2])
+    with pytest.raises(SingularStateError, match="phi"):
+        car.configuration_rate([0.0, 0.0, 0.0, math.pi / 2], [1.0, 0.0])
 
 
 def test_chart_margins() -> None:

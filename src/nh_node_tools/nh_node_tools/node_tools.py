@@ -22,6 +22,7 @@ from __future__ import annotations
 import contextlib
 import cProfile
 import faulthandler
+import operator
 import os
 import resource
 import signal
@@ -225,8 +226,11 @@ def run_nodes(factories: Sequence[Callable[[], Any]], name: str,
         executor = rclpy.executors.SingleThreadedExecutor()
         for node in nodes:
             executor.add_node(node)
+        # asked between every two callbacks: C-level map, no generator frame per ask
+        watched = [n for n in nodes if hasattr(n, "done")]
+        is_done = operator.attrgetter("done")
         with _profiled(name):
-            while rclpy.ok() and not any(getattr(n, "done", False) for n in nodes):
+            while rclpy.ok() and not any(map(is_done, watched)):
                 executor.spin_once(timeout_sec=0.1)
             finished = [n for n in nodes if getattr(n, "done", False)]
             if len(finished) < len(nodes):

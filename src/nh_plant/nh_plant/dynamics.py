@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import operator
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -47,6 +47,19 @@ _MODELS: dict[str, type[ReducedModel]] = {
     "hopping": HoppingModel,
     "space": SpaceRobotModel,
 }
+
+
+_FLOAT64 = np.dtype(np.float64)
+
+
+def _picker(indices: Sequence[int]) -> Callable[[Sequence[float]], tuple[float, ...]]:
+    """``seq -> tuple(seq[i] for i in indices)`` (``itemgetter`` returns a bare item for one
+    index, so that case is wrapped)."""
+    idx = tuple(indices)
+    if len(idx) == 1:
+        (i,) = idx
+        return lambda seq: (seq[i],)
+    return operator.itemgetter(*idx)
 
 
 class Plant:
@@ -81,6 +94,10 @@ class Plant:
         self._perm = model.config_perm
         self._active = model.active
         self._cyclic = model.cyclic
+        # one state: the integrator's layout picked by index in C (no comprehensions)
+        self._pick_active = _picker(model.active)
+        self._pick_cyclic = _picker(model.cyclic)
+        self._pick_config = _picker([j if j < na else j + self.r for j in self._perm])
         self._labels = {
             "x": model.config_names,
             "v": model.velocity_names,
@@ -108,8 +125,11 @@ class Plant:
         return None
 
     def _array(self, qname: str, a: ArrayLike) -> Array:
-        arr = np.asarray(a, dtype=float)
         size = len(self._labels[qname])
+        if type(a) is np.ndarray and a.shape == (size,) and a.dtype is _FLOAT64 and \
+                math.isfinite(sum(a.tolist())):
+            return a  # one well-formed vector (the plant node's per-step path)
+        arr = np.asarray(a, dtype=float)
         if arr.ndim == 0 or arr.shape[-1] != size:
             raise self._bad_length(qname, 0 if arr.ndim == 0 else arr.shape[-1])
         if not np.all(np.isfinite(arr)):
@@ -145,6 +165,10 @@ class Plant:
         arr = self._array("T", T)
         if self.effort_limit is None:
             return arr, np.zeros(arr.shape, dtype=bool)
+        if arr.ndim == 1:  # one vector: in Python floats (np.clip costs ~4 us on a 2-vector)
+            pairs = list(zip(arr.tolist(), self._limit_list, strict=True))
+            return (np.array([min(max(t, -L), L) for t, L in pairs]),
+                    np.array([abs(t) > L for t, L in pairs]))
         lim = self.effort_limit
         return np.clip(arr, -lim, lim), np.abs(arr) > lim
 
@@ -189,8 +213,8 @@ class Plant:
         vs = v.tolist()
         Ts = T.tolist()
         # one sum is finite iff every term is (barring overflow, then we look closer)
-        for qname, vals in (("x", xs), ("v", vs), ("T", Ts)):
-            if not math.isfinite(sum(vals)):
+        if not math.isfinite(sum(xs) + sum(vs) + sum(Ts)):
+            for qname, vals in (("x", xs), ("v", vs), ("T", Ts)):
                 err = self._nonfinite(qname, vals)
                 if err is not None:
                     raise err
@@ -209,22 +233,19 @@ class Plant:
         lim = self._limit_list
         if lim is None:
             self.last_clipped = self._no_clip
+        elif any(map(operator.gt, map(abs, Ts), lim)):
+            self.last_clipped = np.array([abs(t) > L for t, L in zip(Ts, lim, strict=True)])
+            Ts = [min(max(t, -L), L) for t, L in zip(Ts, lim, strict=True)]
         else:
-            clipped = [abs(t) > L for t, L in zip(Ts, lim, strict=True)]
-            if any(clipped):
-                Ts = [min(max(t, -L), L) for t, L in zip(Ts, lim, strict=True)]
-            self.last_clipped = np.array(clipped)
-        ys = [xs[i] for i in self._active] + vs
-        yc = [xs[i] for i in self._cyclic]
+            self.last_clipped = self._no_clip
         try:
-            out = rk4_zoh(model.rates, ys, yc, model.prepare(Ts, ds), dt / substeps,
-                          substeps, math)
+            out = rk4_zoh(model.rates, [*self._pick_active(xs), *vs], self._pick_cyclic(xs),
+                          model.prepare(Ts, ds), dt / substeps, substeps, math)
         except (ZeroDivisionError, OverflowError, ValueError) as exc:
             raise PlantSingularStateError(
                 f"{name}: integration step failed ({exc}); the state left the model's domain"
             ) from None
-        na = self._na
-        xn = [out[j] if j < na else out[j + self.r] for j in self._perm]
+        xn = self._pick_config(out)
         if not math.isfinite(sum(out)):
             raise PlantSingularStateError(
                 f"{name}: step produced a non-finite state (dt={dt:g} too large for the motion?)"
@@ -232,6 +253,7 @@ class Plant:
         msg = model.domain_error_scalar(xn)
         if msg is not None:
             raise PlantSingularStateError(f"{msg} (reached during the step)")
+        na = self._na
         return np.array(xn), np.array(out[na:na + self.r])
 
     def _step_batch(

@@ -167,7 +167,7 @@ class PlantNode(Node):
             raise ParameterError(f"parameter 'initial_state': {exc}") from None
         self.v = np.zeros(self.system.r)
         self.wheel_angles = np.zeros(2)
-        self._joint_rates = self.system.actuator_map(self.x).T @ self.v  # B^T v
+        self._joint_rates = self.system.joint_rates(self.x, self.v)  # B^T v
         self._js, self._odom, self._clock_msg = JointState(), Odometry(), Clock()
         self.disturbance = None
         if bias or std:
@@ -429,7 +429,7 @@ class PlantNode(Node):
             return
         # Wheel (and drive) joint angles: trapezoid of their velocities B^T v
         # (the previous step's end rate is this step's start rate).
-        qdot1 = self.system.actuator_map(x).T @ v
+        qdot1 = self.system.joint_rates(x, v)
         self.wheel_angles += 0.5 * self.dt * (self._joint_rates + qdot1)
         self._joint_rates = qdot1
         self.x, self.v, self.applied = x, v, T
