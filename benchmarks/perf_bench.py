@@ -54,7 +54,10 @@ def _percentiles(ns: list[int]) -> dict[str, float]:
 
 
 def _time_calls(fn: Callable[[int], object], n: int) -> dict[str, float]:
-    fn(0)  # warm-up
+    # warm-up over part of the trajectory: the first block timed in a process otherwise
+    # pays for cold caches and lazily built code (seen: +30 % on the first system)
+    for i in range(min(n, 300)):
+        fn(i)
     samples = []
     for i in range(n):
         t0 = time.perf_counter_ns()

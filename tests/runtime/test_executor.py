@@ -108,6 +108,29 @@ def test_timer_cancel_reset_and_destroy(ros) -> None:
     assert len(ticks) == n
 
 
+def test_coarse_timers_may_wait_a_tenth_of_their_period(ros) -> None:
+    """The wait before a 20 ms timer may last its hint plus 2 ms (shared wake-ups); a
+    2 ms timer (a control loop) gets none; the schedule itself does not move."""
+    node = Node("slack")
+    coarse = node.create_timer(0.02, lambda: None)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    executor.spin_once(timeout_sec=0)  # builds the wait set
+    assert coarse.slack_ns == 2_000_000
+    before = coarse.wait_hint_ns()
+    timeout = executor._timeout_ns(None)
+    after = coarse.wait_hint_ns()
+    assert after + coarse.slack_ns <= timeout <= before + coarse.slack_ns
+    fine = node.create_timer(0.002, lambda: None)
+    assert fine.slack_ns == 0
+    executor.spin_once(timeout_sec=0)
+    before = fine.wait_hint_ns()
+    timeout = executor._timeout_ns(None)
+    assert timeout <= max(before, 0)  # the fine timer bounds the wait, without slack
+    executor.shutdown()
+    node.destroy_node()
+
+
 def test_destroy_subscription_while_attached(ros) -> None:
     node = Node("destroyer")
     got: list[int] = []

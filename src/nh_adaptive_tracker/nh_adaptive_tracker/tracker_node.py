@@ -34,6 +34,7 @@ they are there).
 from __future__ import annotations
 
 import math
+import operator
 import time
 from collections import Counter
 
@@ -198,8 +199,9 @@ class TrackerNode(Node):
             self._reject("frame", f"desired velocity in frame {msg.header.frame_id!r}, expected "
                                   f"{self.state_input.layout.base_frame!r}")
             return
-        if not (all(abs(a) <= lim for a, lim in zip(msg.v_d, self.velocity_envelope, strict=True))
-                and all(abs(a) <= self.max_desired_acceleration for a in msg.vdot_d)):
+        # (lengths checked above; C-level maps: this runs for every message)
+        if not (all(map(operator.le, map(abs, msg.v_d), self.velocity_envelope))
+                and max(map(abs, msg.vdot_d)) <= self.max_desired_acceleration):
             self._reject("outside_envelope",
                          f"desired velocity v_d={list(msg.v_d)} vdot_d={list(msg.vdot_d)} is "
                          f"outside the envelope (state_envelope.velocity "

@@ -217,6 +217,11 @@ class Timer:
         self._node = node
         self.callback = callback
         self.timer_period_ns = int(period_ns)
+        # Coarse timers (10 ms or longer: watchdogs, status) may run up to a tenth of their
+        # period late so that they share a wake-up with other work (like the kernel's
+        # timer slack); the schedule does not drift (the next call is due a period after
+        # this one was due). Shorter timers (control loops) run on time.
+        self.slack_ns = self.timer_period_ns // 10 if self.timer_period_ns >= 10_000_000 else 0
         self.clock = clock
         # asked at every wake-up of the executor: the clock's kind is fixed, look it up once
         self._ros_clock = isinstance(clock, ROSClock)

@@ -463,15 +463,19 @@ class Executor:
             timeout = dds_infinity
         else:
             timeout = int(timeout_sec * 1e9)
-        soonest = None
+        soonest = None  # the first timer due
+        latest = timeout  # how long the wait may last: the first timer due plus its slack
         for timer in self._timers:
             due = timer.wait_hint_ns()
-            if due is not None and (soonest is None or due < soonest):
-                soonest = due
+            if due is not None:
+                if soonest is None or due < soonest:
+                    soonest = due
+                if due + timer.slack_ns < latest:
+                    latest = due + timer.slack_ns
         if soonest is None:
             self._timers_due_ns = _NEVER
         else:
-            timeout = min(timeout, soonest)
+            timeout = latest
             self._timers_due_ns = time.monotonic_ns() + soonest - _TIMER_SLACK_NS
         for guard in self._guards:
             if guard._triggered:

@@ -295,7 +295,7 @@ class PlantNode(Node):
         elif not all(map(math.isfinite, data)):
             reason = "non_finite"
             detail = f"effort command {list(data)} is not finite"
-        elif all(abs(a) <= self.effort_limit for a in data):
+        elif max(map(abs, data)) <= self.effort_limit:  # (p >= 1 entries: checked above)
             return np.array(data, dtype=float)
         else:
             self.out_of_limit_commands += 1
