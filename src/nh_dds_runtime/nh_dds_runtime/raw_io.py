@@ -44,7 +44,9 @@ def take_all(reader_ref: int, what: str, quiet: bool = False) -> list[tuple[byte
             if batch < 0 and not quiet:
                 raise DDSException(batch, f"Occurred while taking from {what}")
             return out
-        out.extend(item for item in batch if item[1].valid_data)
+        for item in batch:  # (a loop: usually one sample, a generator costs more)
+            if item[1].valid_data:
+                out.append(item)
         if len(batch) < TAKE_BATCH:
             return out
 
