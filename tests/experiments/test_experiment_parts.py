@@ -88,3 +88,24 @@ def test_car_law_search_batch_law_equals_the_scalar_laws() -> None:
                                                    "k2": 6.0, "k3": 11.0, "k4": 6.0}]
     assert len(shipped) == 1  # the shipped law is in the family
     assert shipped[0].inner_rate == pytest.approx(6.0 * (1.0 + 4.0))  # 30 /s
+
+
+def test_results_name_the_commit_they_were_made_with() -> None:
+    """machine_info() finds the checkout from the package's own directory (results
+    written from a clone say which commit made them)."""
+    import shutil
+    import subprocess
+    from pathlib import Path
+
+    from nh_experiments.report import machine_info
+
+    if shutil.which("git") is None:
+        pytest.skip("git is not installed")
+    here = Path(__file__).resolve().parent
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
+                          text=True)
+    if head.returncode != 0:
+        pytest.skip("tests are not run from a git checkout")
+    info = machine_info()
+    assert info["git_commit"] == head.stdout.strip()
+    assert info["git_dirty"] in (True, False)

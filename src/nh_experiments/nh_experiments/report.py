@@ -33,7 +33,9 @@ def machine_info() -> dict[str, Any]:
                     break
     except OSError:
         pass
-    root = Path(__file__).resolve().parents[4]
+    # git finds the enclosing checkout from this file's directory (src/<pkg>/<pkg>/); an
+    # installed copy has none: "unknown"
+    root = Path(__file__).resolve().parent
     commit, dirty = "unknown", None
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
