@@ -103,6 +103,30 @@ def per_call_times(system: str, n: int) -> dict[str, dict[str, float]]:
     return out
 
 
+PER_CALL_PASSES = 3
+
+
+def per_call_passes(n: int, passes: int) -> dict[str, dict[str, dict[str, float]]]:
+    """:func:`per_call_times` for every system, ``passes`` times interleaved (system by
+    system, pass after pass); each block's median and p99 are the medians over the
+    passes (one pass alone depended on which system ran first and on the machine's
+    minute), ``passes_median_us`` lists the per-pass medians."""
+    runs: dict[str, list[dict[str, dict[str, float]]]] = {s: [] for s in SYSTEMS}
+    for _ in range(passes):
+        for system in SYSTEMS:
+            runs[system].append(per_call_times(system, n))
+    out: dict[str, dict[str, dict[str, float]]] = {}
+    for system, results in runs.items():
+        out[system] = {}
+        for block in results[0]:
+            medians = [r[block]["median_us"] for r in results]
+            out[system][block] = {
+                "median_us": float(np.median(medians)),
+                "p99_us": float(np.median([r[block]["p99_us"] for r in results])),
+                "n": results[0][block]["n"], "passes_median_us": medians}
+    return out
+
+
 def _best_of(fn: Callable[[], object], repeats: int) -> tuple[float, float]:
     """(wall, cpu) seconds of the fastest of ``repeats`` runs of ``fn`` (least disturbed)."""
     best = (math.inf, math.inf)
@@ -180,7 +204,7 @@ def peak_memory(system: str, batch: int, steps: int) -> dict[str, float]:
 
 
 __all__ = ["BATCH_SIZES", "SYSTEMS", "batch_block_times", "batch_rate", "closed_loop_rate",
-           "peak_memory", "per_call_times"]
+           "peak_memory", "per_call_passes", "per_call_times"]
 
 
 MESSAGE_PATH = Path(__file__).with_name("message_path.py")
@@ -230,11 +254,12 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
     batches = (1, 10, 100) if ctx.quick else BATCH_SIZES
     data: dict[str, Any] = {"calls": {}, "closed_loop": {}, "batch": {}, "memory": {}}
     rows_calls, rows_loop, rows_batch = [], [], []
+    passes = 1 if ctx.quick else PER_CALL_PASSES
+    data["calls"] = per_call_passes(n_calls, passes)
     for system in SYSTEMS:
-        calls = per_call_times(system, n_calls)
-        data["calls"][system] = calls
         rows_calls.append([system] + [f"{num(c['median_us'])} / {num(c['p99_us'])}"
-                                      for c in calls.values()])
+                                      for c in data["calls"][system].values()])
+    for system in SYSTEMS:
         loop = closed_loop_rate(system, 250 if ctx.quick else 2500)
         data["closed_loop"][system] = loop
         rows_loop.append([system, num(loop["steps_per_s_wall"]), num(loop["steps_per_s_cpu"]),
@@ -257,7 +282,8 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
     data["message_path"] = path_runs
     spin = [r["spin_us_per_step"] for r in path_runs]
     md = [f"Per call, single state, microseconds `median / p99` over {n_calls} calls along a "
-          "reference-gain trajectory (targets of issue #12 in the header; the Sampled* "
+          f"reference-gain trajectory, the median of {passes} interleaved passes over the "
+          "systems (targets of issue #12 in the header; the Sampled* "
           "columns are the nodes' per-message code around the same cores):", "",
           table(["system", "stabilizer.compute (<= 10)", "tracker.update (<= 10)",
                  "plant.step, RK4 x4 (<= 20)", "SampledStabilizer.step",

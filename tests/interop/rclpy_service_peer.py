@@ -1,10 +1,10 @@
 """The real-rclpy side of test_services.py: a SetBool service and clients of the runtime.
 
 Run with a sourced Jazzy. Serves ``/rclpy_flag`` (std_srvs/srv/SetBool: success =
-data, message "got <data>"), then, as a client, calls the runtime's ``/runtime_flag``
-with True and then False and the runtime node's ``get_parameters`` and
-``describe_parameters``, printing one JSON line per answer. Keeps serving until stdin
-closes.
+data, message "got <data>"), then, after a line on stdin ("go"), as a client, calls
+the runtime's ``/runtime_flag`` with True and then False and the runtime node's
+``get_parameters`` and ``describe_parameters``, printing one JSON line per answer.
+Keeps serving until stdin closes.
 """
 
 from __future__ import annotations
@@ -36,9 +36,11 @@ def main() -> None:
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     threading.Thread(target=executor.spin, daemon=True).start()
-    report(event="serving")
-
     flag = node.create_client(SetBool, "/runtime_flag")
+    report(event="serving")
+    # the test's raw taps are volatile: it says "go" once they match this process's writers
+    sys.stdin.readline()
+
     if not flag.wait_for_service(timeout_sec=60.0):
         report(event="timeout", service="/runtime_flag")
         return

@@ -40,6 +40,10 @@ class Tap:
             qos=dds_qos(QoSProfile(depth=100), user_data=b"", writer=False))
         self.samples: list[bytes] = []
 
+    def matched(self) -> int:
+        """Writers this tap has matched (a volatile reader misses what came before)."""
+        return self._reader.get_subscription_matched_status().current_count
+
     def poll(self) -> list[bytes]:
         self.samples += [data for data, _ in take_all(self._reader._ref, "tap")]
         return self.samples
@@ -118,6 +122,20 @@ def test_services_interoperate_byte_for_byte(ros2, runtime) -> None:
                      daemon=True).start()
     events: list[dict] = []
     try:
+        try:
+            events.append(lines.get(timeout=DEADLINE_S))
+        except queue.Empty:
+            raise AssertionError(f"rclpy peer never served: {peer.poll()=}") from None
+        assert events[0]["event"] == "serving", events
+        # Every tap matches the writers it must record before anything is sent: the peer's
+        # reply writer may learn of a tap later than of the client's own reader (one
+        # reply missed a tap once), so the peer waits for "go" and our client for this.
+        _wait_for("the taps to match their writers",
+                  lambda: min(t.matched() for t in (*taps.values(), *replies.values())) >= 1,
+                  lambda: {**{f"request {k}": t.matched() for k, t in taps.items()},
+                           **{f"reply {k}": t.matched() for k, t in replies.items()}})
+        peer.stdin.write("go\n")
+        peer.stdin.flush()
         assert client.wait_for_service(timeout_sec=DEADLINE_S), "runtime: no /rclpy_flag"
         ours = [client.call(set_bool.Request(data=d), timeout_sec=DEADLINE_S)
                 for d in (True, False)]
