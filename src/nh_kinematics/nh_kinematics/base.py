@@ -254,8 +254,7 @@ class KinematicSystem(ABC):
         return self._R(xa)
 
     def configuration_rate(self, x: object, v: object) -> Array:
-        """``xdot = R(x) v`` [..., n] (one state by components: the plant node's and the
-        driver view's per-step path)."""
+        """``xdot = R(x) v`` [..., n] (one state in floats: the plant node's per-step path)."""
         xa, va = self._state(x), self._velocity(v)
         self._check_R_domain(xa)
         if xa.ndim == 1 and va.ndim == 1:
@@ -264,8 +263,7 @@ class KinematicSystem(ABC):
         return (self._R(xa) @ va[..., None])[..., 0]
 
     def joint_rates(self, x: object, v: object) -> Array:
-        """``B(x)^T v`` [..., p]: the rates of the actuated joints (with ``F = B T`` the
-        power ``F . v = T . B^T v``)."""
+        """``B(x)^T v`` [..., p]: the actuated joints' rates (power ``F . v = T . B^T v``)."""
         xa, va = self._state(x), self._velocity(v)
         if xa.ndim == 1 and va.ndim == 1:
             v1, v2 = va.tolist()
@@ -334,12 +332,10 @@ class KinematicSystem(ABC):
                             mat(shape, p.Tm_rate))
 
     def chained_parts(self, x: object, v: object, margin: float = 0.0) -> ChainedParts:
-        """:meth:`chained_terms` by component (:class:`ChainedParts`): the stabilizer's
-        hot path, one formula for one state (``math``) and a batch (numpy)."""
+        """:meth:`chained_terms` by component (:class:`ChainedParts`): floats or arrays."""
         if type(x) is type(v) is np.ndarray and x.shape == (self.n,) and \
                 v.shape == (self.r,) and x.dtype is _FLOAT64 and v.dtype is _FLOAT64:
-            # the node's hot path, one well-formed state: validated on the lists (anything
-            # wrong falls through to the general path, which says what)
+            # one well-formed state, checked on the lists (else the general path says why)
             xs, vs = x.tolist(), v.tolist()
             if math.isfinite(sum(xs) + sum(vs)):
                 for part in self._chart_parts(xs):
@@ -394,8 +390,7 @@ class KinematicSystem(ABC):
         """Rows of R(x) by component (see :class:`ChainedParts` for ``xs``, ``xp``)."""
 
     def _R(self, x: Array) -> Array:
-        xs, xp = components(x)
-        return mat(x.shape[:-1], self._R_entries(xs, xp))
+        return assemble(self._R_entries, x)
 
     @abstractmethod
     def _z_parts(self, xs: Sequence[Any], xp: ModuleType) -> list[Any]:
@@ -423,21 +418,14 @@ class KinematicSystem(ABC):
         """Rows of B(x) = R^T M (r x p) by component."""
 
     def _B(self, x: Array) -> Array:
-        xs, xp = components(x)
-        return mat(x.shape[:-1], self._B_entries(xs, xp))
+        return assemble(self._B_entries, x)
 
     @abstractmethod
     def _B_inv_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, ...], ...]:
         """Rows of B(x)^-1 by component."""
 
     def _B_inv(self, x: Array) -> Array:
-        xs, xp = components(x)
-        return mat(x.shape[:-1], self._B_inv_entries(xs, xp))
-
-
-def matrix(shape: tuple[int, ...], rows: int, cols: int) -> Array:
-    """Zero matrix batch ``[*shape, rows, cols]`` to be filled entry-wise."""
-    return np.zeros(shape + (rows, cols))
+        return assemble(self._B_inv_entries, x)
 
 
 def split_last(a: Array) -> tuple[Array, ...]:
@@ -468,6 +456,12 @@ def mat(shape: tuple[int, ...], rows: Sequence[Sequence[Array | float]]) -> Arra
     return out
 
 
+def assemble(entries: Any, x: Array) -> Array:
+    """The matrix ``[..., rows, cols]`` whose rows ``entries(xs, xp)`` gives by component."""
+    xs, xp = components(x)
+    return mat(x.shape[:-1], entries(xs, xp))
+
+
 def goal_frame(goal: Sequence[float]) -> tuple[float, float, float, float, float]:
     """``(xg, yg, thg, cos thg, sin thg)`` of a planar goal, for :func:`planar_goal_frame`
     (computed once per system, not per state)."""
@@ -493,6 +487,7 @@ __all__ = [
     "ChartPart",
     "KinematicSystem",
     "chained_field_parts",
+    "assemble",
     "chained_vector_field",
     "components",
     "goal_frame",
@@ -500,7 +495,6 @@ __all__ = [
     "stack_parts",
     "vec",
     "mat",
-    "matrix",
     "planar_goal_frame",
     "wrap_angle",
 ]
