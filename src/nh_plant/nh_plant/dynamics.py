@@ -54,8 +54,10 @@ _FLOAT64 = np.dtype(np.float64)
 
 def _picker(indices: Sequence[int]) -> Callable[[Sequence[float]], tuple[float, ...]]:
     """``seq -> tuple(seq[i] for i in indices)`` (``itemgetter`` returns a bare item for one
-    index, so that case is wrapped)."""
+    index and takes no empty list, so those cases are wrapped)."""
     idx = tuple(indices)
+    if not idx:
+        return lambda seq: ()
     if len(idx) == 1:
         (i,) = idx
         return lambda seq: (seq[i],)
