@@ -52,7 +52,7 @@ from .raw_io import TriggerList, wait_triggered
 _NEVER = 2**63
 # a wait can return a little before its timeout: timers are asked from this much before
 # the soonest hint (asking early costs one call per timer, as without the skip)
-_TIMER_SLACK_NS = 200_000
+_EARLY_WAKE_NS = 200_000
 
 __all__ = [
     "ConditionReachedException",
@@ -476,7 +476,7 @@ class Executor:
             self._timers_due_ns = _NEVER
         else:
             timeout = latest
-            self._timers_due_ns = time.monotonic_ns() + soonest - _TIMER_SLACK_NS
+            self._timers_due_ns = time.monotonic_ns() + soonest - _EARLY_WAKE_NS
         for guard in self._guards:
             if guard._triggered:
                 timeout = 0

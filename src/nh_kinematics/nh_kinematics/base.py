@@ -23,13 +23,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .errors import NhInputError, SingularStateError, check_number, sums_finite
+from .errors import NhInputError, SingularStateError, check_number, is_float_vector, sums_finite
 
 Array = np.ndarray
-
-
-#: numpy's float64 dtype (a singleton: ``dtype is _FLOAT64`` is the cheap exact test)
-_FLOAT64 = np.dtype(np.float64)
 
 
 def wrap_angle(a: Array | float) -> Array:
@@ -159,8 +155,7 @@ class KinematicSystem(ABC):
     # ------------------------------------------------------------- validation
     def _vector(self, a: object, size: int, quantity: str, names: Sequence[str]) -> Array:
         """Float array with trailing length ``size`` and only finite entries."""
-        if type(a) is np.ndarray and a.shape == (size,) and a.dtype is _FLOAT64 and \
-                sums_finite(a):  # the hot path: one well-formed vector
+        if is_float_vector(a, size) and sums_finite(a):  # the hot path: one good vector
             return a
         try:
             arr = np.asarray(a, dtype=float)
@@ -333,27 +328,26 @@ class KinematicSystem(ABC):
 
     def chained_parts(self, x: object, v: object, margin: float = 0.0) -> ChainedParts:
         """:meth:`chained_terms` by component (:class:`ChainedParts`): floats or arrays."""
-        if type(x) is type(v) is np.ndarray and x.shape == (self.n,) and \
-                v.shape == (self.r,) and x.dtype is _FLOAT64 and v.dtype is _FLOAT64:
-            # one well-formed state, checked on the lists (else the general path says why)
-            xs, vs = x.tolist(), v.tolist()
-            if math.isfinite(sum(xs) + sum(vs)):
-                for part in self._chart_parts(xs):
-                    if not part.margin > margin:
-                        break  # outside: the general path raises
-                else:
-                    try:
-                        return self._chained_parts(xs, vs, math)
-                    except (ZeroDivisionError, OverflowError):
-                        pass  # at the chart's edge (sin th2 ~ 1e-300): numpy's inf, as a batch
-        xa = self._state(x)
-        va = self._velocity(v)
-        self._require_chart(xa, margin)
-        if xa.ndim == 1 and va.ndim == 1:
+        xa, va = x, v
+        if not (is_float_vector(x, self.n) and is_float_vector(v, self.r)):
+            xa, va = self._state(x), self._velocity(v)  # converts, or says what is wrong
+        if xa.ndim == 1 and va.ndim == 1:  # one state: checked on the lists it computes with
+            xs, vs = xa.tolist(), va.tolist()
+            good = math.isfinite(sum(xs) + sum(vs))
+            for part in self._chart_parts(xs) if good else ():
+                if not part.margin > margin:
+                    good = False
+                    break
+            if not good:  # raise what is wrong (finite terms whose sum overflows: go on)
+                self._state(xa)
+                self._velocity(va)
+                self._require_chart(xa, margin)
             try:
-                return self._chained_parts(xa.tolist(), va.tolist(), math)
+                return self._chained_parts(xs, vs, math)
             except (ZeroDivisionError, OverflowError):
-                pass
+                pass  # at the chart's edge (sin th2 ~ 1e-300): numpy's inf, as a batch
+        else:
+            self._require_chart(xa, margin)
         return self._chained_parts(split_last(xa), split_last(va), np)
 
     # -------------------------------------------------------------- actuators

@@ -1,6 +1,7 @@
 """Exceptions shared by every core package (see docs/CORE_API.md), and the one
 validator of numeric arguments (gains, parameters, periods, per-start arrays), and the
-one finiteness check of the per-message hot paths (:func:`sums_finite`).
+per-message hot paths' two checks: one well-formed vector (:func:`is_float_vector`) and
+finiteness (:func:`sums_finite`).
 
 Both exceptions derive from ``ValueError`` so callers that only know the standard
 library still catch them; messages always name the system and the offending quantity.
@@ -70,6 +71,15 @@ def check_numbers(what: str, value: object, size: int, bound: Bound = "> 0",
     return arr
 
 
+_FLOAT64 = np.dtype(np.float64)  # a singleton: ``dtype is _FLOAT64`` is the exact test
+
+
+def is_float_vector(a: object, size: int) -> bool:
+    """``a`` is a float64 numpy vector of length ``size`` (the hot paths' one state, which
+    then skips conversion; anything else takes the general, explaining path)."""
+    return type(a) is np.ndarray and a.shape == (size,) and a.dtype is _FLOAT64
+
+
 def sums_finite(*arrays: np.ndarray) -> bool:
     """True if every entry of ``arrays`` is finite, from one sum: a sum is finite iff every
     term is (barring overflow, which callers then refuse or look at closer).  A single
@@ -82,4 +92,4 @@ def sums_finite(*arrays: np.ndarray) -> bool:
 
 
 __all__ = ["Bound", "NhInputError", "SingularStateError", "check_number", "check_numbers",
-           "sums_finite"]
+           "is_float_vector", "sums_finite"]

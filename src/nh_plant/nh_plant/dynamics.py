@@ -27,7 +27,7 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from nh_kinematics.errors import check_number
+from nh_kinematics.errors import check_number, is_float_vector, sums_finite
 from numpy.typing import ArrayLike
 
 from .car import CarModel
@@ -47,9 +47,6 @@ _MODELS: dict[str, type[ReducedModel]] = {
     "hopping": HoppingModel,
     "space": SpaceRobotModel,
 }
-
-
-_FLOAT64 = np.dtype(np.float64)
 
 
 def _picker(indices: Sequence[int]) -> Callable[[Sequence[float]], tuple[float, ...]]:
@@ -128,8 +125,7 @@ class Plant:
 
     def _array(self, qname: str, a: ArrayLike) -> Array:
         size = len(self._labels[qname])
-        if type(a) is np.ndarray and a.shape == (size,) and a.dtype is _FLOAT64 and \
-                math.isfinite(sum(a.tolist())):
+        if is_float_vector(a, size) and sums_finite(a):
             return a  # one well-formed vector (the plant node's per-step path)
         arr = np.asarray(a, dtype=float)
         if arr.ndim == 0 or arr.shape[-1] != size:
