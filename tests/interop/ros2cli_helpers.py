@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import re
 import shutil
+import signal
 import subprocess
 import tempfile
 import time
@@ -55,6 +56,24 @@ class Graph:
 
     def log(self, name: str) -> str:
         return (self.logs / f"{name}.log").read_text(errors="replace")
+
+    def diagnosis(self, tail: int = 60) -> str:
+        """What each node is doing: alive or its exit code, every thread's Python stack
+        (SIGUSR1 makes a node print them, see nh_node_tools) and its log's last lines."""
+        parts = []
+        for name, proc in self.nodes.items():
+            state = "running" if proc.poll() is None else f"exited {proc.returncode}"
+            if proc.poll() is None:
+                before = len(self.log(name))
+                proc.send_signal(signal.SIGUSR1)
+                end = time.monotonic() + 5.0
+                while time.monotonic() < end and "most recent call first" not in self.log(
+                        name)[before:]:
+                    time.sleep(0.1)
+            lines = self.log(name).splitlines()[-tail:]
+            parts.append(f"--- {name} ({self.backend}, {state}), last lines of its log:\n"
+                         + "\n".join(lines))
+        return "\n".join(parts)
 
     def cli(self, line: str, **extra: str) -> subprocess.Popen:
         """Start ``ros2 ...`` (a bash line) in this graph's domain."""
@@ -121,20 +140,30 @@ def run_batch(jobs: list[tuple[Graph, str]], parallel: int = 6,
         running.append((index, graph.cli(line)))
         if len(running) >= parallel:
             i, proc = running.pop(0)
-            results[i] = finish(proc, check=check)
+            results[i] = _finish_on(jobs[i][0], proc, check)
     for i, proc in running:
-        results[i] = finish(proc, check=check)
+        results[i] = _finish_on(jobs[i][0], proc, check)
     return results  # type: ignore[return-value]
 
 
-def poll(what: str, probe: Callable[[], tuple[bool, str]], timeout: float = 60.0) -> str:
-    """Repeat ``probe`` (-> (done, what it saw)) until done; fail with the last sight."""
+def _finish_on(graph: Graph, proc: subprocess.Popen, check: bool) -> subprocess.CompletedProcess:
+    """:func:`finish`, and on failure what the graph's nodes were doing."""
+    try:
+        return finish(proc, check=check)
+    except AssertionError as failure:
+        raise AssertionError(f"{failure}\n{graph.diagnosis()}") from None
+
+
+def poll(what: str, probe: Callable[[], tuple[bool, str]], timeout: float = 60.0,
+         explain: Callable[[], str] = str) -> str:
+    """Repeat ``probe`` (-> (done, what it saw)) until done; fail with the last sight
+    and ``explain()`` (e.g. :meth:`Graph.diagnosis`)."""
     end, seen = time.monotonic() + timeout, ""
     while time.monotonic() < end:
         done, seen = probe()
         if done:
             return seen
-    raise AssertionError(f"{what}: not seen within {timeout} s; last saw:\n{seen}")
+    raise AssertionError(f"{what}: not seen within {timeout} s; last saw:\n{seen}\n{explain()}")
 
 
 def without_gids(text: str) -> str:

@@ -306,7 +306,7 @@ def test_with_the_daemon(plants) -> None:
                 seen = finish(graph.cli("ros2 node list"), check=False).stdout
                 return seen.split() == ["/plant"], seen
 
-            poll(f"{backend}: the daemon lists /plant", listed)
+            poll(f"{backend}: the daemon lists /plant", listed, explain=graph.diagnosis)
         jobs = [(backend, line) for line in lines for backend in BACKENDS]
         via = run_batch([(plants[b], line) for b, line in jobs])
         direct = run_batch([(plants["dds"], f"{line} --no-daemon") for line in lines])

@@ -1,6 +1,6 @@
 """The private cyclonedds calls the runtime relies on are still there and still behave.
 
-The ROS-free runtime uses five things cyclonedds (PyPI) does not promise to keep:
+The ROS-free runtime uses six things cyclonedds (PyPI) does not promise to keep:
 
 * ``cyclonedds._clayer.ddspy_write(writer._ref, bytes)`` -- write serialized CDR bytes
   as they are (publishing ``bytes``, the recorder's and replay's raw path);
@@ -10,7 +10,10 @@ The ROS-free runtime uses five things cyclonedds (PyPI) does not promise to keep
   from a computed namespace (message classes generated from .msg definitions);
 * ``cyclonedds.idl._support.Endianness`` -- the byte order of the generated codecs;
 * ``WaitSet._waitset_wait`` and ``WaitSet.attached`` -- which attached conditions
-  triggered (the executor takes only from readers that have data).
+  triggered (the executor takes only from readers that have data);
+* ``DataWriter._get_matched_subscriptions`` / ``DataReader._get_matched_publications``
+  (the C calls under the public getters, whose list overruns its buffer when a match
+  arrives between its two calls: ``raw_io.matched_handles``).
 
 Supported: cyclonedds 11.0.1 (requirements.lock; the README's "Running without ROS"
 says so). Each test below names what changed when one of these goes away, so an
@@ -170,3 +173,61 @@ def test_wait_set_reports_which_conditions_triggered(domain_id: int) -> None:
         assert found is not None and [id(e) for e in found] == [id(guard)], found
     finally:
         del participant, domain
+
+
+def test_matched_handles_lists_every_match(domain_id: int) -> None:
+    """``raw_io.matched_handles`` returns the handles the public getters return, also for
+    more matches than its first buffer holds (8), and for none."""
+    from cyclonedds.domain import Domain, DomainParticipant
+    from cyclonedds.pub import DataWriter
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+    from nh_dds_runtime.interfaces import import_message
+    from nh_dds_runtime.network import localhost_config
+    from nh_dds_runtime.raw_io import matched_handles
+
+    for entity, name in (("DataWriter", "_get_matched_subscriptions"),
+                         ("DataReader", "_get_matched_publications")):
+        cls = _private(f"cyclonedds.{'pub' if entity == 'DataWriter' else 'sub'}", entity)
+        assert hasattr(cls, name), (
+            f"cyclonedds {INSTALLED}: {entity}.{name} is gone; raw_io.matched_handles needs it")
+    String = import_message("std_msgs/msg/String")  # noqa: N806
+    domain = Domain(domain_id, localhost_config())
+    participant = DomainParticipant(domain_id)
+    try:
+        topic = Topic(participant, "rt/matched_handles_check", String)
+        writer = DataWriter(participant, topic)
+        assert matched_handles(writer) == []
+        readers = [DataReader(participant, topic) for _ in range(11)]
+        deadline = time.monotonic() + 10.0
+        while len(writer.get_matched_subscriptions()) < 11 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert sorted(matched_handles(writer)) == sorted(writer.get_matched_subscriptions())
+        assert len(matched_handles(writer)) == 11
+        assert matched_handles(readers[0]) == readers[0].get_matched_publications() != []
+    finally:
+        del participant, domain
+
+
+def test_matched_handles_survives_a_match_between_its_calls() -> None:
+    """Cyclone returns the number of matches now, which may exceed the buffer passed
+    (a reader matched meanwhile): the binding's getter then raised IndexError inside a
+    service's response and stopped the node. matched_handles asks again, larger."""
+    from nh_dds_runtime.raw_io import matched_handles
+
+    class GrowingEntity:  # the C call's contract, with 20 matches appearing at once
+        _ref = 1
+        calls: list[int] = []
+
+        def _get_matched_publications(self, ref, buffer, size):  # noqa: ANN001, ANN202
+            self.calls.append(size)
+            count = 3 if len(self.calls) == 1 else 20
+            for i in range(min(count, size)):
+                buffer[i] = 100 + i
+            return count
+
+    seam = GrowingEntity()  # not a DataWriter: asked for its matched writers
+    assert matched_handles(seam) == [100, 101, 102]
+    handles = matched_handles(seam)
+    assert handles == list(range(100, 120)), handles
+    assert seam.calls == [8, 8, 28]  # asked again with room for all 20

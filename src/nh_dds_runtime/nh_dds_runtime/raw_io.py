@@ -7,8 +7,11 @@ of the message, which no IDL type describes.
 
 Private cyclonedds API, isolated here: ``cyclonedds._clayer.ddspy_write`` and
 ``ddspy_take`` (the binding's own raw write/take under ``DataWriter.write`` and
-``DataReader.take``), and the wait set's ``_waitset_wait`` with its list of triggered
-attachments, which ``WaitSet.wait`` does not pass on (:func:`wait_triggered`).
+``DataReader.take``), the wait set's ``_waitset_wait`` with its list of triggered
+attachments, which ``WaitSet.wait`` does not pass on (:func:`wait_triggered`), and the
+entities' ``_get_matched_subscriptions`` / ``_get_matched_publications`` under
+:func:`matched_handles` (the binding's own list overruns its buffer when a match
+arrives between its two calls, see there).
 """
 
 from __future__ import annotations
@@ -18,8 +21,11 @@ from typing import Any
 
 from cyclonedds._clayer import ddspy_take, ddspy_write
 from cyclonedds.core import DDSException, InstanceState, SampleState, ViewState, WaitSet
+from cyclonedds.internal import dds_c_t
+from cyclonedds.pub import DataWriter
 
-__all__ = ["ANY_STATE", "TriggerList", "take_all", "wait_triggered", "write"]
+__all__ = ["ANY_STATE", "TriggerList", "matched_handles", "take_all", "wait_triggered",
+           "write"]
 
 ANY_STATE = SampleState.Any | ViewState.Any | InstanceState.Any
 TAKE_BATCH = 256
@@ -49,6 +55,32 @@ def take_all(reader_ref: int, what: str, quiet: bool = False) -> list[tuple[byte
                 out.append(item)
         if len(batch) < TAKE_BATCH:
             return out
+
+
+_HANDLES = ctypes.POINTER(dds_c_t.instance_handle)
+
+
+def matched_handles(entity: Any) -> list[int]:
+    """Instance handles of the endpoints matched with a writer (its readers) or a reader
+    (its writers), as ``get_matched_subscriptions`` / ``get_matched_publications``.
+
+    Why not those: they ask Cyclone for the count, then for that many handles, and read
+    as many as the second call returns -- which is the count *now*, larger than their
+    buffer if a reader matched in between (a ``ros2`` command starting while a service
+    answers another). That raised IndexError inside a service's response and stopped the
+    node. Here the buffer grows until it holds every handle Cyclone reports.
+    """
+    get = (entity._get_matched_subscriptions if isinstance(entity, DataWriter)
+           else entity._get_matched_publications)
+    size = 8
+    while True:
+        handles = (dds_c_t.instance_handle * size)()
+        count = get(entity._ref, ctypes.cast(handles, _HANDLES), size)
+        if count < 0:
+            raise DDSException(count, f"Occurred when getting the matches of {entity!r}")
+        if count <= size:
+            return handles[:count]
+        size = count + 8
 
 
 class TriggerList:

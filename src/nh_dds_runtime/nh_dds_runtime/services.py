@@ -33,7 +33,7 @@ from .context import delete_entity
 from .interfaces import service_wire_type, type_hash
 from .names import dds_service_topic_names
 from .qos import QoSProfile, dds_qos, for_services
-from .raw_io import ANY_STATE, take_all, write
+from .raw_io import ANY_STATE, matched_handles, take_all, write
 from .task import Future
 
 __all__ = ["Client", "Service", "decode_request_header", "encode_request_header"]
@@ -210,7 +210,7 @@ class Service(_ServiceEndpoint):
         if client_id is None:
             return "yes"  # a client without an id (older rmw): assume all is well
         writer = self._dds.writer
-        for handle in writer.get_matched_subscriptions():
+        for handle in matched_handles(writer):
             if _user_data_key(writer.get_matched_subscription_data(handle), "clientid") == (
                     client_id):
                 return "yes"
@@ -292,8 +292,8 @@ class Client(_ServiceEndpoint):
     def service_is_ready(self) -> bool:
         """A service is matched: a request reader and a response writer with one id."""
         writer, reader = self._dds.writer, self._dds.reader
-        request_readers = writer.get_matched_subscriptions()
-        response_writers = reader.get_matched_publications()
+        request_readers = matched_handles(writer)
+        response_writers = matched_handles(reader)
         ids = {_user_data_key(writer.get_matched_subscription_data(h), "serviceid")
                for h in request_readers} - {None}
         if not ids:  # services without ids (older rmw): any matched pair will do

@@ -194,8 +194,10 @@ def run_nodes(factories: Sequence[Callable[[], Any]], name: str,
     dds_log.install()  # Cyclone DDS's own log lines: at most one of a kind per second
     # A crash in C code (SIGSEGV, SIGABRT) prints every thread's Python stack into the
     # node's log (the real stderr: descriptor 2 is the DDS log pipe now), so a rare
-    # crash says where it happened.
+    # crash says where it happened; `kill -USR1 <pid>` prints them from a live node (what
+    # a stuck node is doing; the ros2cli tests ask for it when a command times out).
     faulthandler.enable(file=sys.stderr, all_threads=True)
+    faulthandler.register(signal.SIGUSR1, file=sys.stderr, all_threads=True)
     try:
         # The project's reader first (rcl's rules, one-line errors, duplicate keys refused)
         # on both backends; rclpy's own parse then sees only what this one accepted.
