@@ -12,8 +12,10 @@ MODE (two-wheel robot, ROS time stamps, on this process's ROS_DOMAIN_ID):
 - ``states``: valid but conflicting /joint_states + /odom (current stamps, the robot
   somewhere else) -- a rogue publisher no validation can refuse;
 - ``oversize``: /joint_states with 1e6 joint names (19.6 MB) and with 8 MB position
-  arrays, alternating, each serialized once; this process's own Cyclone has no sample
-  size limit (``CYCLONEDDS_URI``), so the samples do go out;
+  arrays, alternating, each serialized once, SECONDS x 2 of them (at most two a second:
+  a count, not a time, so a loaded machine stretches the attack instead of shortening
+  it); this process's own Cyclone has no sample size limit (``CYCLONEDDS_URI``), so the
+  samples do go out;
 - ``foreign``: valid /adaptive_tracker/diagnostics (as if a second tracker) and /odom
   whose frame id is not UTF-8 (valid CDR, undecodable), for a recorded graph; it waits
   until the recorder has acknowledged every message.
@@ -94,7 +96,8 @@ def main() -> None:
         rate = min(rate, 2.0)
     count = 0
     end = time.monotonic() + seconds
-    while time.monotonic() < end:
+    total = round(seconds * rate) if mode == "oversize" else None
+    while (count < total) if total is not None else (time.monotonic() < end):
         now = time.time_ns()
         if count == 0:
             print(f"start {time.time():.6f}", flush=True)

@@ -3,10 +3,10 @@
 The realtime graph (plant, stabilizer, tracker: three processes) runs; ``hostile_publisher.py
 oversize`` -- a fourth process whose Cyclone has no sample size limit -- publishes on
 /joint_states, alternately, a JointState with 1e6 joint names (19.6 MB) and one with 8 MB
-position arrays, two a second. Every runtime process's Cyclone is configured with
-``Internal/MaxSampleSize`` (``nh_dds_runtime.network.MAX_SAMPLE_SIZE``, 1 MiB): the
-receive path drops such a sample from its declared size, before reassembling its
-fragments, so nothing is delivered or decoded. Checked: Cyclone's ``dropping oversize``
+position arrays, ten of them at (at most) two a second. Every runtime process's Cyclone
+is configured with ``Internal/MaxSampleSize`` (``nh_dds_runtime.network.MAX_SAMPLE_SIZE``,
+1 MiB): the receive path drops such a sample from its declared size, before reassembling
+its fragments, so nothing is delivered or decoded. Checked: Cyclone's ``dropping oversize``
 warning in the nodes' logs, no stall, no decode error, and rho falling as without it.
 """
 
@@ -43,7 +43,7 @@ def test_oversized_samples_are_dropped_before_decoding(domain_id, tmp_path):
           f"{plant['zero_effort_steps']} zero-effort steps; peak RSS tracker "
           f"{trk['max_rss_mb']:.0f} MB, stabilizer {stab['max_rss_mb']:.0f} MB; rho "
           f"{rho[0]:.3g} -> {rho[-1]:.3g}; longest gap between plant states {gap:.3f} s")
-    assert sent >= 8
+    assert sent == 10  # the whole attack went out (a count: a loaded machine only slows it)
     assert all(v is not None and v < 1.0 for v in react.values()), react
     # Before, the graph stalled for seconds. (zero_effort_steps also counts the steps
     # before the tracker's first command. One 0.2 s command timeout was seen in one of
