@@ -62,8 +62,9 @@ class Graph:
         (SIGUSR1 makes a node print them, see nh_node_tools) and its log's last lines."""
         parts = []
         for name, proc in self.nodes.items():
-            state = "running" if proc.poll() is None else f"exited {proc.returncode}"
-            if proc.poll() is None:
+            running = proc.poll() is None
+            state = "running" if running else f"exited {proc.returncode}"
+            if running:
                 before = len(self.log(name))
                 proc.send_signal(signal.SIGUSR1)
                 end = time.monotonic() + 5.0
@@ -155,15 +156,16 @@ def _finish_on(graph: Graph, proc: subprocess.Popen, check: bool) -> subprocess.
 
 
 def poll(what: str, probe: Callable[[], tuple[bool, str]], timeout: float = 60.0,
-         explain: Callable[[], str] = str) -> str:
+         explain: Callable[[], str] | None = None) -> str:
     """Repeat ``probe`` (-> (done, what it saw)) until done; fail with the last sight
-    and ``explain()`` (e.g. :meth:`Graph.diagnosis`)."""
+    and, if given, ``explain()`` (e.g. :meth:`Graph.diagnosis`)."""
     end, seen = time.monotonic() + timeout, ""
     while time.monotonic() < end:
         done, seen = probe()
         if done:
             return seen
-    raise AssertionError(f"{what}: not seen within {timeout} s; last saw:\n{seen}\n{explain()}")
+    more = f"\n{explain()}" if explain is not None else ""
+    raise AssertionError(f"{what}: not seen within {timeout} s; last saw:\n{seen}{more}")
 
 
 def without_gids(text: str) -> str:

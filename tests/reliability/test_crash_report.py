@@ -22,15 +22,15 @@ def _start_stabilizer(domain_id: int) -> subprocess.Popen:
 
 def _read_until(proc: subprocess.Popen, text: bytes, seen: bytes = b"") -> bytes:
     """The node's output until ``text`` appears (an event; the deadline bounds a hang)."""
-    sel = selectors.DefaultSelector()
-    sel.register(proc.stdout, selectors.EVENT_READ)
-    deadline = time.monotonic() + 60.0
-    while text not in seen and time.monotonic() < deadline:
-        if sel.select(timeout=1.0):
-            chunk = os.read(proc.stdout.fileno(), 65536)
-            if not chunk:
-                break
-            seen += chunk
+    with selectors.DefaultSelector() as sel:
+        sel.register(proc.stdout, selectors.EVENT_READ)
+        deadline = time.monotonic() + 60.0
+        while text not in seen and time.monotonic() < deadline:
+            if sel.select(timeout=1.0):
+                chunk = os.read(proc.stdout.fileno(), 65536)
+                if not chunk:
+                    break
+                seen += chunk
     assert text in seen, f"{text!r} not printed within 60 s: {seen[-2000:]!r}"
     return seen
 
