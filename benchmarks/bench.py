@@ -59,7 +59,7 @@ from nh_experiments import reproduction as rp
 
 SYSTEMS = ("two_wheel", "car", "hopping", "space")
 #: Modules whose sections are added when run as ``./nh bench`` (perf_bench's are always in).
-EXTRA_SECTION_MODULES: tuple[str, ...] = ("graph_bench",)
+EXTRA_SECTION_MODULES: tuple[str, ...] = ("graph_bench", "kernel_bench")
 #: Betas of the Theorem 1 sweep (eps^2 ~ 1/beta), one sweep per gain set and sample period.
 THEOREM1_BETAS: tuple[float, ...] = (*BETAS, 3e3, 1e4)
 #: Sample periods of the Theorem 1 sweep.

@@ -136,6 +136,51 @@ def test_bad_callback_result_sends_nothing(ros, ping_srv, capsys) -> None:
     node.destroy_node()
 
 
+def _gate_client_reader(service) -> threading.Event:
+    """Make ``service`` see its clients' response readers as not matched yet ("maybe")
+    until the returned event is set (the state a fresh ``ros2 param`` node can be in)."""
+    opened = threading.Event()
+    real = service._client_reader_state
+    service._client_reader_state = lambda writer: real(writer) if opened.is_set() else "maybe"
+    return opened
+
+
+def test_a_response_waiting_for_its_reader_never_blocks_the_executor(ros, ping_srv) -> None:
+    node = Node("patient")
+    service = node.create_service(ping_srv, "patient_ping", lambda req, resp: resp)
+    client = node.create_client(ping_srv, "patient_ping")
+    assert client.wait_for_service(timeout_sec=10.0)
+    opened = _gate_client_reader(service)
+    future = client.call_async(ping_srv.Request())
+    # The executor has dispatched the request and returned while the reader is unmatched
+    # (rmw_cyclonedds would still be sleeping in the callback's thread): the response
+    # waits in the service's waiter thread.
+    assert spin_until(ros, node, lambda: service._pending), "the request never arrived"
+    assert not future.done() and service._waiter is not None and not opened.is_set()
+    opened.set()
+    assert spin_until(ros, node, future.done), "the response was never sent once matched"
+    assert future.result().pong == "hi"
+    assert spin_until(ros, node, lambda: service._waiter is None), "the waiter did not end"
+    node.destroy_node()
+
+
+def test_a_response_whose_reader_never_matches_is_dropped_after_100_ms(
+        ros, ping_srv, capsys) -> None:
+    node = Node("forsaken")
+    service = node.create_service(ping_srv, "forsaken_ping", lambda req, resp: resp)
+    client = node.create_client(ping_srv, "forsaken_ping")
+    assert client.wait_for_service(timeout_sec=10.0)
+    _gate_client_reader(service)
+    future = client.call_async(ping_srv.Request())
+    err: list[str] = []
+    assert spin_until(ros, node, lambda: err.append(capsys.readouterr().err) or
+                      "did not match within 100 ms; response" in "".join(err)), "".join(err)
+    assert spin_until(ros, node, lambda: service._waiter is None), "the waiter did not end"
+    assert not future.done() and not service._pending
+    client.remove_pending_request(future)
+    node.destroy_node()
+
+
 def test_future() -> None:
     future, seen = Future(), []
     future.add_done_callback(lambda f: seen.append(f.result()))

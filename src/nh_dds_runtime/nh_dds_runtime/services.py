@@ -14,6 +14,14 @@ Pairing, as rmw_cyclonedds does it: both endpoints of a service carry
 one matched response writer have the same service id; a service answers only once
 its response writer has matched the requesting client's response reader (waiting up
 to 100 ms, as rmw_cyclonedds does, because ``service_is_ready`` does not guarantee it).
+
+Unlike rmw_cyclonedds, that wait never happens in the executor: rmw_send_response
+sleeps in polls of 10 ms inside the service callback's thread, so a realtime node
+whose timer shares the executor (the plant, or a whole composed graph) would lose up
+to 50 periods of 2 ms to a ``ros2 param`` command whose fresh node has not matched
+yet. A response that cannot go out at once is serialized and handed to the service's
+waiter thread (started on demand, gone when nothing waits), which sends it when the
+reader matches or drops it, with the same warning, after the same 100 ms.
 """
 
 from __future__ import annotations
@@ -160,6 +168,11 @@ class Service(_ServiceEndpoint):
         super().__init__(node, srv_type, srv_name, qos, is_service=True)
         self.callback = callback
         self.decode_errors = 0
+        # responses whose client's reader has not matched yet: (deadline, sequence,
+        # request writer, sample), and the thread that sends them (send_response)
+        self._pending: list[tuple[float, int, int, bytes]] = []
+        self._pending_lock = threading.Lock()
+        self._waiter: threading.Thread | None = None
 
     def dispatch(self, data: bytes, info: Any) -> None:
         """Answer one request sample (malformed ones are counted and dropped)."""
@@ -184,22 +197,58 @@ class Service(_ServiceEndpoint):
 
     def send_response(self, response: Any, header: tuple[int, int, int]) -> None:
         """Send ``response`` for the request ``header`` = (client id, sequence, handle of
-        the client's request writer), once the client's response reader is matched."""
+        the client's request writer) now if the client's response reader is matched, else
+        from the waiter thread once it is (module docstring); never blocks."""
         client_id, sequence, request_writer = header
-        deadline = time.monotonic() + RESPONSE_READER_WAIT_S
         state = self._client_reader_state(request_writer)
-        while state == "maybe" and time.monotonic() < deadline:
-            time.sleep(WAIT_POLL_S)
-            state = self._client_reader_state(request_writer)
         if state == "gone":
             return  # the client left: nobody to answer
-        if state == "maybe":
-            self._node.get_logger().warn(
-                f"service {self.srv_name}: the client's response reader did not match within "
-                f"{RESPONSE_READER_WAIT_S * 1e3:.0f} ms; response {sequence} dropped")
+        data = encode_request_header(client_id, sequence, response.serialize())
+        if state == "yes":
+            write(self._dds.writer._ref, data, self.srv_name)
             return
-        write(self._dds.writer._ref,
-              encode_request_header(client_id, sequence, response.serialize()), self.srv_name)
+        with self._pending_lock:
+            if self._destroyed:
+                return
+            self._pending.append(
+                (time.monotonic() + RESPONSE_READER_WAIT_S, sequence, request_writer, data))
+            if self._waiter is None:
+                self._waiter = threading.Thread(
+                    target=self._send_when_matched, daemon=True,
+                    name=f"response waiter {self.srv_name}")
+                self._waiter.start()
+
+    def _send_when_matched(self) -> None:
+        """The waiter thread: polls the pending responses' readers every 10 ms; exits when
+        none is left (a later one starts it again)."""
+        while True:
+            with self._pending_lock:
+                if self._destroyed or not self._pending:
+                    self._pending.clear()
+                    self._waiter = None
+                    return
+                now = time.monotonic()
+                waiting = []
+                for item in self._pending:
+                    deadline, sequence, request_writer, data = item
+                    try:
+                        state = self._client_reader_state(request_writer)
+                        if state == "yes":
+                            write(self._dds.writer._ref, data, self.srv_name)
+                    except Exception as exc:  # noqa: BLE001 - the thread must go on
+                        self._node.get_logger().error(
+                            f"service {self.srv_name}: response {sequence} not sent: "
+                            f"{type(exc).__name__}: {exc}")
+                        continue
+                    if state == "maybe" and now < deadline:
+                        waiting.append(item)
+                    elif state == "maybe":
+                        self._node.get_logger().warn(
+                            f"service {self.srv_name}: the client's response reader did not "
+                            f"match within {RESPONSE_READER_WAIT_S * 1e3:.0f} ms; response "
+                            f"{sequence} dropped")
+                self._pending = waiting
+            time.sleep(WAIT_POLL_S)
 
     def _client_reader_state(self, request_writer: int) -> str:
         """"yes" (the client's response reader is matched), "maybe" or "gone"."""
@@ -220,7 +269,9 @@ class Service(_ServiceEndpoint):
         self._node.destroy_service(self)
 
     def _delete(self) -> None:
-        self._destroyed = True
+        with self._pending_lock:  # the waiter thread is not between a check and a write
+            self._destroyed = True
+            self._pending.clear()
         self._dds.delete()
 
 

@@ -1,0 +1,184 @@
+"""Generated Python against compiled (numba) kernels from the same source: the measurement
+behind issue #12's choice of how a formula serves one state and batches.
+
+The laws' single-state functions in ``_generated_laws.py`` (``*_full_scalar``: plain
+``math`` on floats) are the source; numba compiles that very function (``njit``), so
+both columns compute the same operations. Per law:
+
+- one state: the Python function, and the compiled one called from Python (what the
+  stabilizer node's 500 Hz path would call); then ``KinematicStabilizer.compute`` with
+  either (the law is only a part of a call);
+- a batch: the generated numpy function against a compiled loop of the scalar function;
+- start-up: numba's import, the first call (compilation) without a cache, and in a
+  fresh process with numba's on-disk cache warm (``cache=True``): what every node start
+  would pay;
+- agreement: the largest difference of the two over the batch.
+
+Nothing is asserted; ``./nh bench --only kernels`` writes ``results/kernels.md``.
+numba is a benchmark dependency only (requirements.lock): no package imports it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from functools import partial
+from typing import Any
+
+import numpy as np
+from law_bench import _alternating
+from nh_experiments.report import num, table
+from nh_kinematic_stabilizer.laws import make_law
+from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
+
+from nh_kinematic_stabilizer import _generated_laws
+from nh_kinematics import make_system
+
+#: law -> (a chained state, a system whose stabilizer uses the law)
+LAWS = {
+    "rho_exponential": ([0.3, -0.2, 0.5], "two_wheel"),
+    "rho_exponential_4": ([0.3, -0.2, 0.5, 0.1], "car"),
+}
+_STATES = {"two_wheel": ([0.5, -0.3, 0.4], [0.3, -0.2]),
+           "car": ([0.5, -0.3, 0.4, 0.2], [0.3, -0.2])}
+
+# Run in a fresh process: numba's import, then compiling (or loading from the cache)
+# and calling one generated law once; prints the two times as JSON.
+_START_UP = """
+import json, sys, time
+t0 = time.perf_counter()
+import numba
+t1 = time.perf_counter()
+from nh_kinematic_stabilizer import _generated_laws
+fn = numba.njit(cache=True)(getattr(_generated_laws, sys.argv[1] + "_full_scalar"))
+fn(*json.loads(sys.argv[2]))
+t2 = time.perf_counter()
+print(json.dumps({"import_s": t1 - t0, "first_call_s": t2 - t1}))
+"""
+
+
+def _start_up(name: str, args: list[float]) -> dict[str, float]:
+    """Import and first-call times in fresh processes: cold cache, then warm."""
+    out: dict[str, float] = {}
+    with tempfile.TemporaryDirectory(prefix="nh-numba-cache-") as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        for label in ("cold", "warm"):
+            proc = subprocess.run([sys.executable, "-c", _START_UP, name, json.dumps(args)],
+                                  env=env, capture_output=True, text=True, timeout=600)
+            if proc.returncode != 0:
+                raise RuntimeError(f"numba start-up run failed:\n{proc.stderr[-2000:]}")
+            got = json.loads(proc.stdout.strip().splitlines()[-1])
+            out["import_s"] = got["import_s"]
+            out[f"first_call_{label}_s"] = got["first_call_s"]
+    return out
+
+
+def _compiled_batch(numba: Any, scalar: Callable[..., tuple[float, ...]], d: int,
+                    n_params: int) -> Callable[..., None]:
+    """A compiled loop of the compiled ``scalar`` over a batch (``Z`` columns are states):
+    written out per arity, since numba cannot star-unpack an array."""
+    zs = ", ".join(f"Z[{k}, i]" for k in range(d))
+    ps = ", ".join(f"params[{k}]" for k in range(n_params))
+    src = (f"def run(t, Z, params, out):\n"
+           f"    for i in range(t.size):\n"
+           f"        r = scalar(t[i], {zs}{', ' + ps if ps else ''})\n"
+           f"        for j in range(len(r)):\n"
+           f"            out[j, i] = r[j]\n")
+    namespace: dict[str, Any] = {"scalar": scalar}
+    exec(compile(src, f"<compiled batch {d}+{n_params}>", "exec"), namespace)
+    return numba.njit(namespace["run"])
+
+
+def kernel_comparison(quick: bool = False, batch: int = 1000) -> dict[str, Any]:
+    """The figures of the module docstring, per law (``{"numba": None}`` without numba)."""
+    try:
+        import numba
+    except ImportError:
+        return {"numba": None}
+    repeats, rounds = (300, 1) if quick else (5000, 3)
+    b_repeats = 20 if quick else 200
+    rng = np.random.default_rng(0)
+    laws: dict[str, Any] = {}
+    for name, (z0, system) in LAWS.items():
+        law = make_law(name)
+        params = law._gen_params()
+        py = getattr(_generated_laws, f"{name}_full_scalar")
+        vec = getattr(_generated_laws, f"{name}_full_numpy")
+        args = [1.3, *z0, *params]
+        t0 = time.perf_counter()
+        jit = numba.njit(py)
+        jit(*args)
+        compile_s = time.perf_counter() - t0
+        run = _compiled_batch(numba, jit, len(z0), len(params))
+        t = rng.uniform(0.0, 10.0, batch)
+        Z = np.asarray(z0)[:, None] + 0.1 * rng.standard_normal((len(z0), batch))
+        out = np.empty((len(py(*args)), batch))
+        ptuple = np.asarray(params, dtype=float)
+        run(t, Z, ptuple, out)
+        ref = np.stack(np.broadcast_arrays(*vec(t, *Z, *params)))
+        # the stabilizer's call with the law's function replaced by the compiled one
+        stab_py = KinematicStabilizer(make_system(system))
+        stab_jit = KinematicStabilizer(make_system(system))
+        stab_jit.law._g_full_scalar = jit
+        x, v = (np.array(a) for a in _STATES[system])
+        one = _alternating([partial(py, *args), partial(jit, *args),
+                            partial(stab_py.compute, 1.3, x, v),
+                            partial(stab_jit.compute, 1.3, x, v)], repeats, rounds)
+        many = _alternating([partial(vec, t, *Z, *params),
+                             partial(run, t, Z, ptuple, out)], b_repeats, rounds)
+        laws[name] = {
+            "system": system, "python_us": one[0], "numba_us": one[1],
+            "compute_python_us": one[2], "compute_numba_us": one[3],
+            "batch": batch, "numpy_batch_us": many[0], "numba_batch_us": many[1],
+            "max_abs_difference": float(np.max(np.abs(out - ref))),
+            "compile_in_process_s": compile_s,
+            **_start_up(name, args),
+        }
+    return {"numba": numba.__version__, "laws": laws}
+
+
+def report(r: dict[str, Any]) -> str:
+    if r["numba"] is None:
+        return ("numba is not installed here (it is in requirements.lock): no comparison.\n"
+                "| law |\n|---|\n")
+    rows_call, rows_start = [], []
+    for name, f in r["laws"].items():
+        rows_call.append([
+            f"{name} ({f['system']})", num(f["python_us"]), num(f["numba_us"]),
+            num(f["compute_python_us"]), num(f["compute_numba_us"]),
+            num(f["numpy_batch_us"]), num(f["numba_batch_us"]), num(f["max_abs_difference"])])
+        rows_start.append([
+            name, num(f["import_s"] * 1e3), num(f["first_call_cold_s"] * 1e3),
+            num(f["first_call_warm_s"] * 1e3), num(f["compile_in_process_s"] * 1e3)])
+    b = next(iter(r["laws"].values()))["batch"]
+    return "\n".join([
+        f"numba {r['numba']} compiling the generated single-state law (`*_full_scalar`, the "
+        "same source as the Python column), microseconds per call (best of interleaved "
+        "medians):", "",
+        table(["law (system)", "one state: Python", "numba (called from Python)",
+               "stabilizer.compute: Python law", "numba law", f"batch {b}: generated numpy",
+               "compiled loop", "max abs difference"], rows_call), "",
+        "Start-up, milliseconds (fresh processes; the cache is numba's on-disk cache):", "",
+        table(["law", "import numba", "first call, cold cache", "first call, warm cache",
+               "compile in this process"], rows_start), ""])
+
+
+def _section(ctx: Any) -> Any:
+    from sections import SectionOutput
+
+    r = kernel_comparison(quick=ctx.quick)
+    return SectionOutput(report(r), r)
+
+
+def bench_sections() -> list[tuple[str, str, object]]:
+    """(name, title, run) of this module's section (benchmarks/bench.py registers it)."""
+    return [("kernels", "Generated Python against compiled (numba) kernels", _section)]
+
+
+if __name__ == "__main__":
+    print(report(kernel_comparison(quick="--quick" in sys.argv)))

@@ -1,0 +1,38 @@
+"""The compiled-kernel comparison runs and its two columns compute the same thing (so
+the bench does not rot; its timings are for the reader, the machine is shared).
+
+numba is a benchmark extra (requirements-bench.lock, installed by ``./nh bench``): with
+it the comparison itself runs, without it the report says so."""
+
+from __future__ import annotations
+
+import builtins
+
+import kernel_bench
+import pytest
+
+
+def test_without_numba_the_report_says_so(monkeypatch) -> None:
+    real_import = builtins.__import__
+
+    def no_numba(name, *args, **kwargs):
+        if name == "numba":
+            raise ImportError("no numba here")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_numba)
+    r = kernel_bench.kernel_comparison(quick=True)
+    assert r == {"numba": None}
+    assert "numba is not installed" in kernel_bench.report(r)
+
+
+def test_compiled_laws_agree_with_the_generated_python() -> None:
+    pytest.importorskip("numba", reason="numba is installed by ./nh bench only")
+    r = kernel_bench.kernel_comparison(quick=True, batch=50)
+    assert set(r["laws"]) == set(kernel_bench.LAWS)
+    for name, f in r["laws"].items():
+        # the same operations in another engine: equal to rounding of pow/sin
+        assert f["max_abs_difference"] < 1e-9, (name, f)
+        assert f["python_us"] > 0 and f["numba_us"] > 0 and f["numba_batch_us"] > 0
+        assert f["first_call_warm_s"] > 0 and f["import_s"] > 0
+    assert "| rho_exponential_4 (car) |" in kernel_bench.report(r)
