@@ -12,7 +12,10 @@ both columns compute the same operations. Per law:
 - start-up: numba's import, the first call (compilation) without a cache, and in a
   fresh process with numba's on-disk cache warm (``cache=True``): what every node start
   would pay;
-- agreement: the largest difference of the two over the batch.
+- agreement: the largest difference of the two over the batch;
+- elementary functions on a batch: numpy's ufuncs against a compiled loop of ``math``
+  (what a compiled plant stage would call; the plants' kernels are written for
+  ``math`` and numpy alike and are not compiled here).
 
 Nothing is asserted; ``./nh bench --only kernels`` writes ``results/kernels.md``.
 numba is a benchmark dependency only (requirements.lock): no package imports it.
@@ -21,6 +24,7 @@ numba is a benchmark dependency only (requirements.lock): no package imports it.
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -94,6 +98,30 @@ def _compiled_batch(numba: Any, scalar: Callable[..., tuple[float, ...]], d: int
     return numba.njit(namespace["run"])
 
 
+def elementary_functions(numba: Any, batch: int, repeats: int, rounds: int
+                         ) -> dict[str, dict[str, float]]:
+    """Microseconds for ``batch`` elements: numpy's ufunc against a compiled loop of
+    ``math`` (the plants' RK4 stages are mostly tan, sin, cos and products)."""
+    x = np.random.default_rng(1).uniform(-1.0, 1.0, batch)
+    out = np.empty_like(x)
+    loops: dict[str, Any] = {}
+    for name in ("tan", "sin", "cos", "sqrt"):
+        src = (f"def loop(x, out):\n    for i in range(x.size):\n"
+               f"        out[i] = math.{name}(abs(x[i]) if {name!r} == 'sqrt' else x[i])\n")
+        namespace: dict[str, Any] = {"math": math}
+        exec(compile(src, f"<loop {name}>", "exec"), namespace)
+        loops[name] = numba.njit(namespace["loop"])
+        loops[name](x, out)
+    ax = np.abs(x)
+    res: dict[str, dict[str, float]] = {}
+    for name, loop in loops.items():
+        arg = ax if name == "sqrt" else x
+        r = _alternating([partial(getattr(np, name), arg, out=out), partial(loop, x, out)],
+                         repeats, rounds)
+        res[name] = {"numpy_us": r[0], "compiled_loop_us": r[1]}
+    return res
+
+
 def kernel_comparison(quick: bool = False, batch: int = 1000) -> dict[str, Any]:
     """The figures of the module docstring, per law (``{"numba": None}`` without numba)."""
     try:
@@ -139,7 +167,8 @@ def kernel_comparison(quick: bool = False, batch: int = 1000) -> dict[str, Any]:
             "compile_in_process_s": compile_s,
             **_start_up(name, args),
         }
-    return {"numba": numba.__version__, "laws": laws}
+    funcs = elementary_functions(numba, batch, b_repeats * 10, rounds)
+    return {"numba": numba.__version__, "laws": laws, "elementary": funcs}
 
 
 def report(r: dict[str, Any]) -> str:
@@ -156,6 +185,9 @@ def report(r: dict[str, Any]) -> str:
             name, num(f["import_s"] * 1e3), num(f["first_call_cold_s"] * 1e3),
             num(f["first_call_warm_s"] * 1e3), num(f["compile_in_process_s"] * 1e3)])
     b = next(iter(r["laws"].values()))["batch"]
+    rows_fn = [[name, num(f["numpy_us"]), num(f["compiled_loop_us"]),
+                num(f["compiled_loop_us"] / f["numpy_us"])]
+               for name, f in r["elementary"].items()]
     return "\n".join([
         f"numba {r['numba']} compiling the generated single-state law (`*_full_scalar`, the "
         "same source as the Python column), microseconds per call (best of interleaved "
@@ -165,7 +197,10 @@ def report(r: dict[str, Any]) -> str:
                "compiled loop", "max abs difference"], rows_call), "",
         "Start-up, milliseconds (fresh processes; the cache is numba's on-disk cache):", "",
         table(["law", "import numba", "first call, cold cache", "first call, warm cache",
-               "compile in this process"], rows_start), ""])
+               "compile in this process"], rows_start), "",
+        f"Elementary functions on {b} elements, microseconds (numpy's ufuncs are vectorized; "
+        "the compiled loop calls libm per element, as a compiled RK4 stage would):", "",
+        table(["function", "numpy", "compiled loop", "ratio"], rows_fn), ""])
 
 
 def _section(ctx: Any) -> Any:

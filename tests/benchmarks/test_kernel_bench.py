@@ -35,4 +35,6 @@ def test_compiled_laws_agree_with_the_generated_python() -> None:
         assert f["max_abs_difference"] < 1e-9, (name, f)
         assert f["python_us"] > 0 and f["numba_us"] > 0 and f["numba_batch_us"] > 0
         assert f["first_call_warm_s"] > 0 and f["import_s"] > 0
+    assert set(r["elementary"]) == {"tan", "sin", "cos", "sqrt"}
+    assert all(f["numpy_us"] > 0 and f["compiled_loop_us"] > 0 for f in r["elementary"].values())
     assert "| rho_exponential_4 (car) |" in kernel_bench.report(r)
