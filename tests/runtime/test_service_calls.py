@@ -12,6 +12,8 @@ from nh_dds_runtime.services import decode_request_header, encode_request_header
 from nh_dds_runtime.task import Future
 from runtime_helpers import spin_until
 
+from nh_dds_runtime import services
+
 LIST = "rcl_interfaces/srv/ListParameters"
 
 
@@ -145,7 +147,15 @@ def _gate_client_reader(service) -> threading.Event:
     return opened
 
 
-def test_a_response_waiting_for_its_reader_never_blocks_the_executor(ros, ping_srv) -> None:
+@pytest.fixture
+def long_reader_wait(monkeypatch) -> None:
+    """Responses wait up to a minute for their reader (not 100 ms): a loaded machine
+    cannot let one expire between two steps of a test."""
+    monkeypatch.setattr(services, "RESPONSE_READER_WAIT_S", 60.0)
+
+
+def test_a_response_waiting_for_its_reader_never_blocks_the_executor(
+        ros, ping_srv, long_reader_wait) -> None:
     node = Node("patient")
     service = node.create_service(ping_srv, "patient_ping", lambda req, resp: resp)
     client = node.create_client(ping_srv, "patient_ping")
@@ -179,6 +189,23 @@ def test_a_response_whose_reader_never_matches_is_dropped_after_100_ms(
     assert not future.done() and not service._pending
     client.remove_pending_request(future)
     node.destroy_node()
+
+
+def test_destroying_a_service_with_a_waiting_response_ends_its_waiter(
+        ros, ping_srv, capsys, long_reader_wait) -> None:
+    node = Node("abandoned")
+    service = node.create_service(ping_srv, "abandoned_ping", lambda req, resp: resp)
+    client = node.create_client(ping_srv, "abandoned_ping")
+    assert client.wait_for_service(timeout_sec=10.0)
+    _gate_client_reader(service)
+    client.call_async(ping_srv.Request())
+    assert spin_until(ros, node, lambda: service._pending), "the request never arrived"
+    waiter = service._waiter
+    node.destroy_node()  # deletes the endpoints while the response waits
+    waiter.join(timeout=10.0)
+    assert not waiter.is_alive() and service._waiter is None and not service._pending
+    err = capsys.readouterr().err
+    assert "not sent" not in err and "Traceback" not in err, err
 
 
 def test_future() -> None:
