@@ -117,15 +117,16 @@ def test_huge_finite_values_are_rejected_before_the_math(domain_id, tmp_path):
     # is behind the plant's latest) by the stamp order; none reaches the math. Which of
     # the two depends on the delivery delay against the plant's 2 ms period: about half
     # by the envelope on a quiet machine, 49 % seen beside two busy loops; a tenth shows
-    # that the envelope path is taken at all. The tracker's keep-last queue also holds
-    # the plant's states and the stabilizer's v_d: under load some hostile samples are
-    # overwritten before they are taken (89 % of the v_d taken beside a second test run),
-    # hence its lower share; what matters is that none that is taken reaches the math.
-    for name, got, share in (("stabilizer", stab["rejected"], 0.9), ("tracker", {
+    # that the envelope path is taken at all. The nodes' keep-last queues also hold the
+    # plant's states (and the tracker's the stabilizer's v_d): under load some hostile
+    # samples are overwritten before they are taken (89 % of the hostile pairs counted
+    # beside a second test run), hence 0.7; what matters is that none taken reaches the
+    # math.
+    for name, got in (("stabilizer", stab["rejected"]), ("tracker", {
             k.removeprefix("state."): n for k, n in trk["rejected_by_reason"].items()
-            if k.startswith("state.")}, 0.7)):
+            if k.startswith("state.")})):
         assert got.get("outside_envelope", 0) >= 0.1 * sent, (name, got)
-        assert got["outside_envelope"] + got.get("stamp_not_increasing", 0) >= share * sent, (
+        assert got["outside_envelope"] + got.get("stamp_not_increasing", 0) >= 0.7 * sent, (
             name, got)
     assert trk["rejected_by_reason"].get("outside_envelope", 0) >= 0.7 * sent  # the v_d
     assert trk["nonfinite_resets"] == 0 and trk["time_jump_resets"] == 0
