@@ -12,6 +12,7 @@ import math
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 from nh_adaptive_tracker.sampled import SampledTracker
 from nh_adaptive_tracker.tracker import TrackerGains, make_tracker
 from nh_kinematic_stabilizer.laws import default_law_name
@@ -176,6 +177,27 @@ def test_stamps_far_from_the_local_clock_are_rejected_before_pairing() -> None:
     # Within the bound: an ordinary stamp, judged by the order and jump rules.
     clocks.advance(0.002)
     assert _feed(inp, system, x, clocks.ros_ns + 400 * MS)[0] is not None
+
+
+@pytest.mark.parametrize("node", ["kinematic_stabilizer", "adaptive_tracker"])
+def test_both_controllers_build_their_input_from_the_shipped_parameters(node) -> None:
+    """``StateInput.from_parameters`` with each controller's schema defaults: the clock
+    check only in realtime mode, the envelope and jump settings as declared."""
+    from nh_kinematics.ros_messages import StateInput
+    from nh_node_tools.schema import load_schema
+
+    values = {s.name: s.default("two_wheel") for s in load_schema(node).for_system("two_wheel")}
+    system = make_system("two_wheel")
+    clocks = _Clocks()
+    for mode, checks_clock in (("lockstep", False), ("realtime", True)):
+        inp = StateInput.from_parameters(system, {**values, "mode": mode},
+                                         clock=lambda: clocks.ros_ns, notice=print)
+        assert (inp.clock is not None) is checks_clock, mode
+        assert inp.max_clock_offset_ns == (
+            int(values["max_clock_offset"] * 1e9) if checks_clock else 0)
+        assert inp.time_jump_ns == int(values["time_jump"] * 1e9)
+        assert inp.time_jump_confirm_s == values["time_jump_confirm"]
+        assert inp.envelope is not None and len(inp.envelope[0]) == system.n
 
 
 def test_a_jump_needs_the_old_time_base_quiet_for_time_jump_confirm() -> None:

@@ -100,12 +100,8 @@ class TrackerNode(Node):
                                         TrackerGains(k=k, sigma=sigma, beta=beta), self.dt)
         except NhInputError as exc:
             raise ParameterError(str(exc)) from None
-        self.state_input = StateInput(
-            self.system, time_jump_s=time_jump, notice=self.get_logger().info,
-            clock=self._now_ns, max_clock_offset_s=p["max_clock_offset"] if (
-                self.mode == "realtime") else 0.0,
-            time_jump_confirm_s=p["time_jump_confirm"],
-            envelope=(p["state_envelope.position"], p["state_envelope.velocity"]))
+        self.state_input = StateInput.from_parameters(
+            self.system, p, clock=self._now_ns, notice=self.get_logger().info)
         self.max_clock_offset_ns = (int(p["max_clock_offset"] * NS_PER_S)
                                     if self.mode == "realtime" else 0)
         self.velocity_envelope = [float(a) for a in p["state_envelope.velocity"]]

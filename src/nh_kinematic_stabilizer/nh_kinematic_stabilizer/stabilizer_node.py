@@ -73,7 +73,6 @@ class StabilizerNode(Node):
         self.mode = p["mode"]
         apply_scheduling(self, p)
         self.max_state_age = p["max_state_age"]
-        time_jump = p["time_jump"]
         self.summary_file = p["summary_file"]
         try:
             self.stabilizer = KinematicStabilizer(self.system, law=law, eps=eps,
@@ -81,12 +80,9 @@ class StabilizerNode(Node):
         except NhInputError as exc:
             raise ParameterError(str(exc)) from None
         self.law_name = law
-        self.input = StateInput(
-            self.system, time_jump_s=time_jump, notice=self.get_logger().info,
-            clock=lambda: self.get_clock().now().nanoseconds,
-            max_clock_offset_s=p["max_clock_offset"] if self.mode == "realtime" else 0.0,
-            time_jump_confirm_s=p["time_jump_confirm"],
-            envelope=(p["state_envelope.position"], p["state_envelope.velocity"]))
+        self.input = StateInput.from_parameters(
+            self.system, p, clock=lambda: self.get_clock().now().nanoseconds,
+            notice=self.get_logger().info)
         self.reject_log = RejectLog(self.get_logger().warn)
         self.check_age = self.mode == "realtime" and self.max_state_age > 0
         qos = qos_profile(p)

@@ -45,7 +45,7 @@ from __future__ import annotations
 import math
 import operator
 from collections import Counter, OrderedDict
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -192,6 +192,20 @@ class StateInput:
                                           or len(self.envelope[1]) != system.r):
             raise NhInputError(f"{system.name}: state envelope needs {system.n} position and "
                                f"{system.r} velocity limits")
+
+    @classmethod
+    def from_parameters(cls, system: KinematicSystem, values: Mapping[str, Any],
+                        clock: Callable[[], int], notice: Callable[[str], Any]
+                        ) -> StateInput:
+        """The controllers' input stage from their shared parameters (``time_jump``,
+        ``time_jump_confirm``, ``state_envelope.*``; ``max_clock_offset`` in realtime
+        mode only: a lockstep or replayed run's stamps are not on the local clock)."""
+        realtime = values["mode"] == "realtime"
+        return cls(system, time_jump_s=values["time_jump"], notice=notice, clock=clock,
+                   max_clock_offset_s=values["max_clock_offset"] if realtime else 0.0,
+                   time_jump_confirm_s=values["time_jump_confirm"],
+                   envelope=(values["state_envelope.position"],
+                             values["state_envelope.velocity"]))
 
     def reset(self) -> None:
         """Forget history (after a time jump)."""
