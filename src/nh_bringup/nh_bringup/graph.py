@@ -7,8 +7,9 @@ node; each node applies the ones it declares). The runner
 
 - shows progress (sim time, rho, distance to goal) on long runs,
 - stops everything cleanly on completion (the plant reaches t_final),
-  Ctrl-C, or the death of any node: no orphans (children also get SIGTERM
-  if the runner itself is killed), and a non-zero exit naming the node,
+  Ctrl-C, SIGTERM (exit 130 / 143) or the death of any node: no orphans
+  (children also get SIGTERM if the runner itself is killed with SIGKILL),
+  and a non-zero exit naming the node or the signal,
 - prints and writes a summary (``summary.json`` in the run directory).
 
 Each node (or composed group, ``--compose``) can run on either backend

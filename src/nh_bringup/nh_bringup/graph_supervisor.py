@@ -2,16 +2,21 @@
 
 Prepares the run directory (run parameters for the bag, an old bag replaced), starts
 every process, shows progress (:class:`ProgressMonitor`: sim time, rho, distance to the
-goal), stops everything on completion (the plant reaches ``t_final``), Ctrl-C, the
-wall-clock timeout or the death of a node (producers first, the recorder once it has
-written its backlog), and writes the summary with the failure, if any, named.
+goal), stops everything on completion (the plant reaches ``t_final``), Ctrl-C, SIGTERM
+(``kill``, a CI job's or a service manager's stop: the same clean stop, exit code 143),
+the wall-clock timeout or the death of a node (producers first, the recorder once it
+has written its backlog), and writes the summary with the failure, if any, named.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import sys
+import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +33,7 @@ class ProgressMonitor:
 
     def __init__(self, run: GraphRun) -> None:
         from nh_dds_runtime.seam import (
+            ExternalShutdownException,
             Node,
             QoSProfile,
             ReliabilityPolicy,
@@ -36,6 +42,7 @@ class ProgressMonitor:
         )
 
         self.rclpy = rclpy
+        self._shut_down = ExternalShutdownException
         rclpy.init(args=[])
         msg_type = import_message("nh_msgs/msg/ReducedVelocityStamped")
         self.node = Node("graph_monitor")
@@ -55,7 +62,10 @@ class ProgressMonitor:
         """Sleep, then take the latest sample: the reader keeps only one (keep-last 1),
         so the monitor wakes twice a second instead of once per message."""
         time.sleep(seconds)
-        self.rclpy.spin_once(self.node, timeout_sec=0.0)
+        try:
+            self.rclpy.spin_once(self.node, timeout_sec=0.0)
+        except self._shut_down:  # a signal shut the context down before its handler ran
+            raise Terminated() from None
 
     def close(self) -> None:
         self.node.destroy_node()
@@ -86,8 +96,39 @@ def replace_old_bag(bag_dir: Path) -> None:
             shutil.rmtree(bag_dir)
 
 
+class Terminated(Exception):
+    """SIGTERM reached the runner: stop the graph as Ctrl-C does."""
+
+
+@contextlib.contextmanager
+def _sigterm_stops_the_graph() -> Iterator[None]:
+    """SIGTERM raises :class:`Terminated` once (a second one during the stop does not cut
+    the children's clean shutdown short). The monitor's rclpy context chains to this
+    handler after shutting itself down, as it chains SIGINT to KeyboardInterrupt."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signals reach the main thread only
+        return
+    raised = []
+
+    def handler(signum: int, frame: object) -> None:
+        if not raised:
+            raised.append(signum)
+            raise Terminated()
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def run_graph(run: GraphRun) -> tuple[int, dict]:
     """Start the graph, supervise it and return (exit code, summary)."""
+    with _sigterm_stops_the_graph():
+        return _run_graph(run)
+
+
+def _run_graph(run: GraphRun) -> tuple[int, dict]:
     run.run_dir.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ)
     if "rclpy" in run.backends.values():
@@ -139,6 +180,9 @@ def run_graph(run: GraphRun) -> tuple[int, dict]:
     except KeyboardInterrupt:
         failure = "interrupted (Ctrl-C)"
         code = 130
+    except Terminated:
+        failure = "terminated (SIGTERM)"
+        code = 143
     except OSError as exc:  # e.g. the run directory full before the start
         failure = f"{describe_os_error(exc)}: {exc.filename or run.run_dir}"
         code = 1
