@@ -138,13 +138,19 @@ def test_bad_callback_result_sends_nothing(ros, ping_srv, capsys) -> None:
     node.destroy_node()
 
 
-def _gate_client_reader(service) -> threading.Event:
-    """Make ``service`` see its clients' response readers as not matched yet ("maybe")
-    until the returned event is set (the state a fresh ``ros2 param`` node can be in)."""
+def _gated_call(ping_srv: type, name: str):
+    """A node with a service and a client of it, whose service sees the client's response
+    reader as not matched yet ("maybe", the state a fresh ``ros2 param`` node can be
+    in) until the returned event is set; one request sent. Returns (node, service,
+    client, future, event)."""
+    node = Node(name)
+    service = node.create_service(ping_srv, f"{name}_ping", lambda req, resp: resp)
+    client = node.create_client(ping_srv, f"{name}_ping")
+    assert client.wait_for_service(timeout_sec=10.0)
     opened = threading.Event()
     real = service._client_reader_state
     service._client_reader_state = lambda writer: real(writer) if opened.is_set() else "maybe"
-    return opened
+    return node, service, client, client.call_async(ping_srv.Request()), opened
 
 
 @pytest.fixture
@@ -156,12 +162,7 @@ def long_reader_wait(monkeypatch) -> None:
 
 def test_a_response_waiting_for_its_reader_never_blocks_the_executor(
         ros, ping_srv, long_reader_wait) -> None:
-    node = Node("patient")
-    service = node.create_service(ping_srv, "patient_ping", lambda req, resp: resp)
-    client = node.create_client(ping_srv, "patient_ping")
-    assert client.wait_for_service(timeout_sec=10.0)
-    opened = _gate_client_reader(service)
-    future = client.call_async(ping_srv.Request())
+    node, service, _, future, opened = _gated_call(ping_srv, "patient")
     # The executor has dispatched the request and returned while the reader is unmatched
     # (rmw_cyclonedds would still be sleeping in the callback's thread): the response
     # waits in the service's waiter thread.
@@ -176,12 +177,7 @@ def test_a_response_waiting_for_its_reader_never_blocks_the_executor(
 
 def test_a_response_whose_reader_never_matches_is_dropped_after_100_ms(
         ros, ping_srv, capsys) -> None:
-    node = Node("forsaken")
-    service = node.create_service(ping_srv, "forsaken_ping", lambda req, resp: resp)
-    client = node.create_client(ping_srv, "forsaken_ping")
-    assert client.wait_for_service(timeout_sec=10.0)
-    _gate_client_reader(service)
-    future = client.call_async(ping_srv.Request())
+    node, service, client, future, _ = _gated_call(ping_srv, "forsaken")
     err: list[str] = []
     assert spin_until(ros, node, lambda: err.append(capsys.readouterr().err) or
                       "did not match within 100 ms; response" in "".join(err)), "".join(err)
@@ -193,12 +189,7 @@ def test_a_response_whose_reader_never_matches_is_dropped_after_100_ms(
 
 def test_destroying_a_service_with_a_waiting_response_ends_its_waiter(
         ros, ping_srv, capsys, long_reader_wait) -> None:
-    node = Node("abandoned")
-    service = node.create_service(ping_srv, "abandoned_ping", lambda req, resp: resp)
-    client = node.create_client(ping_srv, "abandoned_ping")
-    assert client.wait_for_service(timeout_sec=10.0)
-    _gate_client_reader(service)
-    client.call_async(ping_srv.Request())
+    node, service, _, _, _ = _gated_call(ping_srv, "abandoned")
     assert spin_until(ros, node, lambda: service._pending), "the request never arrived"
     waiter = service._waiter
     node.destroy_node()  # deletes the endpoints while the response waits
