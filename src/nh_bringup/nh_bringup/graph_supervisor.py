@@ -20,6 +20,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
+from nh_dds_runtime.signals import deferrable
 from nh_node_tools.files import EXIT_DISK_FULL, describe_os_error, write_summary
 
 from nh_bringup.graph_config import RECORDER, GraphRun
@@ -115,7 +116,8 @@ def _sigterm_stops_the_graph() -> Iterator[None]:
             raised.append(signum)
             raise Terminated()
 
-    previous = signal.signal(signal.SIGTERM, handler)
+    # deferrable: the monitor takes samples through the runtime (nh_dds_runtime.signals)
+    previous = signal.signal(signal.SIGTERM, deferrable(handler))
     try:
         yield
     finally:

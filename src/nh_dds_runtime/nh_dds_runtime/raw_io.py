@@ -24,6 +24,10 @@ from cyclonedds.core import DDSException, InstanceState, SampleState, ViewState,
 from cyclonedds.internal import dds_c_t
 from cyclonedds.pub import DataWriter
 
+from .signals import deferred as _deferred_handlers
+from .signals import inside_binding as _inside
+from .signals import run_deferred
+
 __all__ = ["ANY_STATE", "TriggerList", "matched_handles", "take_all", "wait_triggered",
            "write"]
 
@@ -42,10 +46,18 @@ def write(writer_ref: int, data: bytes, what: str) -> None:
 
 def take_all(reader_ref: int, what: str, quiet: bool = False) -> list[tuple[bytes, Any]]:
     """Every valid sample now in the reader: (serialized bytes, sample info). A failed
-    take raises unless ``quiet`` (the reader is being destroyed)."""
+    take raises unless ``quiet`` (the reader is being destroyed). Signal handlers wait
+    until ``ddspy_take`` has returned (it calls Python back and would crash on an
+    exception raised there: nh_dds_runtime.signals)."""
     out: list[tuple[bytes, Any]] = []
     while True:
-        batch = ddspy_take(reader_ref, ANY_STATE, TAKE_BATCH)
+        _inside.depth += 1
+        try:
+            batch = ddspy_take(reader_ref, ANY_STATE, TAKE_BATCH)
+        finally:
+            _inside.depth -= 1
+            if _deferred_handlers:
+                run_deferred()
         if isinstance(batch, int):
             if batch < 0 and not quiet:
                 raise DDSException(batch, f"Occurred while taking from {what}")

@@ -7,6 +7,14 @@ interpreter's wakeup fd, shuts the contexts down (which triggers the executors' 
 conditions) and the waiting thread returns at once. The Python-level handler then
 chains to the previous handler: SIGINT still raises KeyboardInterrupt, SIGTERM (whose
 previous handler is the default) just ends ``spin`` with ExternalShutdownException.
+
+Python runs a signal's handler in the main thread between two bytecodes -- also in
+Python code that a C extension calls back. cyclonedds' ``ddspy_take`` builds each
+sample's ``SampleInfo`` (a dataclass: Python code) and does not check the result: a
+KeyboardInterrupt raised there becomes a NULL it dereferences, and the node dies with
+SIGSEGV (seen twice in CI: a node stopped by SIGINT while it was taking samples). So
+the runtime's handlers, and any made :func:`deferrable`, wait while the main thread is
+:func:`inside_binding` and run once it is back (:func:`run_deferred`).
 """
 
 from __future__ import annotations
@@ -17,7 +25,7 @@ import threading
 import weakref
 from typing import Any
 
-__all__ = ["install", "register"]
+__all__ = ["deferrable", "inside_binding", "install", "register", "run_deferred"]
 
 _lock = threading.Lock()
 _installed = False
@@ -37,11 +45,48 @@ def _shutdown_all() -> None:
         ctx._signal_shutdown()
 
 
-def _handler(signum: int, frame: Any) -> None:
+class _BindingDepth(threading.local):
+    depth = 0
+
+
+#: ``inside_binding.depth`` > 0 while this thread is in a cyclonedds call that calls
+#: Python back (raw_io's take): a handler that raised there would crash the binding.
+inside_binding = _BindingDepth()
+#: handlers (and their arguments) that arrived while the main thread was inside
+deferred: list[tuple[Any, int, Any]] = []
+
+
+def deferrable(handler: Any) -> Any:
+    """``handler`` as a signal handler that waits until the main thread has left the
+    binding (module docstring) before it runs (and raises, if it does)."""
+
+    def deferring(signum: int, frame: Any) -> None:
+        if inside_binding.depth:
+            deferred.append((handler, signum, frame))
+            return
+        handler(signum, frame)
+
+    return deferring
+
+
+def run_deferred() -> None:
+    """Run the handlers that waited (in arrival order), in the main thread once it is out
+    of the binding; the binding wrappers call this after each call when any wait."""
+    if threading.current_thread() is not threading.main_thread():
+        return  # signal handlers belong to the main thread
+    while deferred and not inside_binding.depth:
+        handler, signum, frame = deferred.pop(0)
+        handler(signum, frame)
+
+
+def _chain(signum: int, frame: Any) -> None:
     _shutdown_all()
     previous = _previous.get(signum)
     if callable(previous):
         previous(signum, frame)
+
+
+_handler = deferrable(_chain)
 
 
 def _watch(fd: int) -> None:

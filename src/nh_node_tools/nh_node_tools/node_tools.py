@@ -40,6 +40,7 @@ from nh_dds_runtime.seam import (
     ReliabilityPolicy,
     rclpy,
 )
+from nh_dds_runtime.signals import deferrable
 
 from nh_node_tools import dds_log, files
 from nh_node_tools.schema import ParamSpec, load_schema, override_warnings
@@ -207,8 +208,10 @@ def run_nodes(factories: Sequence[Callable[[], Any]], name: str,
         print(f"[{name}] invalid arguments or parameters file: {_one_line(exc)}",
               file=sys.stderr, flush=True)
         return EXIT_BAD_PARAMETER
-    # SIGTERM (the graph runner's stop signal) behaves like Ctrl-C.
-    signal.signal(signal.SIGTERM, _interrupt)
+    # SIGTERM (the graph runner's stop signal) behaves like Ctrl-C -- once the node is out
+    # of a DDS call that calls Python back (nh_dds_runtime.signals: raising there crashed
+    # the binding).
+    signal.signal(signal.SIGTERM, deferrable(_interrupt))
     nodes: list[Any] = []
     code = 0
 
