@@ -93,7 +93,6 @@ class TrackerNode(Node):
         apply_scheduling(self, p)
         self.max_input_age = p["max_input_age"]
         stale_rate = p["stale_check_rate"]
-        time_jump = p["time_jump"]
         self.summary_file = p["summary_file"]
         try:
             self.tracker = make_tracker(self.law, self.system.r,
@@ -102,12 +101,12 @@ class TrackerNode(Node):
             raise ParameterError(str(exc)) from None
         self.state_input = StateInput.from_parameters(
             self.system, p, clock=self._now_ns, notice=self.get_logger().info)
-        self.max_clock_offset_ns = (int(p["max_clock_offset"] * NS_PER_S)
-                                    if self.mode == "realtime" else 0)
+        # the v_d checks use the state input's clock and jump bounds (one mapping)
+        self.max_clock_offset_ns = self.state_input.max_clock_offset_ns
         self.velocity_envelope = [float(a) for a in p["state_envelope.velocity"]]
         self.max_desired_acceleration = p["max_desired_acceleration"]
         self.pairer = StampPairer(("state", "v_d"))
-        self.time_jump_ns = int(time_jump * NS_PER_S)
+        self.time_jump_ns = self.state_input.time_jump_ns
         self.reject_log = RejectLog(self.get_logger().warn)
         self.check_age = self.mode == "realtime" and self.max_input_age > 0
         self.max_input_age_ns = int(self.max_input_age * NS_PER_S)

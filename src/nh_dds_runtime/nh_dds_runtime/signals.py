@@ -14,7 +14,8 @@ sample's ``SampleInfo`` (a dataclass: Python code) and does not check the result
 KeyboardInterrupt raised there becomes a NULL it dereferences, and the node dies with
 SIGSEGV (seen twice in CI: a node stopped by SIGINT while it was taking samples). So
 the runtime's handlers, and any made :func:`deferrable`, wait while the main thread is
-:func:`inside_binding` and run once it is back (:func:`run_deferred`).
+inside the binding (``inside_binding.depth`` > 0) and run once it is back
+(:func:`run_deferred`).
 """
 
 from __future__ import annotations
