@@ -124,58 +124,88 @@ def relay_benchmark(loops: int = 5000, domain_id: int = 210,
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-_libc = None
+class _Clock:
+    """``clock_nanosleep`` to absolute CLOCK_MONOTONIC deadlines (TIMER_ABSTIME), as a
+    real-time loop sleeps: no drift from the time the call itself takes. The ctypes
+    structure is built once (building one per call cost ~55 us, more than the wake-up
+    it was measuring)."""
+
+    def __init__(self) -> None:
+        import ctypes
+
+        class Timespec(ctypes.Structure):
+            _fields_ = [("tv_sec", ctypes.c_long), ("tv_nsec", ctypes.c_long)]
+
+        self._nanosleep = ctypes.CDLL("libc.so.6", use_errno=True).clock_nanosleep
+        self._ts = Timespec()
+        self._ref = ctypes.byref(self._ts)
+
+    def sleep_until(self, deadline_ns: int) -> None:
+        self._ts.tv_sec, self._ts.tv_nsec = divmod(deadline_ns, 1_000_000_000)
+        self._nanosleep(time.CLOCK_MONOTONIC, 1, self._ref, None)  # 1: TIMER_ABSTIME
 
 
-def _sleep_until(deadline_ns: int) -> None:
-    """Sleep to an absolute CLOCK_MONOTONIC deadline (clock_nanosleep TIMER_ABSTIME),
-    as a real-time loop does: no drift from the time the call itself takes."""
-    global _libc
-    import ctypes
-
-    if _libc is None:
-        _libc = ctypes.CDLL("libc.so.6", use_errno=True)
-
-    class Timespec(ctypes.Structure):
-        _fields_ = [("tv_sec", ctypes.c_long), ("tv_nsec", ctypes.c_long)]
-
-    ts = Timespec(deadline_ns // 1_000_000_000, deadline_ns % 1_000_000_000)
-    _libc.clock_nanosleep(time.CLOCK_MONOTONIC, 1, ctypes.byref(ts), None)  # 1: TIMER_ABSTIME
-
-
-def machine_floor(seconds: float = 3.0, hz: float = 500.0) -> dict:
-    """What any 500 Hz program gets from this machine (module docstring, ``machine``).
-
-    1. A loop sleeping to absolute 500 Hz deadlines: periods woken more than 1 ms
-       late, missed periods counted as the plant counts them, and CPU per wake-up
-       from getrusage (user + system, so the kernel's share of a wake-up counts).
-    2. A busy loop recording every gap over 1 ms, split by cause: the guest kernel
-       ran another task (this thread's involuntary context switches went up across
-       the gap: SCHED_FIFO removes those) or nothing of the guest ran (the
-       hypervisor stopped the virtual CPU: nothing in the guest can help).
-    """
+def _thread_cpu_s() -> float:
     import resource
 
-    def rusage_s() -> float:
-        ru = resource.getrusage(resource.RUSAGE_THREAD)
-        return ru.ru_utime + ru.ru_stime
+    ru = resource.getrusage(resource.RUSAGE_THREAD)
+    return ru.ru_utime + ru.ru_stime
 
-    period_ns = int(1e9 / hz)
-    start = time.monotonic_ns()
-    cpu0 = rusage_s()
-    k = missed = late = 0
-    periods = int(seconds * hz)
-    while k < periods:
-        deadline = start + (k + 1) * period_ns
-        _sleep_until(deadline)
-        woke = time.monotonic_ns()
-        if woke - deadline > 1_000_000:
-            late += 1
-        due = (woke - start + period_ns // 2) // period_ns
-        if due > k + 1:
-            missed += due - k - 1
-        k = max(k + 1, due)
-    cpu_per_wake = (rusage_s() - cpu0) / max(k, 1)
+
+def sleep_loop(seconds: float = 3.0, hz: float = 500.0, priority: int = 0) -> dict:
+    """What any 500 Hz program gets from this machine: a loop sleeping to absolute
+    deadlines, its periods counted exactly as the realtime plant counts them (a
+    wake-up more than half a period late misses that period), its CPU per wake-up from
+    getrusage (user + system: the kernel's share of a wake-up counts). ``priority``
+    > 0 runs it in a thread under SCHED_FIFO at that priority, as the nodes'
+    ``thread_priority`` does (the figures say ``fifo: False`` where that is refused)."""
+    out: dict = {}
+
+    def loop() -> None:
+        fifo = False
+        if priority:
+            with contextlib.suppress(PermissionError, AttributeError, OSError):
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+                fifo = True
+        clock = _Clock()
+        period_ns = int(1e9 / hz)
+        start = time.monotonic_ns()
+        cpu0 = _thread_cpu_s()
+        k = missed = late = 0
+        periods = int(seconds * hz)
+        while k < periods:
+            deadline = start + (k + 1) * period_ns
+            clock.sleep_until(deadline)
+            woke = time.monotonic_ns()
+            if woke - deadline > 1_000_000:
+                late += 1
+            due = (woke - start + period_ns // 2) // period_ns
+            if due > k + 1:
+                missed += due - k - 1
+            k = max(k + 1, due)
+        out.update({"fifo": fifo, "periods": k, "late_over_1ms": late,
+                    "late_fraction": late / max(k, 1), "missed": missed,
+                    "missed_fraction": missed / max(k, 1),
+                    "cpu_per_wake_us": (_thread_cpu_s() - cpu0) / max(k, 1) * 1e6})
+
+    if priority:
+        import threading
+
+        worker = threading.Thread(target=loop, name="sleep_loop_fifo")
+        worker.start()
+        worker.join()
+    else:
+        loop()
+    return out
+
+
+def busy_gaps(seconds: float = 3.0) -> dict:
+    """A busy loop recording every gap over 1 ms, split by cause: the guest kernel ran
+    another task (this thread's involuntary context switches went up across the gap:
+    SCHED_FIFO removes those) or nothing of the guest ran (the hypervisor stopped the
+    virtual CPU: nothing in the guest can help)."""
+    import resource
+
     preempted = stalled = 0
     longest = 0.0
     t_end = time.monotonic() + seconds
@@ -193,14 +223,23 @@ def machine_floor(seconds: float = 3.0, hz: float = 500.0) -> dict:
             longest = max(longest, now - last)
             now = time.monotonic()
         last = now
-    return {"sleep_loop_periods": k, "sleep_loop_late_over_1ms": late,
-            "sleep_loop_late_fraction": late / max(k, 1),
-            "sleep_loop_missed_deadlines": missed, "sleep_loop_missed_fraction": missed / max(k, 1),
-            "cpu_per_wake_us": cpu_per_wake * 1e6,
-            "gaps_preempted_per_s": preempted / seconds,
+    return {"gaps_preempted_per_s": preempted / seconds,
             "gaps_vcpu_stopped_per_s": stalled / seconds,
             "stalls_over_1ms_per_s": (preempted + stalled) / seconds,
             "stall_max_ms": longest * 1e3}
+
+
+def machine_floor(seconds: float = 3.0, hz: float = 500.0) -> dict:
+    """The sleep loop under normal scheduling and the busy loop's gaps (module
+    docstring, ``machine``); the bench also runs the sleep loop beside every repeat
+    of the graph runs, with and without SCHED_FIFO (:func:`run_all`)."""
+    loop = sleep_loop(seconds, hz)
+    return {"sleep_loop_periods": loop["periods"],
+            "sleep_loop_late_over_1ms": loop["late_over_1ms"],
+            "sleep_loop_late_fraction": loop["late_fraction"],
+            "sleep_loop_missed_deadlines": loop["missed"],
+            "sleep_loop_missed_fraction": loop["missed_fraction"],
+            "cpu_per_wake_us": loop["cpu_per_wake_us"], **busy_gaps(seconds)}
 
 
 def _timer_node(hz: float, seconds: float) -> None:
@@ -341,9 +380,14 @@ def run_all(seconds: float = 20.0, repeats: int = 3, with_rclpy: bool = True) ->
                                       backend="rclpy") if not why_not else None)
     configs = configurations(not why_not)
     runs: dict[str, list[dict]] = {c.label: [] for c in configs}
+    # The floor beside the graph figures: the bare sleep loop as long as one graph run,
+    # with and without SCHED_FIFO, in every repeat (rare long stalls dominate misses).
+    floors: dict[str, list[dict]] = {"normal": [], f"SCHED_FIFO {FIFO_PRIORITY}": []}
     for _ in range(repeats):
         for i, config in enumerate(configs):
             runs[config.label].append(graph_benchmark(config, seconds, base + 4 + i % 8))
+        floors["normal"].append(sleep_loop(seconds))
+        floors[f"SCHED_FIFO {FIFO_PRIORITY}"].append(sleep_loop(seconds, priority=FIFO_PRIORITY))
     table = {label: {key: spread([_figures(r)[key] for r in rs])
                      for key in _figures(rs[0])} for label, rs in runs.items()}
     from live_view_bench import live_view_benchmark
@@ -356,6 +400,7 @@ def run_all(seconds: float = 20.0, repeats: int = 3, with_rclpy: bool = True) ->
             "relay_three_hop_rclpy": relay_rclpy, "timer_node_100hz_cpu": timer_cpu,
             "timer_node_100hz_cpu_rclpy": timer_cpu_rclpy, "rclpy": why_not or "used",
             "seconds": seconds, "repeats": repeats, "runs": runs, "table": table,
+            "sleep_loops": floors,
             "lockstep_vs_relay": ratio, "live_view": live}
 
 
@@ -380,6 +425,18 @@ def _fmt(key: str, s: dict[str, float]) -> str:
     return " / ".join(f"{v:.{digits}f}" for v in vals) + unit
 
 
+def _sleep_loop_row(policy: str, loops: list[dict], seconds: float) -> tuple[str, str]:
+    def figure(key: str) -> str:
+        return _fmt(key, spread([loop[key] for loop in loops]))
+
+    cpu = spread([loop["cpu_per_wake_us"] for loop in loops])["median"]
+    refused = policy != "normal" and not all(loop["fifo"] for loop in loops)
+    return (f"machine: 500 Hz sleep loop, {policy}, {len(loops)} x {seconds:g} s beside the "
+            "graph runs", f"missed {figure('missed_fraction')}, > 1 ms late "
+            f"{figure('late_fraction')}, {cpu:.0f} us CPU per wake-up"
+            + (" (FIFO refused)" if refused else ""))
+
+
 def report_rows(r: dict) -> list[tuple[str, str]]:
     """(figure, value) rows of :func:`run_all`'s result: the floor, then min / median /
     max of every graph configuration with its target where the issue sets one."""
@@ -388,6 +445,8 @@ def report_rows(r: dict) -> list[tuple[str, str]]:
         ("machine: 500 Hz absolute-deadline sleep loop",
          f"{100 * m['sleep_loop_late_fraction']:.2f}% of periods > 1 ms late, "
          f"{m['cpu_per_wake_us']:.0f} us CPU per wake-up"),
+        *[_sleep_loop_row(policy, loops, r["seconds"])
+          for policy, loops in r.get("sleep_loops", {}).items() if loops],
         ("machine: busy-loop gaps > 1 ms", f"{m['gaps_preempted_per_s']:.1f}/s another task ran, "
                                            f"{m['gaps_vcpu_stopped_per_s']:.1f}/s vCPU stopped; "
                                            f"longest {m['stall_max_ms']:.1f} ms"),

@@ -17,6 +17,23 @@ def test_machine_floor_measures_a_500hz_loop_and_splits_gaps() -> None:
     assert m["stall_max_ms"] >= 0
 
 
+def test_sleep_loop_runs_under_fifo_where_allowed() -> None:
+    for priority in (0, 50):
+        m = graph_bench.sleep_loop(seconds=0.3, priority=priority)
+        assert 150 <= m["periods"] <= 160 and 0 <= m["missed"] <= m["periods"], m
+        assert 0 < m["cpu_per_wake_us"] < 5000, m
+        assert m["fifo"] is bool(priority and _can_fifo()), m
+
+
+def _can_fifo() -> bool:
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+    except (PermissionError, AttributeError, OSError):
+        return False
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    return True
+
+
 def test_relay_and_timer_node_run_as_processes(domain_id: int) -> None:
     one_cpu = {min(os.sched_getaffinity(0))}
     relay = graph_bench.relay_benchmark(loops=200, domain_id=domain_id, cpus=one_cpu)
@@ -46,7 +63,11 @@ def test_report_lists_every_configuration_with_its_targets() -> None:
                           "stall_max_ms": 12.0},
               "relay_three_hop": {"loops_per_s": 2000.0}, "relay_one_cpu": {"loops_per_s": 4000.0},
               "timer_node_100hz_cpu": 0.03, "rclpy": "no Jazzy", "table": table,
-              "lockstep_vs_relay": 0.4}
+              "lockstep_vs_relay": 0.4, "seconds": 20.0,
+              "sleep_loops": {"normal": [{"missed_fraction": 0.002, "late_fraction": 0.003,
+                                          "cpu_per_wake_us": 40.0, "fifo": False}],
+                              "SCHED_FIFO 50": [{"missed_fraction": 0.0004, "late_fraction": 0.0,
+                                                 "cpu_per_wake_us": 35.0, "fifo": False}]}}
     rows = dict(graph_bench.report_rows(result))
     assert rows["machine: 500 Hz absolute-deadline sleep loop"].startswith("5.00% of periods")
     assert rows["lockstep, dds, composed: steps_per_s"] == (
@@ -54,6 +75,9 @@ def test_report_lists_every_configuration_with_its_targets() -> None:
     assert rows["realtime, dds, composed, SCHED_FIFO 50: missed_fraction"].startswith(
         "0.10 / 0.20 / 0.30%")
     assert rows["real rclpy"] == "not measured: no Jazzy"
+    assert rows["machine: 500 Hz sleep loop, SCHED_FIFO 50, 1 x 20 s beside the graph runs"] == (
+        "missed 0.04 / 0.04 / 0.04%, > 1 ms late 0.00 / 0.00 / 0.00%, 35 us CPU per wake-up "
+        "(FIFO refused)")
     assert graph_bench.format_report(result).count("\n") == len(rows) - 1
     assert graph_bench.spread([3.0, None, 1.0, 2.0]) == {"min": 1.0, "median": 2.0, "max": 3.0,
                                                          "n": 3}

@@ -264,6 +264,11 @@ class PlantNode(Node):
             self.publish_state()
             if not self.lockstep:
                 self.step_timer = self.create_timer(self.dt, self.realtime_tick)
+                # The plant's period grid is the timer's: a grid started before the log
+                # line and the first publish would sit up to a period ahead of the
+                # timer's wake-ups, and any jitter then reads as a missed deadline.
+                until_ns = self.step_timer.time_until_next_call() or 0
+                self.wall_start = time.monotonic() + until_ns * 1e-9 - self.dt
             return
         if now - self._window["wall"] >= self.stats_window:
             self._close_window(now)

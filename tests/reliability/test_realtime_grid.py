@@ -1,0 +1,58 @@
+"""The realtime plant counts deadlines on its timer's own period grid.
+
+A missed deadline is a tick woken more than half a period after it was due.
+The plant used to start its grid before its start-up log line and first
+publish, so its timer woke a fixed, run-dependent fraction of a period off the
+grid; near half a period, ordinary jitter read as missed deadlines (0.1-6 % of
+periods in the graph bench, varying with how long the log line took). Here the
+first publish is made to take 1.5 ms (three quarters of a period): on the old
+grid the very first tick was already a missed deadline.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+from nh_plant.plant_node import PlantNode
+from reliability_helpers import InProcess
+
+PARAMS = ["system:=two_wheel", "mode:=realtime", "expected_subscribers:=0",
+          "startup_delay:=0.0", "t_final:=30.0"]
+
+
+def test_ticks_are_on_the_plants_period_grid(domain_id: int) -> None:
+    with InProcess(domain_id, PARAMS) as g:
+        plant = g.add(PlantNode())
+        slow_once = [True]
+        publish = plant.publish_state
+
+        def slow_first_publish() -> None:
+            if slow_once:
+                slow_once.clear()
+                time.sleep(1.5e-3)  # a console or rosout write that took long
+            publish()
+
+        plant.publish_state = slow_first_publish
+        phases: list[float] = []
+        missed_after: list[int] = []
+        tick = plant.realtime_tick
+
+        def timed_tick() -> None:
+            # how late this wake-up is for the period it should step, in periods
+            phases.append((time.monotonic() - plant.wall_start) / plant.dt - (plant.k + 1))
+            tick()
+            missed_after.append(plant.missed_deadlines)
+
+        plant.realtime_tick = timed_tick
+        assert g.spin_until(lambda: len(phases) >= 200, 20), (
+            f"the realtime plant ticked {len(phases)} times in 20 s")
+    # The first tick is late only by the machine's timer latency (a miss needs > 1 ms).
+    assert missed_after[0] == 0, (
+        f"the first tick, {phases[0]:.2f} period after it was due, counted as a missed "
+        "deadline: the grid started before the timer")
+    median = statistics.median(phases)
+    # Wake-ups are late by tens of us; 0.45 period (0.9 ms) leaves room for a loaded machine.
+    assert 0.0 <= median < 0.45, (
+        f"median tick lateness {median:.3f} period (of {len(phases)} ticks, "
+        f"{plant.missed_deadlines} missed deadlines): the grid is not the timer's")
