@@ -175,15 +175,15 @@ class KinematicStabilizer:
     # state -- the node's hot path, a tenth of numpy's cost on 2-vectors -- and
     # arrays for a batch, with the same statements.
     def _law_parts(self, t: Any, zs: Sequence[Any]) -> tuple[Any, ...]:
-        """``(w1, w2, dw1/dz, dw2/dz, dw1/dt, dw2/dt, drho/dz)`` of the law with the z2
-        saturation (module docstring, step 1) and the time scale."""
+        """``(w1, w2, dw1/dz, dw2/dz, dw1/dt, dw2/dt, drho/dz, rho)`` of the law with the
+        z2 saturation (module docstring, step 1) and the time scale."""
         a = self.time_scale
         f = self.law._full_parts(t * a if a != 1.0 else t, zs)
         d = self.law.chained_dim
         w1, w2 = f[0], f[1]
         J1, J2 = f[2 : 2 + d], f[2 + d : 2 + 2 * d]
         dt1, dt2 = f[2 + 2 * d], f[3 + 2 * d]
-        drho = f[5 + 2 * d :]
+        rho, drho = f[4 + 2 * d], f[5 + 2 * d :]
         if self._saturate:
             k = self.law.z2_gain
             z2 = zs[1]
@@ -198,24 +198,24 @@ class KinematicStabilizer:
             # w_s(t, z) = a w(a t, z): the same closed-loop paths, traversed a times as fast.
             w1, w2, dt1, dt2 = a * w1, a * w2, a * a * dt1, a * a * dt2
             J1, J2 = [a * j for j in J1], [a * j for j in J2]
-        return w1, w2, J1, J2, dt1, dt2, drho
+        return w1, w2, J1, J2, dt1, dt2, drho, rho
 
     def compute(self, t: float | Array, x: object, v: object) -> StabilizerOutput:
         """v_d, vdot_d (module docstring) at time t, state x, measured velocity v."""
         ta = t if type(t) is float and math.isfinite(t) else self.law._t(t)
         z, ((a, b), (c, d)), w_meas, ((ra, rb), (rc, rd)) = self.system.chained_parts(
             x, v, self.singular_margin)
-        rho = self.law._rho_parts(z)
-        # v_d = 0 in the inner ball: evaluate the law at z = 0 (finite, no 1/rho blow-up)
-        zl = z
-        if type(rho) is float:
+        # v_d = 0 in the inner ball: there the law is evaluated at z = 0 (finite, no 1/rho
+        # blow-up). One state: the law at z gives rho too, and is redone at 0 if inside.
+        if type(z[0]) is float:
+            w1, w2, J1, J2, dt1, dt2, drho, rho = self._law_parts(ta, z)
             if rho <= 0.5 * self.eps:
-                zl = [0.0] * len(z)
+                w1, w2, J1, J2, dt1, dt2, drho = self._law_parts(ta, [0.0] * len(z))[:7]
         else:
+            rho = self.law._rho_parts(z)
             inner = rho <= 0.5 * self.eps
-            if inner.any():
-                zl = [np.where(inner, 0.0, zk) for zk in z]
-        w1, w2, J1, J2, dt1, dt2, drho = self._law_parts(ta, zl)
+            zl = [np.where(inner, 0.0, zk) for zk in z] if inner.any() else z
+            w1, w2, J1, J2, dt1, dt2, drho = self._law_parts(ta, zl)[:7]
         zdot = chained_field_parts(z, w_meas)
         wd1 = dt1 + _dot(J1, zdot)
         wd2 = dt2 + _dot(J2, zdot)
