@@ -6,7 +6,8 @@ publish, so its timer woke a fixed, run-dependent fraction of a period off the
 grid; near half a period, ordinary jitter read as missed deadlines (0.1-6 % of
 periods in the graph bench, varying with how long the log line took). Here the
 first publish is made to take 1.5 ms (three quarters of a period): on the old
-grid the very first tick was already a missed deadline.
+grid the very first tick was already a missed deadline. And a stall is counted
+as what it is: one event of several missed periods.
 """
 
 from __future__ import annotations
@@ -56,3 +57,27 @@ def test_ticks_are_on_the_plants_period_grid(domain_id: int) -> None:
     assert 0.0 <= median < 0.45, (
         f"median tick lateness {median:.3f} period (of {len(phases)} ticks, "
         f"{plant.missed_deadlines} missed deadlines): the grid is not the timer's")
+
+
+def test_a_stall_is_one_event_of_several_missed_periods(domain_id: int) -> None:
+    """A 9 ms stall (4.5 periods) is integrated and counted as >= 4 missed periods in one
+    event: the summary tells a stalling machine from a loop too slow for its period."""
+    with InProcess(domain_id, PARAMS) as g:
+        plant = g.add(PlantNode())
+        ticks = [0]
+        tick = plant.realtime_tick
+
+        def stalling_tick() -> None:
+            ticks[0] += 1
+            if ticks[0] == 50:
+                time.sleep(9e-3)
+            tick()
+
+        plant.realtime_tick = stalling_tick
+        assert g.spin_until(lambda: ticks[0] >= 100, 20), f"{ticks[0]} ticks in 20 s"
+        summary = plant.summary()
+    assert summary["longest_missed_periods"] >= 4, summary
+    assert 1 <= summary["missed_deadline_events"] <= summary["missed_deadlines"], summary
+    # The stalled periods are stepped (simulated time keeps pace), beyond one per tick
+    # (less the tick the timer owes for the stalled period, which finds nothing due).
+    assert summary["steps"] >= ticks[0] + 2, (summary["steps"], ticks[0])

@@ -167,7 +167,10 @@ def format_summary(summary: dict) -> str:
         if "period_ms" in p:
             lines.append(f"plant period      mean {p['period_ms']['mean']:.3f} ms, jitter p99 "
                          f"{p['period_ms']['jitter_p99']:.3f} ms, missed deadlines "
-                         f"{p.get('missed_deadlines', 0)}")
+                         f"{p.get('missed_deadlines', 0)}"
+                         + (f" ({p['missed_deadline_events']} events, longest "
+                            f"{p['longest_missed_periods']} periods)"
+                            if p.get("missed_deadline_events") else ""))
     rec = summary["nodes"].get("recorder", {})
     if rec.get("recorded") is not None:
         dropped = summary.get("recording", {}).get("dropped")

@@ -195,7 +195,11 @@ class PlantNode(Node):
         self.rejected_by: Counter[str] = Counter()
         self.reject_log = RejectLog(self.get_logger().warn)
         self.late_commands = 0
-        self.missed_deadlines = 0
+        self.missed_deadlines = 0  # periods
+        # ticks that found periods missed, and the most in one: many single misses are a
+        # loop too slow for its period; a few long runs are the machine stalling
+        self.missed_deadline_events = 0
+        self.longest_missed_periods = 0
         self.timeouts = 0
         self.zero_effort_steps = 0  # realtime steps integrated with zero effort (timeout)
         self.max_applied_effort = 0.0
@@ -347,7 +351,9 @@ class PlantNode(Node):
 
     def _counters(self) -> dict:
         return {"steps": self.k, "late_commands": self.late_commands,
-                "missed_deadlines": self.missed_deadlines, "command_timeouts": self.timeouts,
+                "missed_deadlines": self.missed_deadlines,
+                "missed_deadline_events": self.missed_deadline_events,
+                "command_timeouts": self.timeouts,
                 "rejected_commands": self.rejected_commands,
                 "states_dropped": self.states_dropped, "decode_errors": decode_errors(self)}
 
@@ -368,7 +374,8 @@ class PlantNode(Node):
         self.get_logger().info(
             f"window {len(self.windows)}: {entry['steps']} steps, latency p50 "
             f"{lat.get('p50', float('nan')):.3f} ms p99 {lat.get('p99', float('nan')):.3f} ms, "
-            f"{entry['late_commands']} late, {entry['missed_deadlines']} missed deadlines, "
+            f"{entry['late_commands']} late, {entry['missed_deadlines']} missed deadlines "
+            f"({entry['missed_deadline_events']} events), "
             f"{entry['command_timeouts']} timeouts"
         )
         self._open_window(now)
@@ -391,7 +398,10 @@ class PlantNode(Node):
             self._period_sum += now - self._last_tick
         self._last_tick = now
         if due > self.k + 1:
-            self.missed_deadlines += due - self.k - 1
+            skipped = due - self.k - 1
+            self.missed_deadlines += skipped
+            self.missed_deadline_events += 1
+            self.longest_missed_periods = max(self.longest_missed_periods, skipped)
         if not self._answered:
             self.late_commands += 1
         # A late tick (this process was descheduled) measures the command's age
@@ -517,6 +527,8 @@ class PlantNode(Node):
         if not self.lockstep:
             out["missed_deadlines"] = self.missed_deadlines
             out["missed_deadline_fraction"] = self.missed_deadlines / max(self.k, 1)
+            out["missed_deadline_events"] = self.missed_deadline_events
+            out["longest_missed_periods"] = self.longest_missed_periods
         out["windows"] = list(self.windows)
         return out
 
