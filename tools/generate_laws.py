@@ -17,8 +17,13 @@ rather than Python's OverflowError (numpy's own fast square is kept for
 ``b**2``).  Two functions per output
 set are written: ``<law>_<kind>_scalar`` (floats, ``math``) and
 ``<law>_<kind>_numpy`` (arrays broadcasting over leading dimensions), for the
-kinds ``rho`` -> ``(rho,)`` (arguments z only), ``w`` -> ``(w1, w2)`` and
-``full`` -> ``(w1, w2, dw/dz row-major, dw1/dt, dw2/dt, rho, drho/dz)``.
+kinds ``rho`` -> ``(rho,)`` (arguments z only), ``w`` -> ``(w1, w2)``,
+``full`` -> ``(w1, w2, dw/dz row-major, dw1/dt, dw2/dt, rho, drho/dz)`` and
+``rate`` (extra arguments ``m1, m2`` after z: the chained input of the measured
+motion) -> ``(w1, w2, dw1/dt, dw2/dt, dw1/dz . f, dw2/dz . f, rho, drho/dz . f)``
+with ``f = (m1, m2, z2 m1, .., z_{d-1} m1)`` the chained field (8)/(22): the
+derivatives along the motion the stabilizer needs, contracted here so that the
+chain rule is written once and shares subexpressions with the law.
 """
 
 from __future__ import annotations
@@ -47,9 +52,14 @@ src/nh_kinematic_stabilizer/test/test_generated_laws.py fails when this file is 
 
 Per law: ``<law>_rho_*(z...)`` -> (rho,); ``<law>_w_*(t, z..., params...)`` -> (w1, w2);
 ``<law>_full_*(t, z..., params...)`` -> (w1, w2, dw/dz row-major, dw1/dt, dw2/dt, rho,
-drho/dz).  ``*_scalar`` take floats
+drho/dz); ``<law>_rate_*(t, z..., m1, m2, params...)`` -> (w1, w2, dw1/dt, dw2/dt,
+dw1/dz . f, dw2/dz . f, rho, drho/dz . f), f = (m1, m2, z2 m1, ..) the chained field
+at the chained input m.  ``*_scalar`` take floats
 and use math; ``*_numpy`` take arrays (or floats) broadcasting over leading dimensions.
 Roots enter through their pseudo-inverses (1/q for q > 0, else 0).
+
+Size: generated straight-line code, one function per law, kind and path; the
+definitions to read are law_expressions.py's few lines.
 """
 
 # ruff: noqa: E501
@@ -177,7 +187,7 @@ def _power_chains(exprs: list[sp.Expr]) -> tuple[dict, list[tuple[sp.Symbol, sp.
 
 
 def _function(name: str, law: LawExpressions, st: _Staged, outs: list[sp.Expr],
-              kind: str, z_only: bool = False) -> str:
+              kind: str, z_only: bool = False, inputs: tuple[sp.Symbol, ...] = ()) -> str:
     printer, mod = _printers(kind)
     nb = len(st.roots)
     reps, reduced = sp.cse([r[2] for r in st.roots] + outs, order="none",
@@ -224,12 +234,19 @@ def _function(name: str, law: LawExpressions, st: _Staged, outs: list[sp.Expr],
     for o in outs_r:
         for d in sorted(o.free_symbols & nodes.keys(), key=lambda d: (nodes[d][0], str(d))):
             emit(d)
-    args = ", ".join(str(a) for a in (law.z if z_only else (law.t, *law.z, *law.params)))
+    args = ", ".join(str(a) for a in (law.z if z_only
+                                      else (law.t, *law.z, *inputs, *law.params)))
     body = "\n".join(lines)
     ret = ", ".join(printer.doprint(o) for o in outs_r)
     tail = "," if len(outs_r) == 1 else ""
     doc = f'    """{law.name}: generated, see the module docstring."""'
     return f"\n\ndef {name}({args}):\n{doc}\n{body}\n    return ({ret}{tail})\n"
+
+
+def _along(st: _Staged, e: sp.Expr, z: tuple[sp.Symbol, ...], field: list[sp.Expr]
+           ) -> sp.Expr:
+    """``de/dz . field``: the derivative of e along the chained field (t held)."""
+    return sp.Add(*(st.diff(e, zi) * fi for zi, fi in zip(z, field, strict=True)))
 
 
 def generate() -> str:
@@ -245,10 +262,16 @@ def generate() -> str:
         full += [st.diff(w, zi) for w in (w1, w2) for zi in law.z]
         full += [st.diff(w1, law.t), st.diff(w2, law.t), rho]
         full += [st.diff(rho, zi) for zi in law.z]
+        m = sp.symbols("m1 m2")
+        field = [m[0], m[1], *(zk * m[0] for zk in law.z[1:-1])]  # the chained form
+        rate = [w1, w2, st.diff(w1, law.t), st.diff(w2, law.t),
+                *(_along(st, e, law.z, field) for e in (w1, w2)), rho,
+                _along(st, rho, law.z, field)]
         for kind in ("scalar", "numpy"):
             parts.append(_function(f"{law.name}_rho_{kind}", law, st, [rho], kind, z_only=True))
             parts.append(_function(f"{law.name}_w_{kind}", law, st, [w1, w2], kind))
             parts.append(_function(f"{law.name}_full_{kind}", law, st, full, kind))
+            parts.append(_function(f"{law.name}_rate_{kind}", law, st, rate, kind, inputs=m))
     return "".join(parts)
 
 

@@ -33,25 +33,27 @@ Delta_l f(z)``: trajectories from dilated starts are dilated trajectories and
 rho decays at one exponential rate from every scale.
 
 Each formula is written once, symbolically, in ``law_expressions.py``;
-``tools/generate_laws.py`` derives w, dw/dz, dw/dt, rho and drho/dz from it
-(sympy.diff, sympy.cse) into ``_generated_laws.py`` (committed; no sympy at
-run time): a numpy function per law, vectorised over leading batch
-dimensions (``t`` a scalar or broadcasting against them), and a ``math``
-function used for one state (z of shape [d], scalar t), the stabilizer
-node's hot path.  At ``z = 0`` exactly the rho-laws return ``w = 0`` and the
-Jacobian of their smooth linear part (they are not differentiable there;
-the stabilizer never uses it: v_d = 0 inside its ball).
+``tools/generate_laws.py`` derives w, dw/dz, dw/dt, rho and drho/dz from it, and
+their contractions with the chained field (the rates along a motion, what the
+stabilizer's vdot_d needs: ``_rate_parts``) (sympy.diff, sympy.cse) into
+``_generated_laws.py`` (committed; no sympy at run time): a numpy function per
+law, vectorised over leading batch dimensions (``t`` a scalar or broadcasting
+against them), and a ``math`` function used for one state (z of shape [d],
+scalar t), the stabilizer node's hot path.  At ``z = 0`` exactly the rho-laws
+return ``w = 0`` and the Jacobian of their smooth linear part (they are not
+differentiable there; the stabilizer never uses it: v_d = 0 inside its ball).
 """
 
 from __future__ import annotations
 
 import math
+import operator
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
-from nh_kinematics.base import chained_vector_field, mat, split_last, vec
+from nh_kinematics.base import chained_field_parts, chained_vector_field, mat, split_last, vec
 from nh_kinematics.errors import NhInputError, check_number
 
 from . import _generated_laws
@@ -168,6 +170,19 @@ class ChainedLaw(ABC):
                                         for j in range(d)),
                 *split_last(terms.dw_dt), terms.rho, *split_last(terms.drho_dz))
 
+    def _rate_parts(self, t: Any, zs: Sequence[Any], ms: Sequence[Any]) -> Sequence[Any]:
+        """``(w1, w2, dw1/dt, dw2/dt, dw1/dz . f, dw2/dz . f, rho, drho/dz . f)`` with
+        ``f = chained field at (z, m)``: the law's rates along a motion whose chained
+        input is ``m``.  Generated laws have this contracted in generated code; this
+        default contracts :meth:`_full_parts`."""
+        f = self._full_parts(t, zs)
+        d = self.chained_dim
+        field = chained_field_parts(zs, ms)
+        return (f[0], f[1], f[2 + 2 * d], f[3 + 2 * d],
+                sum(map(operator.mul, f[2 : 2 + d], field)),
+                sum(map(operator.mul, f[2 + d : 2 + 2 * d], field)),
+                f[4 + 2 * d], sum(map(operator.mul, f[5 + 2 * d :], field)))
+
 
 def _shape(t: Array, z: Array) -> tuple[int, ...]:
     return np.broadcast_shapes(np.shape(t), z.shape[:-1])
@@ -201,7 +216,7 @@ class _GeneratedLaw(ChainedLaw):
     def __init_subclass__(cls, **kw: object) -> None:
         super().__init_subclass__(**kw)
         if cls._gen:
-            for kind in ("rho", "w", "full"):
+            for kind in ("rho", "w", "full", "rate"):
                 for path in ("scalar", "numpy"):
                     fn = getattr(_generated_laws, f"{cls._gen}_{kind}_{path}")
                     setattr(cls, f"_g_{kind}_{path}", staticmethod(fn))
@@ -223,6 +238,14 @@ class _GeneratedLaw(ChainedLaw):
                 self._scalar_params():
             return self._g_full_scalar(float(t), *zs, *params)
         return self._g_full_numpy(np.asarray(t)[()], *_numpy_parts(zs), *params)
+
+    def _rate_parts(self, t: Any, zs: Sequence[Any], ms: Sequence[Any]) -> Sequence[Any]:
+        params = self._gen_params()
+        if type(zs[0]) is type(ms[0]) is float and (type(t) is float or np.ndim(t) == 0) \
+                and self._scalar_params():
+            return self._g_rate_scalar(float(t), *zs, *ms, *params)
+        return self._g_rate_numpy(np.asarray(t)[()], *_numpy_parts(zs), *_numpy_parts(ms),
+                                  *params)
 
     def _rho(self, z: Array) -> Array:
         if z.ndim == 1:

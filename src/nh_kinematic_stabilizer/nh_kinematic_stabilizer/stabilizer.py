@@ -20,18 +20,19 @@ For a system with chained chart ``z(x)`` and input transform ``v = Tm(x) w``:
    ``xdot = R(x) v``: with ``w = Tm^-1 v`` the chained field gives ``zdot``,
    ``wdot = dw/dt + dw/dz zdot``, and
    ``vdot_d = s (dTm/dt w** + Tm wdot) + s'(rho) (drho/dz . zdot) v**``.
-   All analytic (hand-derived Jacobians), no differencing.
+   All analytic, no differencing: ``dw/dz zdot`` and ``drho/dz . zdot`` come
+   contracted from the law's generated code (laws.py, ``_rate_parts``), ``dTm/dt``
+   from the kinematics.
 """
 
 from __future__ import annotations
 
 import math
-import operator
 from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
-from nh_kinematics.base import chained_field_parts, split_last, stack_parts
+from nh_kinematics.base import split_last, stack_parts
 from nh_kinematics.errors import check_number
 
 from nh_kinematics import KinematicSystem, NhInputError
@@ -102,11 +103,6 @@ def smooth_clip(
     return out, d
 
 
-def _dot(a: Sequence[Any], b: Sequence[Any]) -> Any:
-    """Sum of products of two component lists."""
-    return sum(map(operator.mul, a, b))
-
-
 class KinematicStabilizer:
     """Desired velocity generator of Theorem 1 for one kinematic system.
 
@@ -174,31 +170,26 @@ class KinematicStabilizer:
     # Written by component (nh_kinematics.base.ChainedParts): Python floats for one
     # state -- the node's hot path, a tenth of numpy's cost on 2-vectors -- and
     # arrays for a batch, with the same statements.
-    def _law_parts(self, t: Any, zs: Sequence[Any]) -> tuple[Any, ...]:
-        """``(w1, w2, dw1/dz, dw2/dz, dw1/dt, dw2/dt, drho/dz, rho)`` of the law with the
-        z2 saturation (module docstring, step 1) and the time scale."""
+    def _law_rates(self, t: Any, zs: Sequence[Any], ms: Sequence[Any]) -> tuple[Any, ...]:
+        """``(w1, w2, w1', w2', rho, rho')`` of the law with the z2 saturation (module
+        docstring, step 1) and the time scale; ``'`` is the total derivative along the
+        motion whose chained input is ``ms`` (the law's generated ``rate`` code)."""
         a = self.time_scale
-        f = self.law._full_parts(t * a if a != 1.0 else t, zs)
-        d = self.law.chained_dim
-        w1, w2 = f[0], f[1]
-        J1, J2 = f[2 : 2 + d], f[2 + d : 2 + 2 * d]
-        dt1, dt2 = f[2 + 2 * d], f[3 + 2 * d]
-        rho, drho = f[4 + 2 * d], f[5 + 2 * d :]
+        w1, w2, dt1, dt2, dz1, dz2, rho, rhodot = self.law._rate_parts(
+            t * a if a != 1.0 else t, zs, ms)
+        # time scale a: w_s(t, z) = a w(a t, z), the same closed-loop paths a times as fast
+        if a != 1.0:
+            dt1, dt2 = a * dt1, a * dt2
+        wd1, wd2 = dt1 + dz1, dt2 + dz2
         if self._saturate:
             k = self.law.z2_gain
-            z2 = zs[1]
             lo, hi = self.z2_interval
-            c, dc = smooth_clip(z2 + w2 / k, lo, hi, *self._soft)
-            w2 = k * (c - z2)
-            # d(w2)/dz = dc (k e2 + dw2/dz) - k e2 ;  d(w2)/dt = dc dw2/dt
-            J2 = [dc * j for j in J2]
-            J2[1] += k * (dc - 1.0)
-            dt2 = dc * dt2
+            c, dc = smooth_clip(zs[1] + w2 / k, lo, hi, *self._soft)
+            w2 = k * (c - zs[1])
+            wd2 = dc * wd2 + k * (dc - 1.0) * ms[1]  # d/dt k (c - z2), with z2' = m2
         if a != 1.0:
-            # w_s(t, z) = a w(a t, z): the same closed-loop paths, traversed a times as fast.
-            w1, w2, dt1, dt2 = a * w1, a * w2, a * a * dt1, a * a * dt2
-            J1, J2 = [a * j for j in J1], [a * j for j in J2]
-        return w1, w2, J1, J2, dt1, dt2, drho, rho
+            w1, w2, wd1, wd2 = a * w1, a * w2, a * wd1, a * wd2
+        return w1, w2, wd1, wd2, rho, rhodot
 
     def compute(self, t: float | Array, x: object, v: object) -> StabilizerOutput:
         """v_d, vdot_d (module docstring) at time t, state x, measured velocity v."""
@@ -206,22 +197,20 @@ class KinematicStabilizer:
         z, ((a, b), (c, d)), w_meas, ((ra, rb), (rc, rd)) = self.system.chained_parts(
             x, v, self.singular_margin)
         # v_d = 0 in the inner ball: there the law is evaluated at z = 0 (finite, no 1/rho
-        # blow-up). One state: the law at z gives rho too, and is redone at 0 if inside.
+        # blow-up; s = s' = 0 there, so only finiteness matters). One state: the law at z
+        # gives rho too, and is redone at 0 if inside.
         if type(z[0]) is float:
-            w1, w2, J1, J2, dt1, dt2, drho, rho = self._law_parts(ta, z)
+            w1, w2, wd1, wd2, rho, rhodot = self._law_rates(ta, z, w_meas)
             if rho <= 0.5 * self.eps:
-                w1, w2, J1, J2, dt1, dt2, drho = self._law_parts(ta, [0.0] * len(z))[:7]
+                w1, w2, wd1, wd2, _, rhodot = self._law_rates(ta, [0.0] * len(z), w_meas)
         else:
             rho = self.law._rho_parts(z)
             inner = rho <= 0.5 * self.eps
             zl = [np.where(inner, 0.0, zk) for zk in z] if inner.any() else z
-            w1, w2, J1, J2, dt1, dt2, drho = self._law_parts(ta, zl)[:7]
-        zdot = chained_field_parts(z, w_meas)
-        wd1 = dt1 + _dot(J1, zdot)
-        wd2 = dt2 + _dot(J2, zdot)
+            w1, w2, wd1, wd2, _, rhodot = self._law_rates(ta, zl, w_meas)
         s, ds = smoothstep(rho, self.eps)
         v1, v2 = a * w1 + b * w2, c * w1 + d * w2
-        g = ds * _dot(drho, zdot)  # s'(rho) rhodot
+        g = ds * rhodot  # s'(rho) rhodot
         vd1 = s * (ra * w1 + rb * w2 + a * wd1 + b * wd2) + g * v1
         vd2 = s * (rc * w1 + rd * w2 + c * wd1 + d * wd2) + g * v2
         if type(z[0]) is type(w1) is float:  # one state on the scalar law path: one array
@@ -236,7 +225,7 @@ class KinematicStabilizer:
         """``w**(t, z)``: the law with the z2 saturation, before the Theorem 1 blend."""
         za = self.law._z(z)
         zs = za.tolist() if za.ndim == 1 else split_last(za)
-        w1, w2 = self._law_parts(self.law._t(t), zs)[:2]
+        w1, w2 = self._law_rates(self.law._t(t), zs, (0.0, 0.0))[:2]
         return stack_parts((w1, w2))
 
     def desired_velocity(self, t: float | Array, x: object) -> Array:

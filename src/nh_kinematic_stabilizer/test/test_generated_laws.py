@@ -160,3 +160,36 @@ def test_extreme_scales_do_not_raise(spec) -> None:
                 a, b = np.asarray(a), np.asarray(b)[0]
                 both = np.isfinite(a) & np.isfinite(b)
                 np.testing.assert_allclose(a[both], b[both], rtol=1e-12)
+
+
+@pytest.mark.parametrize("spec", SPECS, ids=IDS)
+def test_rates_along_the_motion(spec) -> None:
+    """The generated ``rate`` code (the stabilizer's path) equals the hand-derived
+    Jacobians contracted with the chained field (ChainedLaw's default ``_rate_parts``),
+    one state and batched, and a central difference of w and rho along the motion
+    ``(t, z) -> (t + h, z + h f(z, m))``."""
+    law, hand = _pair(spec)
+    rng = np.random.default_rng(5)
+    d = law.chained_dim
+    z = _states(law, rng, 200)[:-4]  # away from z = 0, where the law is not differentiable
+    z = z[law.rho(z) > 1e-2]
+    m = rng.normal(size=(len(z), 2))
+    t = rng.uniform(0.0, 20.0, size=len(z))
+    zs, ms = [z[:, k] for k in range(d)], [m[:, 0], m[:, 1]]
+    batched = np.array(law._rate_parts(t, zs, ms))
+    np.testing.assert_allclose(batched, np.array(hand._rate_parts(t, zs, ms)), rtol=1e-11,
+                               atol=1e-13 * np.abs(batched).max())
+    for i in range(0, len(z), 7):
+        one = law._rate_parts(float(t[i]), z[i].tolist(), m[i].tolist())
+        assert all(type(v) is float for v in one)
+        np.testing.assert_allclose(one, batched[:, i], rtol=1e-12, atol=1e-14)
+        field = np.array([m[i, 0], m[i, 1], *(z[i, 1:-1] * m[i, 0])])
+        h = 1e-6 * float(law.rho(z[i]))
+
+        def at(s: float, i: int = i, field: np.ndarray = field) -> np.ndarray:
+            zz = z[i] + s * field
+            return np.array([*law.evaluate(t[i] + s, zz), law.rho(zz)])
+
+        fd = (at(h) - at(-h)) / (2 * h)
+        exact = np.array([one[2] + one[4], one[3] + one[5], one[7]])
+        np.testing.assert_allclose(exact, fd, rtol=1e-5, atol=1e-6 * np.abs(exact).max())

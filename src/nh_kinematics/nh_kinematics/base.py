@@ -15,6 +15,7 @@ Subclasses implement the underscore hooks on already validated arrays.
 
 from __future__ import annotations
 
+import functools
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
@@ -183,20 +184,30 @@ class KinematicSystem(ABC):
         return self._vector(v, self.r, quantity, self.velocity_names)
 
     def _validate_goal(self, goal: Array) -> None:
-        """Reject goals outside the chart (subclasses add their own rules)."""
-        parts = self._chart_parts(goal.tolist())
-        for part in parts:
+        """Reject goals outside the chart (subclasses add their own rules, and may first
+        derive from the goal what their ``_chart_values`` needs: the space robot's th2
+        interval)."""
+        for part in self._chart_parts(goal.tolist()):
             if not part.margin > 0.0:
-                raise NhInputError(
-                    f"{self.name}: goal {part.quantity}={float(part.value):.8g} is outside "
-                    f"the chart {part.chart}"
-                )
+                raise NhInputError(f"{self.name}: goal {part.quantity}={float(part.value):.8g}"
+                                   f" is outside the chart {part.chart}")
 
     # ------------------------------------------------------------------ chart
-    def _chart_parts(self, xs: Sequence[Any]) -> tuple[ChartPart, ...]:
-        """The chart's inequalities at the components ``xs`` of a validated state (floats
-        for one state, arrays for a batch); none: the chart is everywhere."""
+    def _chart_values(self, xs: Sequence[Any]) -> tuple[tuple[Any, Any], ...]:
+        """``(value, margin)`` of each chart inequality (margin > 0 inside) at the
+        components ``xs`` of a validated state (floats for one state, arrays for a
+        batch), in the order of :meth:`_chart_names`; none: the chart is everywhere."""
         return ()
+
+    def _chart_names(self) -> tuple[tuple[str, str], ...]:
+        """``(quantity, chart)`` of each inequality: the errors' words, apart from the
+        values so that the per-state check builds no records."""
+        return ()
+
+    def _chart_parts(self, xs: Sequence[Any]) -> tuple[ChartPart, ...]:
+        """The chart's inequalities at ``xs`` as :class:`ChartPart` records."""
+        return tuple(ChartPart(q, v, m, c) for (q, c), (v, m)
+                     in zip(self._chart_names(), self._chart_values(xs), strict=True))
 
     def _require_chart(self, x: Array, margin: float = 0.0, only: str | None = None) -> None:
         """Raise SingularStateError unless every chart margin exceeds ``margin``."""
@@ -210,23 +221,17 @@ class KinematicSystem(ABC):
                 continue
             bad = tuple(int(i) for i in np.argwhere(~np.asarray(ok))[0]) if x.ndim > 1 else ()
             value = float(np.asarray(part.value)[bad])
-            where = ""
-            if x.ndim > 1:
-                where = f" at batch index {bad} ({int(np.count_nonzero(~ok))} states)"
-            raise SingularStateError(
-                f"{self.name}: {part.quantity}={value:.8g} is outside the chart "
-                f"{part.chart} (margin {margin:g}){where}"
-            )
+            where = (f" at batch index {bad} ({int(np.count_nonzero(~ok))} states)"
+                     if x.ndim > 1 else "")
+            raise SingularStateError(f"{self.name}: {part.quantity}={value:.8g} is outside "
+                                     f"the chart {part.chart} (margin {margin:g}){where}")
 
     def chart_margin(self, x: object) -> Array:
         """Distance to the singular set (> 0 inside the chart; inf if there is none)."""
         xa = self._state(x)
-        parts = self._chart_parts(xa.tolist() if xa.ndim == 1 else split_last(xa))
-        if not parts:
-            return np.full(xa.shape[:-1], np.inf)
-        m = parts[0].margin
-        for part in parts[1:]:
-            m = np.minimum(m, part.margin)
+        margins = [m for _, m in self._chart_values(
+            xa.tolist() if xa.ndim == 1 else split_last(xa))]
+        m = functools.reduce(np.minimum, margins, np.full(xa.shape[:-1], np.inf))
         return np.asarray(m, dtype=float)
 
     def check_state(self, x: object, margin: float = 1e-3) -> None:
@@ -334,8 +339,8 @@ class KinematicSystem(ABC):
         if xa.ndim == 1 and va.ndim == 1:  # one state: checked on the lists it computes with
             xs, vs = xa.tolist(), va.tolist()
             good = math.isfinite(sum(xs) + sum(vs))
-            for part in self._chart_parts(xs) if good else ():
-                if not part.margin > margin:
+            for _, chart_margin in self._chart_values(xs) if good else ():
+                if not chart_margin > margin:
                     good = False
                     break
             if not good:  # raise what is wrong (finite terms whose sum overflows: go on)

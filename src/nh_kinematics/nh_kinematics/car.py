@@ -25,7 +25,6 @@ import numpy as np
 from .base import (
     Array,
     ChainedParts,
-    ChartPart,
     KinematicSystem,
     components,
     goal_frame,
@@ -73,15 +72,13 @@ class CarRobot(KinematicSystem):
                 "only there), so no other steering angle is an equilibrium of the stabilizer"
             )
 
-    def _chart_parts(self, xs: Sequence[Any]) -> tuple[ChartPart, ...]:
+    def _chart_values(self, xs: Sequence[Any]) -> tuple[tuple[Any, Any], ...]:
         _, _, th, ph = xs
-        thg = self._goal[2]
-        thl = wrap_angle(th - thg)
-        th_name, th_chart = _HEADING_CHART[thg == 0.0]
-        return (
-            ChartPart(th_name, thl, _HALF_PI - abs(thl), th_chart),
-            ChartPart("phi", ph, _HALF_PI - abs(ph), "|phi| < pi/2"),
-        )
+        thl = wrap_angle(th - self._goal[2])
+        return ((thl, _HALF_PI - abs(thl)), (ph, _HALF_PI - abs(ph)))
+
+    def _chart_names(self) -> tuple[tuple[str, str], ...]:
+        return (_HEADING_CHART[self._goal[2] == 0.0], ("phi", "|phi| < pi/2"))
 
     def constraint_matrix(self, x: object) -> Array:
         """The two rolling constraints of (21) (rear and front wheel)."""

@@ -43,7 +43,6 @@ import numpy as np
 from .base import (
     Array,
     ChainedParts,
-    ChartPart,
     KinematicSystem,
     mat,
     split_last,
@@ -75,9 +74,12 @@ class HoppingRobot(KinematicSystem):
     def params(self) -> dict[str, float]:
         return {"mass_ratio": self.mu}
 
-    def _chart_parts(self, xs: Sequence[Any]) -> tuple[ChartPart, ...]:
+    def _chart_values(self, xs: Sequence[Any]) -> tuple[tuple[Any, Any], ...]:
         r = xs[2]
-        return (ChartPart("r", r, r, "r > 0"),)
+        return ((r, r),)
+
+    def _chart_names(self) -> tuple[tuple[str, str], ...]:
+        return (("r", "r > 0"),)
 
     def chained_z2_interval(self, margin: float = 0.0) -> tuple[float, float]:
         """``z2 = mu (r0^2 - r^2) <= mu (r0^2 - margin^2)`` for ``r >= margin``."""

@@ -37,7 +37,6 @@ import numpy as np
 from .base import (
     Array,
     ChainedParts,
-    ChartPart,
     KinematicSystem,
     mat,
     split_last,
@@ -107,7 +106,6 @@ class SpaceRobot(KinematicSystem):
         self._K = 2.0 * q4 * (q1 - q2)
         super().__init__(goal)
         th2g = float(self.goal[2])
-        self._interval_index = math.floor(th2g / math.pi)
         self._A1g = float(self.A1(th2g))
         self._Pg = float(self.P(th2g))
 
@@ -152,15 +150,20 @@ class SpaceRobot(KinematicSystem):
         return -0.5 * th - (self._q[2] - 0.5 * self._q[0]) * G
 
     # ------------------------------------------------------------------ chart
-    def _chart_parts(self, xs: Sequence[Any]) -> tuple[ChartPart, ...]:
+    def _validate_goal(self, goal: Array) -> None:
+        # the chart is the interval (k pi, (k + 1) pi) of th2 that holds the goal
+        self._interval_index = math.floor(float(goal[2]) / math.pi)
+        self._interval_mid = (self._interval_index + 0.5) * math.pi
+        super()._validate_goal(goal)
+
+    def _chart_values(self, xs: Sequence[Any]) -> tuple[tuple[Any, Any], ...]:
         th2 = xs[2]
-        k = getattr(self, "_interval_index", None)
-        if k is None:  # validating the goal itself: its own interval
-            k = math.floor(float(th2) / math.pi)
-        lo = k * math.pi
-        text = f"{k}*pi < th2 < {k + 1}*pi" if k else "0 < th2 < pi"
-        # distance to the nearer end of (lo, lo + pi)
-        return (ChartPart("th2", th2, 0.5 * math.pi - abs(th2 - lo - 0.5 * math.pi), text),)
+        # distance to the nearer end of (k pi, (k + 1) pi)
+        return ((th2, 0.5 * math.pi - abs(th2 - self._interval_mid)),)
+
+    def _chart_names(self) -> tuple[tuple[str, str], ...]:
+        k = self._interval_index
+        return (("th2", f"{k}*pi < th2 < {k + 1}*pi" if k else "0 < th2 < pi"),)
 
     def chained_z2_interval(self, margin: float = 0.0) -> tuple[float, float]:
         """A1 over ``th2`` in the goal's interval shrunk by ``margin`` (cos th2 in +-cos m)."""
