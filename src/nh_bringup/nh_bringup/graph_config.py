@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from nh_dds_runtime.network import domain_id_from_env
 from nh_node_tools.schema import load_schema
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "config"
@@ -54,6 +55,11 @@ class GraphRun:
     #: serve the graph's topics to Foxglove / Lichtblick (foxglove_bridge node)
     live: bool = False
     live_port: int = 8765
+
+    def __post_init__(self) -> None:
+        # refused here, not by every node after it has started (as the CLI refuses it)
+        if self.domain_id is not None:
+            domain_id_from_env(self.domain_id)
 
     @property
     def bag_dir(self) -> Path:
