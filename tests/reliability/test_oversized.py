@@ -45,10 +45,15 @@ def test_oversized_samples_are_dropped_before_decoding(domain_id, tmp_path):
           f"{rho[0]:.3g} -> {rho[-1]:.3g}; longest gap between plant states {gap:.3f} s")
     assert sent == 10  # the whole attack went out (a count: a loaded machine only slows it)
     assert all(v is not None and v < 1.0 for v in react.values()), react
-    # Before, the graph stalled for seconds. (zero_effort_steps also counts the steps
-    # before the tracker's first command. One 0.2 s command timeout was seen in one of
-    # five runs, on a 2-core machine at load average ~6: tolerated, a stall is not.)
-    assert gap < 0.5 and plant["command_timeouts"] <= 1, (gap, plant)
+    # Before, the graph stalled for seconds. The graph's own count of a stall is the
+    # plant's command timeouts (0.2 s without a command; zero_effort_steps also counts
+    # the steps before the tracker's first command). One was seen in one of five runs,
+    # on a 2-core machine at load average ~6: tolerated, a stall is not.
+    assert plant["command_timeouts"] <= 1, (gap, plant)
+    # The monitor subscribes to /joint_states too, so its receive thread drains the same
+    # 20 MB bursts: its gap includes that (8-17 ms in most runs, 0.58 s once in a
+    # fresh-clone CI on a day the VM ran 30-40 % slow) and bounds only a stall of seconds.
+    assert gap < 1.5, (gap, plant)
     # Nothing oversized reached a node's decoder (a delivered 1e6-name JointState would
     # be > 100 MB of strings).
     # Peak RSS is printed above, not asserted: it is 53-59 MB in most runs, but one run
