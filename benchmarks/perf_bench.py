@@ -66,6 +66,14 @@ def _time_calls(fn: Callable[[int], object], n: int) -> dict[str, float]:
     return _percentiles(samples)
 
 
+def yardstick(_: int) -> int:
+    """A fixed pure-Python workload (no project code) timed beside the blocks in every
+    pass: the machine's speed in the same seconds. This VM's speed varies from one
+    second to the next (by 60 % on a bad day); a pass whose yardstick reads high ran
+    on a slow machine, whatever the code."""
+    return sum(range(200))
+
+
 def per_call_times(system: str, n: int) -> dict[str, dict[str, float]]:
     """Median / p99 per call of the three blocks along a reference-gain trajectory."""
     x0 = sample_starts(system, 1)[0]
@@ -96,6 +104,7 @@ def per_call_times(system: str, n: int) -> dict[str, dict[str, float]]:
                 lambda i: sampled_stab.step(i * dt_ns, xs[i], vs[i]), n),
             "SampledTracker.step": _time_calls(
                 lambda i: sampled_trk.step(i * dt_ns, xs[i], vs[i], vd[i], ad[i]), n),
+            "yardstick": _time_calls(yardstick, n),
         }
     finally:
         if gc_was:
@@ -246,6 +255,12 @@ def message_path_rows(runs: list[dict[str, Any]]) -> list[list[str]]:
     return rows
 
 
+def _yardstick_range(calls: dict[str, dict[str, dict[str, Any]]]) -> str:
+    """Lowest and highest per-pass yardstick median over the systems and passes."""
+    passes = [m for blocks in calls.values() for m in blocks["yardstick"]["passes_median_us"]]
+    return f"{num(min(passes))}-{num(max(passes))}"
+
+
 def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
     """``./nh bench`` section ``perf``."""
     from sections import SectionOutput
@@ -284,10 +299,14 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
     md = [f"Per call, single state, microseconds `median / p99` over {n_calls} calls along a "
           f"reference-gain trajectory, the median of {passes} interleaved passes over the "
           "systems (targets of issue #12 in the header; the Sampled* "
-          "columns are the nodes' per-message code around the same cores):", "",
+          "columns are the nodes' per-message code around the same cores; the machine's "
+          "floor for these figures is the `yardstick` column, a fixed pure-Python "
+          "`sum(range(200))` timed in the same passes: where it reads high, the row ran on a "
+          f"slower machine; its per-pass medians ranged {_yardstick_range(data['calls'])} us "
+          "in this run):", "",
           table(["system", "stabilizer.compute (<= 10)", "tracker.update (<= 10)",
                  "plant.step, RK4 x4 (<= 20)", "SampledStabilizer.step",
-                 "SampledTracker.step"], rows_calls), "",
+                 "SampledTracker.step", "yardstick"], rows_calls), "",
           "In-process closed loop (`simulate`, one start, recording every sample, best of 3):",
           "",
           table(["system", "steps/s (wall)", "steps/s (CPU)", "us/step (wall)"], rows_loop), "",

@@ -28,6 +28,9 @@ def test_bench_quick_writes_every_section(tmp_path) -> None:
     perf = json.loads((tmp_path / "perf.json").read_text())["data"]
     # (How long it takes is a figure of the machine, not a test: it is in the log lines.)
     assert perf["batch"]["two_wheel"][-1]["system_steps_per_s_wall"] > 0
+    # the per-call table carries its machine floor: the yardstick timed in the same passes
+    assert all(perf["calls"][s]["yardstick"]["median_us"] > 0 for s in perf["calls"])
+    assert "yardstick" in (tmp_path / "perf.md").read_text()
 
 
 def test_sections_can_be_selected_and_added(tmp_path) -> None:
