@@ -8,7 +8,9 @@ and its handler raises (tests/runtime/test_signals_in_take.py).
 - ``sigint``: no timer: the node takes until SIGINT (the runtime's own handler) stops
   it; prints ``taking`` once samples flow.
 
-Prints ``survived <handler calls> <takes>`` at the end (``raw`` is expected to die).
+Prints ``survived <handler calls> <takes>`` at the end (``raw`` is expected to die);
+``takes`` counts the binding's takes that returned (a round whose take a tick then
+interrupted still took: on a slow machine every round is ticked).
 """
 
 from __future__ import annotations
@@ -45,7 +47,15 @@ def main() -> None:
             calls[0] += 1
             raise Tick()
 
-    take = ((lambda: ddspy_take(reader, raw_io.ANY_STATE, raw_io.TAKE_BATCH)) if mode == "raw"
+    returned = [0]
+
+    def counted_take(*args: object) -> object:
+        batch = ddspy_take(*args)
+        returned[0] += 1
+        return batch
+
+    raw_io.ddspy_take = counted_take  # take_all looks it up in its module on every call
+    take = ((lambda: counted_take(reader, raw_io.ANY_STATE, raw_io.TAKE_BATCH)) if mode == "raw"
             else (lambda: raw_io.take_all(reader, "burst")))
 
     def one_round() -> None:
@@ -58,23 +68,23 @@ def main() -> None:
         handler = signals.deferrable(raiser) if mode == "deferred" else raiser
         signal.signal(signal.SIGALRM, handler)
         signal.setitimer(signal.ITIMER_REAL, 0.0002, 0.0002)
-    takes = 0
+    rounds = 0  # rounds that no tick interrupted
     end = time.monotonic() + seconds
     try:
         while (rclpy.ok() if mode == "sigint" else time.monotonic() < end):
             try:
                 one_round()
-                takes += 1
+                rounds += 1
             except Tick:
                 pass
             finally:
                 armed[0] = False
-            if takes == 1 and mode == "sigint":
+            if rounds == 1 and mode == "sigint":
                 print("taking", flush=True)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     signal.setitimer(signal.ITIMER_REAL, 0.0)
-    print(f"survived {calls[0]} {takes}", flush=True)
+    print(f"survived {calls[0]} {returned[0]}", flush=True)
 
 
 if __name__ == "__main__":

@@ -49,8 +49,10 @@ def test_deferred_handlers_wait_for_the_take_and_then_raise(domain_id) -> None:
     out, _ = proc.communicate(timeout=120)
     assert proc.returncode == 0, out[-3000:]
     calls, takes = _survived(out)
-    # hundreds of raises, each after a take had returned (the same loop crashed above)
-    assert calls > 100 and takes > 10, (calls, takes)
+    # hundreds of raises, each after a take had returned (the same loop crashed above),
+    # and the loop kept taking (counted per returned take, not per round a tick spared:
+    # on a slow machine every round is ticked; seen: 1354 raises, 0 spared rounds)
+    assert calls > 100 and takes > 100, (calls, takes)
 
 
 def test_ctrl_c_while_taking_stops_the_program_cleanly(domain_id) -> None:
