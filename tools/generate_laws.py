@@ -43,6 +43,7 @@ TARGET = PKG / "nh_kinematic_stabilizer" / "_generated_laws.py"
 sys.path.insert(0, str(PKG))
 
 from nh_kinematic_stabilizer.law_expressions import LAWS, LawExpressions  # noqa: E402
+from nh_kinematics.base import chained_field_parts  # noqa: E402
 
 HEADER = '''"""GENERATED FILE -- DO NOT EDIT.
 
@@ -243,12 +244,6 @@ def _function(name: str, law: LawExpressions, st: _Staged, outs: list[sp.Expr],
     return f"\n\ndef {name}({args}):\n{doc}\n{body}\n    return ({ret}{tail})\n"
 
 
-def _along(st: _Staged, e: sp.Expr, z: tuple[sp.Symbol, ...], field: list[sp.Expr]
-           ) -> sp.Expr:
-    """``de/dz . field``: the derivative of e along the chained field (t held)."""
-    return sp.Add(*(st.diff(e, zi) * fi for zi, fi in zip(z, field, strict=True)))
-
-
 def generate() -> str:
     """The text of ``_generated_laws.py``."""
     parts = [HEADER.format(version=sp.__version__)]
@@ -262,11 +257,16 @@ def generate() -> str:
         full += [st.diff(w, zi) for w in (w1, w2) for zi in law.z]
         full += [st.diff(w1, law.t), st.diff(w2, law.t), rho]
         full += [st.diff(rho, zi) for zi in law.z]
+        # the rates along the motion: full's gradients contracted with the chained field
         m = sp.symbols("m1 m2")
-        field = [m[0], m[1], *(zk * m[0] for zk in law.z[1:-1])]  # the chained form
-        rate = [w1, w2, st.diff(w1, law.t), st.diff(w2, law.t),
-                *(_along(st, e, law.z, field) for e in (w1, w2)), rho,
-                _along(st, rho, law.z, field)]
+        field = chained_field_parts(law.z, m)
+        d = len(law.z)
+
+        def along(grad: list[sp.Expr], field: list[sp.Expr] = field) -> sp.Expr:
+            return sp.Add(*(g * f for g, f in zip(grad, field, strict=True)))
+
+        rate = [w1, w2, full[2 + 2 * d], full[3 + 2 * d], along(full[2 : 2 + d]),
+                along(full[2 + d : 2 + 2 * d]), rho, along(full[5 + 2 * d :])]
         for kind in ("scalar", "numpy"):
             parts.append(_function(f"{law.name}_rho_{kind}", law, st, [rho], kind, z_only=True))
             parts.append(_function(f"{law.name}_w_{kind}", law, st, [w1, w2], kind))

@@ -19,3 +19,14 @@ def test_a_domain_id_in_range_is_kept(domain_id, tmp_path) -> None:
     run = GraphRun(system="car", run_dir=tmp_path, params_file=CONFIG_DIR / "car.yaml",
                    domain_id=domain_id)
     assert run.domain_id == domain_id
+
+
+def test_the_cli_refuses_the_same_domain_ids() -> None:
+    import argparse
+
+    from nh_bringup.graph import _domain_id
+
+    assert _domain_id("7") == 7
+    for text, needle in ((str(MAX_DOMAIN_ID + 1), "out of range"), ("x1", "not an integer")):
+        with pytest.raises(argparse.ArgumentTypeError, match=needle):
+            _domain_id(text)

@@ -68,15 +68,13 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _domain_id(text: str) -> int:
-    from nh_dds_runtime.network import MAX_DOMAIN_ID
+    from nh_dds_runtime.network import NetworkConfigError, domain_id_from_env
 
     try:
-        value = int(text, 10)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if not 0 <= value <= MAX_DOMAIN_ID:
-        raise argparse.ArgumentTypeError(f"{value} is out of range; expected 0..{MAX_DOMAIN_ID}")
-    return value
+        return domain_id_from_env(int(text, 10))  # the range rule lives there
+    except ValueError as exc:  # NetworkConfigError is one
+        why = str(exc) if isinstance(exc, NetworkConfigError) else f"{text!r} is not an integer"
+        raise argparse.ArgumentTypeError(why) from None
 
 
 def _seconds(text: str) -> float:
