@@ -21,7 +21,9 @@ above are only meaningful next to it):
   exactly as the plant counts missed deadlines, with its CPU per wake-up;
   and a busy loop that records every gap over 1 ms (the virtual CPU was
   not running: no program can meet a deadline then).
-- ``relay`` once more with all three processes on one CPU (wake-ups
+- ``relay`` with the graph's own topics, types and QoS (``RELAYS["graph"]``: what
+  the messages of a lockstep step cost without the nodes' code), and once more the
+  ring with all three processes on one CPU (wake-ups
   without cross-CPU interrupts), and a node with only a 100 Hz timer
   (the issue's yardstick: stock rclpy needs about 16% of a core for it).
 
@@ -45,11 +47,38 @@ from pathlib import Path
 from nh_bringup.graph_config import CONFIG_DIR, NODES, GraphRun
 from nh_bringup.graph_supervisor import run_graph
 
-RING = ("relay_a", "relay_b", "relay_c")
+#: Relay topologies, role -> (topics it waits for, topics it then publishes). A role
+#: publishes once it holds one new sample of every topic it waits for; the first role
+#: starts the loop and counts it. ``ring``: one message per hop, three hops (the
+#: transport's limit for three hops). ``graph``: the lockstep graph's own topics, types
+#: and QoS, without the nodes' code: six deliveries and seven writes per step, as the
+#: plant (clock, joint_states, odom), the stabilizer and the tracker (command,
+#: diagnostics) make them.
+RELAYS: dict[str, dict[str, tuple[tuple[str, ...], tuple[str, ...]]]] = {
+    "ring": {"relay_a": (("/ring0",), ("/ring1",)),
+             "relay_b": (("/ring1",), ("/ring2",)),
+             "relay_c": (("/ring2",), ("/ring0",))},
+    "graph": {"plant": (("/effort_controller/commands",),
+                        ("/clock", "/joint_states", "/odom")),
+              "kinematic_stabilizer": (("/joint_states", "/odom"), ("/desired_velocity",)),
+              "adaptive_tracker": (("/joint_states", "/odom", "/desired_velocity"),
+                                   ("/effort_controller/commands",
+                                    "/adaptive_tracker/diagnostics"))},
+}
+_RELAY_TYPES = {"/ring0": "sensor_msgs/msg/JointState", "/ring1": "sensor_msgs/msg/JointState",
+                "/ring2": "sensor_msgs/msg/JointState", "/clock": "rosgraph_msgs/msg/Clock",
+                "/joint_states": "sensor_msgs/msg/JointState", "/odom": "nav_msgs/msg/Odometry",
+                "/desired_velocity": "nh_msgs/msg/ReducedVelocityStamped",
+                "/effort_controller/commands": "std_msgs/msg/Float64MultiArray",
+                "/adaptive_tracker/diagnostics": "nh_msgs/msg/TrackerDiagnostics"}
+
+
+def _relay_topology(role: str) -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:
+    return next(t for t in RELAYS.values() if role in t)
 
 
 def _relay_role(role: str, loops: int) -> None:
-    """One process of the ring (run as ``python benchmarks/graph_bench.py --relay ROLE``)."""
+    """One process of a relay (run as ``python benchmarks/graph_bench.py --relay ROLE``)."""
     from nh_dds_runtime.seam import (
         ExternalShutdownException,
         Node,
@@ -58,33 +87,53 @@ def _relay_role(role: str, loops: int) -> None:
         rclpy,
     )
 
-    joint_state = import_message("sensor_msgs/msg/JointState")
+    topology = _relay_topology(role)
+    inputs, outputs = topology[role]
+    driver = role == next(iter(topology))
     rclpy.init(args=[])
     node = Node(role)
-    i = RING.index(role)
-    qos = QoSProfile(depth=100)
-    pub = node.create_publisher(joint_state, f"/ring{(i + 1) % 3}", qos)
+    qos = QoSProfile(depth=100)  # the nodes' default (reliable, keep-last 100)
+    messages = {}
+    for topic in outputs:
+        msg = import_message(_RELAY_TYPES[topic])()
+        if hasattr(msg, "position"):  # a JointState the size of the robots' (two joints)
+            msg.name = ["a", "b"]
+            msg.position, msg.velocity, msg.effort = [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]
+        messages[topic] = msg
+    pubs = [(node.create_publisher(type(msg), topic, qos), msg)
+            for topic, msg in messages.items()]
     state = {"n": 0, "t0": 0.0, "done": False}
-    msg = joint_state()
-    msg.name = ["a", "b"]
-    msg.position, msg.velocity, msg.effort = [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]
+    held: set[str] = set()
 
-    def on_msg(m) -> None:
-        if role == "relay_a":
+    def publish_all() -> None:
+        for pub, msg in pubs:
+            pub.publish(msg)
+
+    def on_msg(topic: str) -> None:
+        held.add(topic)
+        if len(held) < len(inputs):
+            return
+        held.clear()
+        if driver:
             state["n"] += 1
             if state["n"] >= loops:
                 state["done"] = True
                 return
-        pub.publish(m)
+        publish_all()
 
-    node.create_subscription(joint_state, f"/ring{i}", on_msg, qos)
+    for topic in inputs:
+        node.create_subscription(import_message(_RELAY_TYPES[topic]), topic,
+                                 lambda _m, topic=topic: on_msg(topic), qos)
+    # every role's outputs have their readers (the driver's last, the loop's other end)
+    readers = {topic: sum(topic in ins for ins, _ in topology.values()) for topic in outputs}
     deadline = time.monotonic() + 20.0
-    while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+    while (any(pub.get_subscription_count() < readers[pub.topic_name] for pub, _ in pubs)
+           and time.monotonic() < deadline):
         rclpy.spin_once(node, timeout_sec=0.05)
-    if role == "relay_a":
-        time.sleep(1.0)  # let the whole ring match
+    if driver:
+        time.sleep(1.0)  # let the whole relay match
         state["t0"] = time.perf_counter()
-        pub.publish(msg)
+        publish_all()
         while not state["done"]:
             rclpy.spin_once(node, timeout_sec=1.0)
         elapsed = time.perf_counter() - state["t0"]
@@ -102,20 +151,22 @@ def _relay_role(role: str, loops: int) -> None:
 
 
 def relay_benchmark(loops: int = 5000, domain_id: int = 210,
-                    cpus: set[int] | None = None, backend: str = "dds") -> dict:
-    """Round trips per second of the three-hop ring (the lockstep transport limit),
-    optionally with all three processes pinned to ``cpus``."""
+                    cpus: set[int] | None = None, backend: str = "dds",
+                    topology: str = "ring") -> dict:
+    """Loops per second of a relay (:data:`RELAYS`; ``ring``: the three-hop lockstep
+    transport limit), optionally with all three processes pinned to ``cpus``."""
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain_id), "NH_ROS_BACKEND": backend}
     cmd = [sys.executable, __file__, "--relay"]
+    roles = list(RELAYS[topology])
 
     def pin() -> None:
         if cpus:
             os.sched_setaffinity(0, cpus)
 
     others = [subprocess.Popen([*cmd, r, str(loops)], env=env, preexec_fn=pin)
-              for r in RING[1:]]
+              for r in roles[1:]]
     try:
-        out = subprocess.run([*cmd, RING[0], str(loops)], env=env, capture_output=True,
+        out = subprocess.run([*cmd, roles[0], str(loops)], env=env, capture_output=True,
                              text=True, timeout=300, preexec_fn=pin)
     finally:
         for p in others:
@@ -372,6 +423,7 @@ def run_all(seconds: float = 20.0, repeats: int = 3, with_rclpy: bool = True) ->
     why_not = rclpy_available() if with_rclpy else "not requested"
     machine = machine_floor(3.0 if seconds >= 10 else 1.0)
     relay = relay_benchmark(domain_id=base)
+    relay_graph = relay_benchmark(domain_id=base, topology="graph")
     one_cpu = {min(os.sched_getaffinity(0))} if hasattr(os, "sched_getaffinity") else None
     relay_one_cpu = relay_benchmark(domain_id=base, cpus=one_cpu)
     relay_rclpy = (relay_benchmark(domain_id=base, backend="rclpy") if not why_not else None)
@@ -396,7 +448,10 @@ def run_all(seconds: float = 20.0, repeats: int = 3, with_rclpy: bool = True) ->
     lock3 = table.get(GraphConfig("dds", False, "lockstep").label, {})
     ratio = (lock3["steps_per_s"]["median"] / relay["loops_per_s"]
              if lock3 and relay["loops_per_s"] else 0.0)
+    ratio_graph = (lock3["steps_per_s"]["median"] / relay_graph["loops_per_s"]
+                   if lock3 and relay_graph["loops_per_s"] else 0.0)
     return {"machine": machine, "relay_three_hop": relay, "relay_one_cpu": relay_one_cpu,
+            "relay_graph_topics": relay_graph, "lockstep_vs_graph_relay": ratio_graph,
             "relay_three_hop_rclpy": relay_rclpy, "timer_node_100hz_cpu": timer_cpu,
             "timer_node_100hz_cpu_rclpy": timer_cpu_rclpy, "rclpy": why_not or "used",
             "seconds": seconds, "repeats": repeats, "runs": runs, "table": table,
@@ -459,6 +514,11 @@ def report_rows(r: dict) -> list[tuple[str, str]]:
             if r.get("relay_three_hop_rclpy") else "")),
         ("3-process dds lockstep vs relay", f"{100 * r['lockstep_vs_relay']:.0f}% (target >= 70%)"),
     ]
+    if r.get("relay_graph_topics"):  # the same processes passing the graph's own messages
+        rows += [("relay with the graph's topics (6 deliveries per loop, no node code)",
+                  f"{r['relay_graph_topics']['loops_per_s']:.0f} loops/s dds"),
+                 ("3-process dds lockstep vs that relay",
+                  f"{100 * r['lockstep_vs_graph_relay']:.0f}%")]
     if r.get("rclpy") not in ("used", None):
         rows.append(("real rclpy", f"not measured: {r['rclpy']}"))
     if r.get("live_view"):

@@ -38,6 +38,9 @@ def test_relay_and_timer_node_run_as_processes(domain_id: int) -> None:
     one_cpu = {min(os.sched_getaffinity(0))}
     relay = graph_bench.relay_benchmark(loops=200, domain_id=domain_id, cpus=one_cpu)
     assert relay["loops"] == 200 and relay["loops_per_s"] > 50
+    # the graph's topics: the loop closes only if every role got each of its inputs
+    graph = graph_bench.relay_benchmark(loops=200, domain_id=domain_id, topology="graph")
+    assert graph["loops"] == 200 and graph["loops_per_s"] > 50
     cpu = graph_bench.timer_node_cpu(hz=100.0, seconds=1.0, domain_id=domain_id)
     assert 0 < cpu < 1
 
@@ -64,6 +67,7 @@ def test_report_lists_every_configuration_with_its_targets() -> None:
               "relay_three_hop": {"loops_per_s": 2000.0}, "relay_one_cpu": {"loops_per_s": 4000.0},
               "timer_node_100hz_cpu": 0.03, "rclpy": "no Jazzy", "table": table,
               "lockstep_vs_relay": 0.4, "seconds": 20.0,
+              "relay_graph_topics": {"loops_per_s": 2500.0}, "lockstep_vs_graph_relay": 0.32,
               "sleep_loops": {"normal": [{"missed_fraction": 0.002, "late_fraction": 0.003,
                                           "cpu_per_wake_us": 40.0, "fifo": False}],
                               "SCHED_FIFO 50": [{"missed_fraction": 0.0004, "late_fraction": 0.0,
@@ -75,6 +79,7 @@ def test_report_lists_every_configuration_with_its_targets() -> None:
     assert rows["realtime, dds, composed, SCHED_FIFO 50: missed_fraction"].startswith(
         "0.10 / 0.20 / 0.30%")
     assert rows["real rclpy"] == "not measured: no Jazzy"
+    assert rows["3-process dds lockstep vs that relay"] == "32%"
     assert rows["machine: 500 Hz sleep loop, SCHED_FIFO 50, 1 x 20 s beside the graph runs"] == (
         "missed 0.04 / 0.04 / 0.04%, > 1 ms late 0.00 / 0.00 / 0.00%, 35 us CPU per wake-up "
         "(FIFO refused)")

@@ -93,7 +93,10 @@ class CarRobot(KinematicSystem):
         )
 
     def _check_R_domain(self, x: Array) -> None:
-        if not np.all(np.abs(x[..., 3]) < _HALF_PI):  # tan(phi) needs |phi| < pi/2
+        # tan(phi) needs |phi| < pi/2; one state compares a float (np.all costs ~4 us,
+        # a measurable part of the plant node's step, which calls this for the yaw rate)
+        inside = abs(x[3]) < _HALF_PI if x.ndim == 1 else np.all(np.abs(x[..., 3]) < _HALF_PI)
+        if not inside:
             self._require_chart(x, only="phi")
 
     def _R_entries(self, xs: Sequence[Any], xp: ModuleType) -> tuple[tuple[Any, Any], ...]:

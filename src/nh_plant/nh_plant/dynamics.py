@@ -88,6 +88,8 @@ class Plant:
         self._no_clip.setflags(write=False)
         #: per-actuator mask [..., p]: which efforts the last ``step`` clipped
         self.last_clipped: np.ndarray = self._no_clip
+        #: the efforts [..., p] the last ``step`` applied (after clipping)
+        self.last_effort: np.ndarray = np.zeros(self.p)
         na = len(model.active)
         self._na = na
         self._perm = model.config_perm
@@ -184,7 +186,8 @@ class Plant:
 
         ``disturbance`` is the held disturbance d[..., q] (two-wheel, car: world
         force (d1, d2) on the axle; hopping, space: effort disturbance added to
-        T).  Sets :attr:`last_clipped`.  Returns ``(x_next, v_next)``.
+        T).  Sets :attr:`last_clipped` and :attr:`last_effort` (what was applied).
+        Returns ``(x_next, v_next)``.
         """
         xa = np.asarray(x, dtype=float)
         va = np.asarray(v, dtype=float)
@@ -236,6 +239,7 @@ class Plant:
             Ts = [min(max(t, -L), L) for t, L in zip(Ts, lim, strict=True)]
         else:
             self.last_clipped = self._no_clip
+        self.last_effort = np.array(Ts)
         try:
             out = rk4_zoh(model.rates, [*self._pick_active(xs), *vs], self._pick_cyclic(xs),
                           model.prepare(Ts, ds), dt / substeps, substeps, math)
@@ -279,6 +283,7 @@ class Plant:
             T = np.clip(T, -lim, lim)
         else:
             self.last_clipped = np.zeros(batch + (self.p,), dtype=bool)
+        self.last_effort = np.array(T)  # a copy: the caller's array may change later
         # full batch shape for every component: the kernels' in-place operations
         # then never need to broadcast their target (see model_base)
         x = np.broadcast_to(x, batch + (self.n,))

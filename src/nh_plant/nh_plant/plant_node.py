@@ -431,12 +431,12 @@ class PlantNode(Node):
 
     def advance(self, effort: np.ndarray) -> None:
         """Integrate one period with the effort held; stop at t_final."""
-        T, _ = self.plant.clip_effort(effort)
         d = self.disturbance.value(self.k) if self.disturbance is not None else None
         try:
-            # The plant core raises (never returns NaN) if the state leaves its domain.
-            x, v = self.plant.step(self.x, self.v, T, dt=self.dt, substeps=self.substeps,
-                                   disturbance=d)
+            # The plant core clips to the effort limits and raises (never returns NaN)
+            # if the state leaves its domain.
+            x, v = self.plant.step(self.x, self.v, effort, dt=self.dt,
+                                   substeps=self.substeps, disturbance=d)
         except PlantInputError as exc:
             self.get_logger().error(f"plant step {self.k} failed: {exc}; stopping")
             self.exit_code = EXIT_RUNTIME_FAILURE
@@ -447,6 +447,7 @@ class PlantNode(Node):
         qdot1 = self.system.joint_rates(x, v)
         self.wheel_angles += 0.5 * self.dt * (self._joint_rates + qdot1)
         self._joint_rates = qdot1
+        T = self.plant.last_effort
         self.x, self.v, self.applied = x, v, T
         self.max_applied_effort = max(self.max_applied_effort, *map(abs, T.tolist()))
         self.k += 1

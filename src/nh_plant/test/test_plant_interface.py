@@ -70,6 +70,7 @@ def test_effort_limits_clip(name: str) -> None:
     T = np.array([5.0, -0.3])
     out = plant.step(x, v, T)
     np.testing.assert_array_equal(plant.last_clipped, [True, False])
+    np.testing.assert_array_equal(plant.last_effort, [2.0, -0.3])  # what was applied
     ref = free.step(x, v, np.array([2.0, -0.3]))
     np.testing.assert_array_equal(out[0], ref[0])
     np.testing.assert_array_equal(out[1], ref[1])
@@ -78,12 +79,16 @@ def test_effort_limits_clip(name: str) -> None:
     Tb = np.array([[1.0, -0.9], [-3.0, 0.1]])
     xb, vb = plant.step(np.stack([x, x]), np.stack([v, v]), Tb)
     np.testing.assert_array_equal(plant.last_clipped, [[False, True], [True, False]])
+    np.testing.assert_array_equal(plant.last_effort, [[1.0, -0.5], [-2.0, 0.1]])
     np.testing.assert_allclose(vb[1], free.step(x, v, np.array([-2.0, 0.1]))[1], rtol=1e-14)
     clipped, mask = plant.clip_effort(Tb)
     np.testing.assert_array_equal(clipped, [[1.0, -0.5], [-2.0, 0.1]])
     np.testing.assert_array_equal(mask, [[False, True], [True, False]])
+    Tb[0, 0] = 7.0  # the step's record is the plant's own copy
+    assert plant.last_effort[0, 0] == 1.0
     plant.step(x, v, np.array([0.1, 0.1]))
     assert not plant.last_clipped.any()
+    np.testing.assert_array_equal(plant.last_effort, [0.1, 0.1])
 
 
 def test_scalar_effort_limit_and_bad_limits() -> None:
