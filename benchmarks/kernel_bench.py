@@ -14,8 +14,11 @@ both columns compute the same operations. Per law:
   would pay;
 - agreement: the largest difference of the two over the batch;
 - elementary functions on a batch: numpy's ufuncs against a compiled loop of ``math``
-  (what a compiled plant stage would call; the plants' kernels are written for
-  ``math`` and numpy alike and are not compiled here).
+  (what a compiled plant stage would call);
+- the plant's batched step: ``plant.step`` (numpy) against one compiled loop over the
+  batch built from the plant's own one-state source (the model's ``rates``, written for
+  ``math`` and numpy alike, and the integrator's unrolled RK4, edited only to take the
+  constants as a tuple: :func:`compiled_plant_step`), for the four systems.
 
 Nothing is asserted; ``./nh bench --only kernels`` writes ``results/kernels.md``.
 numba is a benchmark dependency only (requirements.lock): no package imports it.
@@ -23,12 +26,16 @@ numba is a benchmark dependency only (requirements.lock): no package imports it.
 
 from __future__ import annotations
 
+import ast
+import inspect
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import tempfile
+import textwrap
 import time
 from collections.abc import Callable
 from functools import partial
@@ -39,9 +46,14 @@ from law_bench import _alternating
 from nh_experiments.report import num, table
 from nh_kinematic_stabilizer.laws import make_law
 from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
+from nh_plant.dynamics import SYSTEM_NAMES, make_plant
+from nh_plant.integrator import unrolled_rk4_source
+from perf_bench import batch_step_inputs
 
+from nh_experiments import protocol
 from nh_kinematic_stabilizer import _generated_laws
 from nh_kinematics import make_system
+from nh_plant import model_base
 
 #: law -> (a chained state, a system whose stabilizer uses the law)
 LAWS = {
@@ -122,6 +134,114 @@ def elementary_functions(numba: Any, batch: int, repeats: int, rounds: int
     return res
 
 
+def _edited(src: str, signature: str, edits: list[tuple[str, str]]) -> str:
+    """The function in ``src`` with ``signature`` for its first line, its docstring
+    dropped, each (old, new) text edit made to its body (every one must apply: a kernel
+    written differently fails here, not silently), ``xp.`` read as ``math.`` and a final
+    ``return [...]`` made a tuple (numba returns a tuple without building a list)."""
+    fn = ast.parse(textwrap.dedent(src)).body[0]
+    assert isinstance(fn, ast.FunctionDef)
+    body = fn.body[1:] if isinstance(fn.body[0], ast.Expr) and isinstance(
+        getattr(fn.body[0], "value", None), ast.Constant) else fn.body
+    last = body[-1]
+    if isinstance(last, ast.Return) and isinstance(last.value, ast.List):
+        last.value = ast.Tuple(last.value.elts, ast.Load())
+    text = "\n".join(ast.unparse(stmt) for stmt in body)
+    for old, new in edits:
+        if old not in text:
+            raise RuntimeError(f"kernel source has no {old!r}:\n{text}")
+        text = text.replace(old, new)
+    text = re.sub(r"\bxp\.", "math.", text)  # the module argument: math on floats
+    names = {n.id for n in ast.walk(ast.parse(text)) if isinstance(n, ast.Name)}
+    if names & {"self", "xp"}:
+        raise RuntimeError(f"kernel source still uses {names & {'self', 'xp'}}:\n{text}")
+    return signature + "\n" + textwrap.indent(text, "    ") + "\n"
+
+
+def compiled_plant_step(numba: Any, system: str) -> tuple[Callable[..., Any], Callable[..., Any]]:
+    """The plant's batched step (RK4 x substeps, efforts and disturbance held) as one
+    compiled loop over the batch, built from the plant's own one-state source: the model's
+    ``rates`` (written for ``math`` and numpy alike; its constants passed as a tuple),
+    ``half_angle_sincos`` and the integrator's unrolled one-state RK4. Returns
+    ``(step(x, v, T, d, h, substeps), plant)``: ``step`` takes and returns what
+    ``plant.step`` does (no clipping or validation: the comparison is the arithmetic)."""
+    plant = make_plant(system)
+    model = plant.model
+    ns, nc = len(model.active) + plant.r, len(model.cyclic)
+    namespace: dict[str, Any] = {"math": math}
+    sincos = _edited(inspect.getsource(model_base.half_angle_sincos),
+                     "def half_angle_sincos(th, half, one, two):", [])
+    exec(compile(sincos, "<compiled half_angle_sincos>", "exec"), namespace)
+    namespace["half_angle_sincos"] = numba.njit(namespace["half_angle_sincos"])
+    rates_src = inspect.getsource(type(model).rates)
+    edits = [("self._k[xp]", "K")]
+    if "half_angle_sincos" in rates_src:
+        edits.append(("half_angle_sincos(th, xp, ", "half_angle_sincos(th, "))
+    rates = _edited(rates_src, "def rates(ys, args, K):", edits)
+    exec(compile(rates, f"<compiled {system} rates>", "exec"), namespace)
+    namespace["rates"] = numba.njit(namespace["rates"])
+    rk4 = _edited(unrolled_rk4_source(ns, nc), "def rk4_one_state(ys, yc, args, h, substeps, K):",
+                  [("= (*ys, *yc)", "= ys + yc"), ("rates([", "rates(("),
+                   ("], args, math)", "), args, K)")])
+    exec(compile(rk4, f"<compiled rk4 {ns}+{nc}>", "exec"), namespace)
+    namespace["rk4_one_state"] = numba.njit(namespace["rk4_one_state"])
+    n_args = len(model.prepare([0.0] * plant.p, [0.0] * plant.q))
+    cols = lambda name, lo, hi: ", ".join(f"{name}[{k}, i]" for k in range(lo, hi))  # noqa: E731
+    loop = (f"def run(Y, A, K, h, substeps, out):\n"
+            f"    for i in range(Y.shape[1]):\n"
+            f"        r = rk4_one_state(({cols('Y', 0, ns)},), ({cols('Y', ns, ns + nc)},), "
+            f"({cols('A', 0, n_args)},), h, substeps, K)\n"
+            + "".join(f"        out[{j}, i] = r[{j}]\n" for j in range(ns + nc)))
+    exec(compile(loop, f"<compiled {system} batch step>", "exec"), namespace)
+    run = numba.njit(namespace["run"])
+    K = model._k[math]
+    na, perm = len(model.active), model.config_perm
+    rows = [*model.active, *(None for _ in range(plant.r)), *model.cyclic]
+
+    def step(x: np.ndarray, v: np.ndarray, T: np.ndarray, d: np.ndarray, h: float,
+             substeps: int) -> tuple[np.ndarray, np.ndarray]:
+        Y = np.empty((ns + nc, x.shape[0]))
+        for k, i in enumerate(rows):
+            Y[k] = x[:, i] if i is not None else v[:, k - na]
+        A = np.stack(np.broadcast_arrays(*model.prepare([T[:, j] for j in range(plant.p)],
+                                                        [d[:, j] for j in range(plant.q)])))
+        out = np.empty_like(Y)
+        run(Y, A, K, h, substeps, out)
+        xn = np.stack([out[j] if j < na else out[j + plant.r] for j in perm], axis=-1)
+        return xn, out[na:na + plant.r].T
+
+    return step, plant
+
+
+def plant_batch_states(system: str, batch: int) -> tuple[np.ndarray, ...]:
+    """(x, v, T, d): a batched step's states and efforts (:func:`perf_bench.batch_step_inputs`)
+    and a disturbance, so both columns also run the disturbance terms."""
+    loop, x, v, _, _, T = batch_step_inputs(system, batch)
+    d = 0.1 * np.random.default_rng(2).standard_normal((batch, loop.plant.q))
+    return x, v, T, d
+
+
+def plant_comparison(numba: Any, batch: int, repeats: int, rounds: int
+                     ) -> dict[str, dict[str, float]]:
+    """Per system: ``plant.step`` on a batch (numpy) against the compiled loop of the same
+    one-state source (:func:`compiled_plant_step`), microseconds per step, and agreement."""
+    res: dict[str, dict[str, float]] = {}
+    h_dt, sub = protocol.DT, protocol.SUBSTEPS
+    for system in SYSTEM_NAMES:
+        t0 = time.perf_counter()
+        step, plant = compiled_plant_step(numba, system)
+        x, v, T, d = plant_batch_states(system, batch)
+        xc, vc = step(x, v, T, d, h_dt / sub, sub)
+        compile_s = time.perf_counter() - t0
+        xr, vr = plant.step(x, v, T, dt=h_dt, substeps=sub, disturbance=d)
+        r = _alternating([partial(plant.step, x, v, T, dt=h_dt, substeps=sub, disturbance=d),
+                          partial(step, x, v, T, d, h_dt / sub, sub)], repeats, rounds)
+        res[system] = {"numpy_us": r[0], "compiled_us": r[1], "compile_s": compile_s,
+                       "max_abs_difference": float(max(np.max(np.abs(xc - xr)),
+                                                       np.max(np.abs(vc - vr))))}
+    return res
+
+
 def kernel_comparison(quick: bool = False, batch: int = 1000) -> dict[str, Any]:
     """The figures of the module docstring, per law (``{"numba": None}`` without numba)."""
     try:
@@ -168,7 +288,8 @@ def kernel_comparison(quick: bool = False, batch: int = 1000) -> dict[str, Any]:
             **_start_up(name, args),
         }
     funcs = elementary_functions(numba, batch, b_repeats * 10, rounds)
-    return {"numba": numba.__version__, "laws": laws, "elementary": funcs}
+    plants = plant_comparison(numba, batch, b_repeats, rounds)
+    return {"numba": numba.__version__, "laws": laws, "elementary": funcs, "plants": plants}
 
 
 def report(r: dict[str, Any]) -> str:
@@ -185,6 +306,10 @@ def report(r: dict[str, Any]) -> str:
             name, num(f["import_s"] * 1e3), num(f["first_call_cold_s"] * 1e3),
             num(f["first_call_warm_s"] * 1e3), num(f["compile_in_process_s"] * 1e3)])
     b = next(iter(r["laws"].values()))["batch"]
+    rows_plant = [[name, num(f["numpy_us"]), num(f["compiled_us"]),
+                   num(f["numpy_us"] / f["compiled_us"]), num(b / f["compiled_us"] * 1e6),
+                   num(f["max_abs_difference"]), num(f["compile_s"] * 1e3)]
+                  for name, f in r.get("plants", {}).items()]
     rows_fn = [[name, num(f["numpy_us"]), num(f["compiled_loop_us"]),
                 num(f["compiled_loop_us"] / f["numpy_us"])]
                for name, f in r["elementary"].items()]
@@ -200,7 +325,17 @@ def report(r: dict[str, Any]) -> str:
                "compile in this process"], rows_start), "",
         f"Elementary functions on {b} elements, microseconds (numpy's ufuncs are vectorized; "
         "the compiled loop calls libm per element, as a compiled RK4 stage would):", "",
-        table(["function", "numpy", "compiled loop", "ratio"], rows_fn), ""])
+        table(["function", "numpy", "compiled loop", "ratio"], rows_fn), "",
+        f"The plant's batched step at batch {b} (RK4 x {protocol.SUBSTEPS}, efforts and a "
+        "disturbance held, states from a closed-loop run), microseconds per step: "
+        "`plant.step` (numpy, with its validation) against one compiled loop built from the "
+        "plant's own one-state source (the model's `rates`, `half_angle_sincos`, the "
+        "integrator's unrolled RK4; packing and unpacking included, no validation). "
+        "`plant alone allows` is what the compiled step leaves for a closed loop whose "
+        "other parts cost nothing:", "",
+        table(["system", "plant.step (numpy)", "compiled loop", "ratio",
+               "plant alone allows (system-steps/s)", "max abs difference",
+               "compile (ms)"], rows_plant), ""])
 
 
 def _section(ctx: Any) -> Any:

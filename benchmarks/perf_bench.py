@@ -171,12 +171,9 @@ def batch_rate(system: str, batch: int, steps: int, repeats: int = 3) -> dict[st
             "us_per_step_wall": wall / steps * 1e6}
 
 
-def batch_block_times(system: str, batch: int, n: int) -> dict[str, dict[str, float]]:
-    """Where a batched step's time goes: median / p99 per call of each block at ``batch``.
-
-    stabilizer.compute, the batch tracker's update, efforts_from_force and
-    plant.step on states from a short reference-gain batch run.
-    """
+def batch_step_inputs(system: str, batch: int) -> tuple[ClosedLoop, Any, Any, Any, Any, Any]:
+    """``(loop, x, v, stabilizer output, F, T)``: one batched step's inputs, on states from
+    a short reference-gain batch run (t = 0.5 s) of ``batch`` starts."""
     base = sample_starts(system, min(batch, 20))
     starts = np.resize(base, (batch, base.shape[1]))
     cfg = base_config(system, 0.5, gains=protocol.REFERENCE_GAINS, record_every=1)
@@ -185,7 +182,16 @@ def batch_block_times(system: str, batch: int, n: int) -> dict[str, dict[str, fl
     x, v = res.x[-1], res.v[-1]
     out = loop.stabilizer.compute(0.5, x, v)
     F = loop.tracker.update(v, out.v_d, out.vdot_d)
-    T = loop.system.efforts_from_force(x, F)
+    return loop, x, v, out, F, loop.system.efforts_from_force(x, F)
+
+
+def batch_block_times(system: str, batch: int, n: int) -> dict[str, dict[str, float]]:
+    """Where a batched step's time goes: median / p99 per call of each block at ``batch``.
+
+    stabilizer.compute, the batch tracker's update, efforts_from_force and
+    plant.step on :func:`batch_step_inputs`.
+    """
+    loop, x, v, out, F, T = batch_step_inputs(system, batch)
     return {
         "stabilizer.compute": _time_calls(lambda i: loop.stabilizer.compute(0.5, x, v), n),
         "tracker.update (batch)": _time_calls(

@@ -9,7 +9,11 @@ from __future__ import annotations
 import builtins
 
 import kernel_bench
+import numpy as np
 import pytest
+from nh_plant.dynamics import SYSTEM_NAMES
+
+from nh_experiments import protocol
 
 
 def test_without_numba_the_report_says_so(monkeypatch) -> None:
@@ -38,3 +42,24 @@ def test_compiled_laws_agree_with_the_generated_python() -> None:
     assert set(r["elementary"]) == {"tan", "sin", "cos", "sqrt"}
     assert all(f["numpy_us"] > 0 and f["compiled_loop_us"] > 0 for f in r["elementary"].values())
     assert "| rho_exponential_4 (car) |" in kernel_bench.report(r)
+    assert set(r["plants"]) == set(SYSTEM_NAMES)
+    for name, f in r["plants"].items():
+        assert f["max_abs_difference"] < 1e-12, (name, f)
+        assert f["numpy_us"] > 0 and f["compiled_us"] > 0
+    assert "| space |" in kernel_bench.report(r)
+
+
+@pytest.mark.parametrize("system", SYSTEM_NAMES)
+def test_compiled_plant_step_is_the_plants_one_state_step(system: str) -> None:
+    """The compiled loop, built from the plant's own source, advances each start exactly
+    as the plant's one-state step does (the same operations on floats)."""
+    numba = pytest.importorskip("numba", reason="numba is installed by ./nh bench only")
+    step, plant = kernel_bench.compiled_plant_step(numba, system)
+    x, v, T, d = kernel_bench.plant_batch_states(system, 8)
+    xc, vc = step(x, v, T, d, protocol.DT / protocol.SUBSTEPS, protocol.SUBSTEPS)
+    assert np.abs(vc - v).max() > 1e-6  # it moved
+    for i in range(len(x)):
+        xi, vi = plant.step(x[i], v[i], T[i], dt=protocol.DT, substeps=protocol.SUBSTEPS,
+                            disturbance=d[i])
+        np.testing.assert_array_equal(xc[i], xi)
+        np.testing.assert_array_equal(vc[i], vi)
