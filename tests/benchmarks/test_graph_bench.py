@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 
 import graph_bench
+from scheduling_probe import can_use_fifo
 
 
 def test_machine_floor_measures_a_500hz_loop_and_splits_gaps() -> None:
@@ -22,16 +23,7 @@ def test_sleep_loop_runs_under_fifo_where_allowed() -> None:
         m = graph_bench.sleep_loop(seconds=0.3, priority=priority)
         assert 150 <= m["periods"] <= 160 and 0 <= m["missed"] <= m["periods"], m
         assert 0 < m["cpu_per_wake_us"] < 5000, m
-        assert m["fifo"] is bool(priority and _can_fifo()), m
-
-
-def _can_fifo() -> bool:
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
-    except (PermissionError, AttributeError, OSError):
-        return False
-    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-    return True
+        assert m["fifo"] is bool(priority and can_use_fifo()), m
 
 
 def test_relay_and_timer_node_run_as_processes(domain_id: int) -> None:

@@ -19,19 +19,9 @@ import pytest
 from dds_domains import node_env
 from nh_bringup.graph_config import CONFIG_DIR, GraphRun
 from nh_node_tools.node_tools import _for_every_thread
+from scheduling_probe import can_use_fifo
 
 LINUX = sys.platform.startswith("linux") and os.path.isdir("/proc/self/task")
-
-
-def _can_raise_priority() -> bool:
-    if not LINUX:
-        return False
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
-    except PermissionError:
-        return False
-    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-    return True
 
 
 def _threads(pid: int) -> list[int]:
@@ -59,7 +49,7 @@ def _wait_for(log: Path, text: str, timeout: float = 20.0) -> None:
     raise AssertionError(f"{text!r} not in the log:\n{log.read_text()[-2000:]}")
 
 
-@pytest.mark.skipif(not _can_raise_priority(), reason="may not raise thread priorities here")
+@pytest.mark.skipif(not (LINUX and can_use_fifo()), reason="may not raise thread priorities here")
 def test_realtime_node_runs_fifo_and_pinned_on_every_thread(tmp_path, domain_id: int) -> None:
     proc, log = _start_plant(tmp_path, domain_id, "realtime")
     try:
