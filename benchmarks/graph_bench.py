@@ -124,7 +124,7 @@ def _relay_role(role: str, loops: int) -> None:
     for topic in inputs:
         node.create_subscription(import_message(_RELAY_TYPES[topic]), topic,
                                  lambda _m, topic=topic: on_msg(topic), qos)
-    # every role's outputs have their readers (the driver's last, the loop's other end)
+    # wait until each output topic has as many readers as the topology gives it
     readers = {topic: sum(topic in ins for ins, _ in topology.values()) for topic in outputs}
     deadline = time.monotonic() + 20.0
     while (any(pub.get_subscription_count() < readers[pub.topic_name] for pub, _ in pubs)

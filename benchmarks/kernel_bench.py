@@ -46,7 +46,7 @@ from law_bench import _alternating
 from nh_experiments.report import num, table
 from nh_kinematic_stabilizer.laws import make_law
 from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
-from nh_plant.dynamics import SYSTEM_NAMES, make_plant
+from nh_plant.dynamics import SYSTEM_NAMES, Plant, make_plant
 from nh_plant.integrator import unrolled_rk4_source
 from perf_bench import batch_step_inputs
 
@@ -158,7 +158,7 @@ def _edited(src: str, signature: str, edits: list[tuple[str, str]]) -> str:
     return signature + "\n" + textwrap.indent(text, "    ") + "\n"
 
 
-def compiled_plant_step(numba: Any, system: str) -> tuple[Callable[..., Any], Callable[..., Any]]:
+def compiled_plant_step(numba: Any, system: str) -> tuple[Callable[..., Any], Plant]:
     """The plant's batched step (RK4 x substeps, efforts and disturbance held) as one
     compiled loop over the batch, built from the plant's own one-state source: the model's
     ``rates`` (written for ``math`` and numpy alike; its constants passed as a tuple),
@@ -228,9 +228,9 @@ def plant_comparison(numba: Any, batch: int, repeats: int, rounds: int
     res: dict[str, dict[str, float]] = {}
     h_dt, sub = protocol.DT, protocol.SUBSTEPS
     for system in SYSTEM_NAMES:
-        t0 = time.perf_counter()
-        step, plant = compiled_plant_step(numba, system)
         x, v, T, d = plant_batch_states(system, batch)
+        t0 = time.perf_counter()  # building and compiling (numba compiles at the first call)
+        step, plant = compiled_plant_step(numba, system)
         xc, vc = step(x, v, T, d, h_dt / sub, sub)
         compile_s = time.perf_counter() - t0
         xr, vr = plant.step(x, v, T, dt=h_dt, substeps=sub, disturbance=d)
