@@ -67,3 +67,50 @@ def test_ctrl_c_while_taking_stops_the_program_cleanly(domain_id) -> None:
         out, _ = proc.communicate(timeout=60)
         assert proc.returncode == 0, out[-3000:]
         _survived(out)
+
+
+def _callback_program(mode: str, domain_id: int) -> subprocess.Popen:
+    env = {**os.environ, "ROS_DOMAIN_ID": str(domain_id), "PYTHONUNBUFFERED": "1",
+           "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    return subprocess.Popen([sys.executable, str(HERE / "signal_callback.py"), mode],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+
+
+def _read_until(proc: subprocess.Popen, wanted: str) -> None:
+    assert proc.stdout is not None
+    seen = []
+    for line in proc.stdout:
+        seen.append(line)
+        if line.strip() == wanted:
+            return
+    raise AssertionError(f"never printed {wanted!r}: {''.join(seen)[-2000:]}")
+
+
+def _stopped(out: str) -> tuple[int, int, int]:
+    line = [ln for ln in out.splitlines() if ln.startswith("stopped ")]
+    assert line, out[-3000:]
+    interrupted, steps, finished = map(int, line[-1].split()[1:])
+    return interrupted, steps, finished
+
+
+def test_ctrl_c_during_a_callback_waits_for_it_to_return(domain_id) -> None:
+    """The callback finishes its step (the count after its work) before KeyboardInterrupt:
+    a node's summary counts what it published (the recording check's race, seen once)."""
+    proc = _callback_program("finish", domain_id)
+    _read_until(proc, "in callback")
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 0, out[-3000:]
+    assert _stopped(out) == (1, 1, 1), out[-3000:]
+
+
+def test_a_second_ctrl_c_interrupts_a_callback_that_does_not_return(domain_id) -> None:
+    proc = _callback_program("stuck", domain_id)
+    _read_until(proc, "in callback")
+    proc.send_signal(signal.SIGINT)
+    _read_until(proc, "signal waiting")
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 0, out[-3000:]
+    assert _stopped(out) == (1, 0, 0), out[-3000:]

@@ -48,6 +48,9 @@ from .callback_task import Task
 from .context import Context, NotInitializedException, delete_entity, get_default_context
 from .entities import Timer
 from .raw_io import TriggerList, wait_triggered
+from .signals import deferred as _deferred_handlers
+from .signals import inside_callback as _in_callback
+from .signals import run_deferred
 
 _NEVER = 2**63
 # a wait can return a little before its timeout: timers are asked from this much before
@@ -64,6 +67,17 @@ __all__ = [
     "TimeoutException",
 ]
 
+
+
+def _run_whole(call: Callable[[], Any]) -> Any:
+    """``call()`` with signals waiting until it returns (as the spin loop runs callbacks)."""
+    _in_callback.depth += 1
+    try:
+        return call()
+    finally:
+        _in_callback.depth -= 1
+        if _deferred_handlers:
+            run_deferred()
 
 class ExternalShutdownException(Exception):
     """The context was shut down (``rclpy.shutdown()``, SIGINT/SIGTERM) while spinning."""
@@ -255,7 +269,7 @@ class Executor:
         self.wake()
         return task
 
-    def _resume_task(self, task: Task) -> None:
+    def _resume_task(self, task: Task) -> None:  # (queued: run whole by the spin loop)
         """Run or resume ``task``; its exception (if it ends with one) propagates."""
         task()
         if task.done() and task.exception() is not None:
@@ -273,7 +287,13 @@ class Executor:
         ready = self._ready
         while ready:
             fn = ready.popleft()
-            result = fn()
+            _in_callback.depth += 1  # a signal waits for the callback (signals module)
+            try:
+                result = fn()
+            finally:
+                _in_callback.depth -= 1
+                if _deferred_handlers:
+                    run_deferred()
             if result is not None and inspect.iscoroutine(result):
                 self._start_coroutine(fn, result)
                 if drain and self._gated:
@@ -320,7 +340,7 @@ class Executor:
             if found is None:
                 return
             task = self._task_for(*found)
-            task()
+            _run_whole(task)
             if self._custom_groups:
                 self._requeue_deferred()  # a custom group may allow more now
             if task.done() and task.exception() is not None:
@@ -335,7 +355,7 @@ class Executor:
         if group is not None and not group.beginning_execution(entity):
             group = None  # cannot happen with built-in groups when not gated
         task = Task(coro, executor=self, entity=entity, group=group)
-        task()
+        _run_whole(task)
         if task.done() and task.exception() is not None:
             raise task.exception()
 

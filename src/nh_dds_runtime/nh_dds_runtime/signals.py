@@ -16,6 +16,14 @@ SIGSEGV (seen twice in CI: a node stopped by SIGINT while it was taking samples)
 the runtime's handlers, and any made :func:`deferrable`, wait while the main thread is
 inside the binding (``inside_binding.depth`` > 0) and run once it is back
 (:func:`run_deferred`).
+
+The executor also runs each callback whole, as rclcpp does: the first SIGINT/SIGTERM
+that arrives during a callback waits for it to return (``inside_callback.depth`` > 0),
+so a callback's publish and its bookkeeping (counts the nodes' summaries report, which
+the graph's recording check compares with the bag) are never split by the stop. The
+contexts are shut down at once all the same (the watcher thread). A second signal
+while the first waits interrupts the callback: a callback that never returns can still
+be stopped with a second Ctrl-C.
 """
 
 from __future__ import annotations
@@ -26,7 +34,8 @@ import threading
 import weakref
 from typing import Any
 
-__all__ = ["deferrable", "inside_binding", "install", "register", "run_deferred"]
+__all__ = ["deferrable", "inside_binding", "inside_callback", "install", "register",
+           "run_deferred"]
 
 _lock = threading.Lock()
 _installed = False
@@ -53,6 +62,9 @@ class _BindingDepth(threading.local):
 #: ``inside_binding.depth`` > 0 while this thread is in a cyclonedds call that calls
 #: Python back (raw_io's take): a handler that raised there would crash the binding.
 inside_binding = _BindingDepth()
+#: ``inside_callback.depth`` > 0 while the executor runs a callback in this thread: the
+#: first signal waits for it to return (module docstring).
+inside_callback = _BindingDepth()
 #: handlers (and their arguments) that arrived while the main thread was inside
 deferred: list[tuple[Any, int, Any]] = []
 
@@ -62,9 +74,10 @@ def deferrable(handler: Any) -> Any:
     binding (module docstring) before it runs (and raises, if it does)."""
 
     def deferring(signum: int, frame: Any) -> None:
-        if inside_binding.depth:
+        if inside_binding.depth or (inside_callback.depth and not deferred):
             deferred.append((handler, signum, frame))
             return
+        deferred.clear()  # a second signal during a callback: run now, once
         handler(signum, frame)
 
     return deferring
@@ -72,10 +85,11 @@ def deferrable(handler: Any) -> Any:
 
 def run_deferred() -> None:
     """Run the handlers that waited (in arrival order), in the main thread once it is out
-    of the binding; the binding wrappers call this after each call when any wait."""
+    of the binding and of any callback; the binding wrappers and the executor call this
+    after each call when any wait."""
     if threading.current_thread() is not threading.main_thread():
         return  # signal handlers belong to the main thread
-    while deferred and not inside_binding.depth:
+    while deferred and not inside_binding.depth and not inside_callback.depth:
         handler, signum, frame = deferred.pop(0)
         handler(signum, frame)
 
