@@ -41,6 +41,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -86,12 +87,15 @@ def _relay_role(role: str, loops: int) -> None:
         import_message,
         rclpy,
     )
+    from nh_node_tools.node_tools import single_threaded_executor
 
     topology = _relay_topology(role)
     inputs, outputs = topology[role]
     driver = role == next(iter(topology))
     rclpy.init(args=[])
     node = Node(role)
+    executor = single_threaded_executor()  # the nodes' own (on rclpy: the lean one)
+    executor.add_node(node)
     qos = QoSProfile(depth=100)  # the nodes' default (reliable, keep-last 100)
     messages = {}
     for topic in outputs:
@@ -129,13 +133,13 @@ def _relay_role(role: str, loops: int) -> None:
     deadline = time.monotonic() + 20.0
     while (any(pub.get_subscription_count() < readers[pub.topic_name] for pub, _ in pubs)
            and time.monotonic() < deadline):
-        rclpy.spin_once(node, timeout_sec=0.05)
+        executor.spin_once(timeout_sec=0.05)
     if driver:
         time.sleep(1.0)  # let the whole relay match
         state["t0"] = time.perf_counter()
         publish_all()
         while not state["done"]:
-            rclpy.spin_once(node, timeout_sec=1.0)
+            executor.spin_once(timeout_sec=1.0)
         elapsed = time.perf_counter() - state["t0"]
         print(json.dumps({"loops": loops, "seconds": elapsed, "loops_per_s": loops / elapsed}))
     else:
@@ -143,7 +147,7 @@ def _relay_role(role: str, loops: int) -> None:
         # shutdown of the context, seen here as an exception: the normal end).
         with contextlib.suppress(ExternalShutdownException, KeyboardInterrupt):
             while rclpy.ok():
-                rclpy.spin_once(node, timeout_sec=0.5)
+                executor.spin_once(timeout_sec=0.5)
                 if time.monotonic() > deadline + 120:
                     break
     node.destroy_node()
@@ -296,15 +300,18 @@ def machine_floor(seconds: float = 3.0, hz: float = 500.0) -> dict:
 def _timer_node(hz: float, seconds: float) -> None:
     """A node with one empty timer (run as ``--timer-node HZ``); prints its CPU use."""
     from nh_dds_runtime.seam import Node, rclpy
+    from nh_node_tools.node_tools import single_threaded_executor
 
     rclpy.init(args=[])
     node = Node("timer_only")
     node.create_timer(1.0 / hz, lambda: None)
+    executor = single_threaded_executor()  # the nodes' own (on rclpy: the lean one)
+    executor.add_node(node)
     for _ in range(20):  # settle (first wait, discovery traffic)
-        rclpy.spin_once(node, timeout_sec=0.01)
+        executor.spin_once(timeout_sec=0.01)
     cpu0, wall0 = time.process_time(), time.monotonic()
     while time.monotonic() < wall0 + seconds:
-        rclpy.spin_once(node, timeout_sec=0.1)
+        executor.spin_once(timeout_sec=0.1)
     fraction = (time.process_time() - cpu0) / (time.monotonic() - wall0)
     print(json.dumps({"hz": hz, "cpu_fraction": fraction}))
     node.destroy_node()
@@ -329,12 +336,16 @@ class GraphConfig:
     composed: bool  # the three nodes in one process (container) or three processes
     mode: str  # "lockstep" or "realtime"
     priority: int = 0  # thread_priority (SCHED_FIFO) of every node, realtime only
+    # rclpy only: "stock" runs the nodes on rclpy's own SingleThreadedExecutor instead of
+    # the project's lean one (nh_node_tools.rclpy_executor), the A/B of that choice
+    executor: str = ""
 
     @property
     def label(self) -> str:
         layout = "composed" if self.composed else "3 processes"
         fifo = f", SCHED_FIFO {self.priority}" if self.priority else ""
-        return f"{self.mode}, {self.backend}, {layout}{fifo}"
+        stock = ", rclpy's own executor" if self.executor == "stock" else ""
+        return f"{self.mode}, {self.backend}, {layout}{fifo}{stock}"
 
 
 def graph_benchmark(config: GraphConfig, seconds: float, domain_id: int) -> dict:
@@ -349,7 +360,8 @@ def graph_benchmark(config: GraphConfig, seconds: float, domain_id: int) -> dict
                        timeout=600.0, domain_id=domain_id,
                        backends=dict.fromkeys(names, config.backend),
                        compose=[names] if config.composed else [])
-        code, summary = run_graph(run)
+        with _environment(NH_RCLPY_EXECUTOR=config.executor or None):
+            code, summary = run_graph(run)
     plant = summary["nodes"]["plant"]
     # Steady state: from each node's first step, without start-up (imports, discovery).
     # Composed nodes share one process: its CPU is counted once.
@@ -374,6 +386,25 @@ def graph_benchmark(config: GraphConfig, seconds: float, domain_id: int) -> dict
     return out
 
 
+@contextlib.contextmanager
+def _environment(**values: str | None) -> Iterator[None]:
+    """``os.environ`` with ``values`` set (None: unset) for the children started inside."""
+    saved = {k: os.environ.get(k) for k in values}
+
+    def put(items: dict[str, str | None]) -> None:
+        for k, v in items.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+    put(values)
+    try:
+        yield
+    finally:
+        put(saved)
+
+
 def rclpy_available() -> str:
     """"" when real rclpy can be used (a sourced or installable Jazzy), else why not."""
     from nh_bringup.graph_environment import jazzy_environment
@@ -393,6 +424,9 @@ def configurations(with_rclpy: bool) -> list[GraphConfig]:
     out = [GraphConfig(b, composed, mode) for mode in ("lockstep", "realtime")
            for b in backends for composed in (False, True)]
     out += [GraphConfig(b, True, "realtime", priority=FIFO_PRIORITY) for b in backends]
+    if with_rclpy:  # the lean executor's A/B: the same runs on rclpy's own
+        out += [GraphConfig("rclpy", True, "lockstep", executor="stock"),
+                GraphConfig("rclpy", False, "realtime", executor="stock")]
     return out
 
 

@@ -228,7 +228,7 @@ def run_nodes(factories: Sequence[Callable[[], Any]], name: str,
             return code
         for node in nodes:
             warn_ignored_overrides(node, ros_args)
-        executor = rclpy.executors.SingleThreadedExecutor()
+        executor = single_threaded_executor(nodes[0].get_logger() if nodes else None)
         for node in nodes:
             executor.add_node(node)
         # asked between every two callbacks: C-level map, no generator frame per ask
@@ -266,6 +266,16 @@ def run_nodes(factories: Sequence[Callable[[], Any]], name: str,
             node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+def single_threaded_executor(logger: Any = None) -> Any:
+    """The runtime's executor, or on real rclpy the lean one (nh_node_tools.rclpy_executor:
+    rclpy's own rebuilds its whole wait set before every wait)."""
+    if BACKEND == "rclpy":
+        from nh_node_tools.rclpy_executor import make_single_threaded_executor
+
+        return make_single_threaded_executor(logger)
+    return rclpy.executors.SingleThreadedExecutor()
 
 
 @contextlib.contextmanager
