@@ -456,8 +456,6 @@ def run_all(seconds: float = 20.0, repeats: int = 3, with_rclpy: bool = True) ->
     base = 200 + os.getpid() % 20
     why_not = rclpy_available() if with_rclpy else "not requested"
     machine = machine_floor(3.0 if seconds >= 10 else 1.0)
-    relay = relay_benchmark(domain_id=base)
-    relay_graph = relay_benchmark(domain_id=base, topology="graph")
     one_cpu = {min(os.sched_getaffinity(0))} if hasattr(os, "sched_getaffinity") else None
     relay_one_cpu = relay_benchmark(domain_id=base, cpus=one_cpu)
     relay_rclpy = (relay_benchmark(domain_id=base, backend="rclpy") if not why_not else None)
@@ -469,7 +467,12 @@ def run_all(seconds: float = 20.0, repeats: int = 3, with_rclpy: bool = True) ->
     # The floor beside the graph figures: the bare sleep loop as long as one graph run,
     # with and without SCHED_FIFO, in every repeat (rare long stalls dominate misses).
     floors: dict[str, list[dict]] = {"normal": [], f"SCHED_FIFO {FIFO_PRIORITY}": []}
+    # The relays too in every repeat: the three-process ratio is taken pair by pair, a
+    # lockstep run against the relays of its own repeat (one relay sample swung 2x).
+    relays: dict[str, list[dict]] = {"ring": [], "graph": []}
     for _ in range(repeats):
+        for topology, samples in relays.items():
+            samples.append(relay_benchmark(domain_id=base, topology=topology))
         for i, config in enumerate(configs):
             runs[config.label].append(graph_benchmark(config, seconds, base + 4 + i % 8))
         floors["normal"].append(sleep_loop(seconds))
@@ -479,18 +482,29 @@ def run_all(seconds: float = 20.0, repeats: int = 3, with_rclpy: bool = True) ->
     from live_view_bench import live_view_benchmark
 
     live = [live_view_benchmark(seconds, base + 13) for _ in range(repeats)]
-    lock3 = table.get(GraphConfig("dds", False, "lockstep").label, {})
-    ratio = (lock3["steps_per_s"]["median"] / relay["loops_per_s"]
-             if lock3 and relay["loops_per_s"] else 0.0)
-    ratio_graph = (lock3["steps_per_s"]["median"] / relay_graph["loops_per_s"]
-                   if lock3 and relay_graph["loops_per_s"] else 0.0)
-    return {"machine": machine, "relay_three_hop": relay, "relay_one_cpu": relay_one_cpu,
-            "relay_graph_topics": relay_graph, "lockstep_vs_graph_relay": ratio_graph,
+    lock3 = runs.get(GraphConfig("dds", False, "lockstep").label, [])
+
+    def against(topology: str) -> dict[str, float]:
+        """3-process lockstep steps/s over the relay's loops/s, repeat by repeat."""
+        return spread([run.get("steps_per_s", 0.0) / relay["loops_per_s"]
+                       for run, relay in zip(lock3, relays[topology], strict=False)
+                       if relay["loops_per_s"]])
+
+    def relay_figures(topology: str) -> dict:
+        loops = spread([relay["loops_per_s"] for relay in relays[topology]])
+        return {"loops_per_s": loops["median"], "spread": loops, "runs": relays[topology]}
+
+    ratio, ratio_graph = against("ring"), against("graph")
+    return {"machine": machine, "relay_three_hop": relay_figures("ring"),
+            "relay_one_cpu": relay_one_cpu, "relay_graph_topics": relay_figures("graph"),
+            "lockstep_vs_graph_relay": ratio_graph["median"],
+            "lockstep_vs_graph_relay_spread": ratio_graph,
             "relay_three_hop_rclpy": relay_rclpy, "timer_node_100hz_cpu": timer_cpu,
             "timer_node_100hz_cpu_rclpy": timer_cpu_rclpy, "rclpy": why_not or "used",
             "seconds": seconds, "repeats": repeats, "runs": runs, "table": table,
             "sleep_loops": floors,
-            "lockstep_vs_relay": ratio, "live_view": live}
+            "lockstep_vs_relay": ratio["median"], "lockstep_vs_relay_spread": ratio,
+            "live_view": live}
 
 
 #: The issue's targets, next to the figures they judge.
@@ -526,6 +540,22 @@ def _sleep_loop_row(policy: str, loops: list[dict], seconds: float) -> tuple[str
             + (" (FIFO refused)" if refused else ""))
 
 
+def _loops(relay: dict) -> str:
+    """A relay's loops/s: min / median / max of its repeats where it has them."""
+    s = relay.get("spread")
+    if not s:
+        return f"{relay['loops_per_s']:.0f}"
+    return f"{s['min']:.0f} / {s['median']:.0f} / {s['max']:.0f}"
+
+
+def _ratio(r: dict, key: str) -> str:
+    """A lockstep-to-relay ratio in percent, pair by pair where the repeats give it."""
+    s = r.get(f"{key}_spread")
+    if not s or not s.get("n"):
+        return f"{100 * r[key]:.0f}%"
+    return f"{100 * s['min']:.0f} / {100 * s['median']:.0f} / {100 * s['max']:.0f}%"
+
+
 def report_rows(r: dict) -> list[tuple[str, str]]:
     """(figure, value) rows of :func:`run_all`'s result: the floor, then min / median /
     max of every graph configuration with its target where the issue sets one."""
@@ -542,17 +572,17 @@ def report_rows(r: dict) -> list[tuple[str, str]]:
         ("node with a 100 Hz timer", f"{100 * r['timer_node_100hz_cpu']:.1f}% of a core (dds)"
          + (f", {100 * r['timer_node_100hz_cpu_rclpy']:.1f}% (rclpy)"
             if r.get("timer_node_100hz_cpu_rclpy") is not None else "")),
-        ("raw three-hop relay", f"{relay['loops_per_s']:.0f} loops/s dds (one CPU: "
+        ("raw three-hop relay", f"{_loops(relay)} loops/s dds (one CPU: "
                                 f"{r['relay_one_cpu']['loops_per_s']:.0f})"
          + (f", {r['relay_three_hop_rclpy']['loops_per_s']:.0f} rclpy"
             if r.get("relay_three_hop_rclpy") else "")),
-        ("3-process dds lockstep vs relay", f"{100 * r['lockstep_vs_relay']:.0f}% (target >= 70%)"),
+        ("3-process dds lockstep vs relay",
+         f"{_ratio(r, 'lockstep_vs_relay')} (target >= 70%)"),
     ]
     if r.get("relay_graph_topics"):  # the same processes passing the graph's own messages
         rows += [("relay with the graph's topics (6 deliveries per loop, no node code)",
-                  f"{r['relay_graph_topics']['loops_per_s']:.0f} loops/s dds"),
-                 ("3-process dds lockstep vs that relay",
-                  f"{100 * r['lockstep_vs_graph_relay']:.0f}%")]
+                  f"{_loops(r['relay_graph_topics'])} loops/s dds"),
+                 ("3-process dds lockstep vs that relay", _ratio(r, "lockstep_vs_graph_relay"))]
     if r.get("rclpy") not in ("used", None):
         rows.append(("real rclpy", f"not measured: {r['rclpy']}"))
     if r.get("live_view"):

@@ -78,3 +78,19 @@ def test_report_lists_every_configuration_with_its_targets() -> None:
     assert graph_bench.format_report(result).count("\n") == len(rows) - 1
     assert graph_bench.spread([3.0, None, 1.0, 2.0]) == {"min": 1.0, "median": 2.0, "max": 3.0,
                                                          "n": 3}
+
+
+def test_relays_and_ratios_are_reported_repeat_by_repeat() -> None:
+    """With relays in every repeat, the rows show their spread and the lockstep/relay
+    ratio taken pair by pair (the same repeat's lockstep run over its relay)."""
+    relay = {"loops_per_s": 2000.0, "spread": graph_bench.spread([1800.0, 2000.0, 3500.0])}
+    result = {"machine": {"sleep_loop_late_fraction": 0.0, "cpu_per_wake_us": 50.0,
+                          "gaps_preempted_per_s": 0.0, "gaps_vcpu_stopped_per_s": 0.0,
+                          "stall_max_ms": 0.0},
+              "relay_three_hop": relay, "relay_one_cpu": {"loops_per_s": 4000.0},
+              "timer_node_100hz_cpu": 0.02, "rclpy": "no Jazzy", "table": {}, "seconds": 1.0,
+              "lockstep_vs_relay": 0.5,
+              "lockstep_vs_relay_spread": graph_bench.spread([0.34, 0.5, 0.61])}
+    rows = dict(graph_bench.report_rows(result))
+    assert rows["raw three-hop relay"].startswith("1800 / 2000 / 3500 loops/s dds")
+    assert rows["3-process dds lockstep vs relay"] == "34 / 50 / 61% (target >= 70%)"
