@@ -32,26 +32,28 @@ from __future__ import annotations
 import inspect
 import os
 import time
+from collections.abc import Callable
 from typing import Any
 
 from rclpy.exceptions import InvalidHandle
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor, TimeoutObject
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
 
 __all__ = ["EVENTS_PERIOD_S", "LeanExecutor", "make_single_threaded_executor"]
 
-#: how often rclpy's own spin serves the QoS event handlers (they are not in the lean wait)
-EVENTS_PERIOD_S = 0.1
+#: how often rclpy's own spin serves the QoS event handlers (not in the lean wait: a turn
+#: of rclpy's spin costs 0.35-0.6 ms in the composed graph, a warning may wait a second)
+EVENTS_PERIOD_S = 1.0
 
 
 def make_single_threaded_executor(logger: Any = None) -> SingleThreadedExecutor:
     """:class:`LeanExecutor` where this rclpy has what it needs, else rclpy's own."""
     if os.environ.get("NH_RCLPY_EXECUTOR", "lean").strip().lower() == "stock":
         return SingleThreadedExecutor()
-    needed = ("_guard", "_sigint_gc", "_tasks", "_context", "_cb_iter", "_make_handler",
-              "_take_subscription", "_take_timer", "_take_client", "_take_service",
-              "_take_guard_condition")
+    needed = ("_guard", "_sigint_gc", "_tasks", "_context", "_cb_iter", "_spin_once_impl",
+              "_make_handler", "_take_subscription", "_take_timer", "_take_client",
+              "_take_service", "_take_guard_condition")
     probe = SingleThreadedExecutor()
     missing = [name for name in needed if not hasattr(probe, name)]
     probe.shutdown()
@@ -133,7 +135,7 @@ class LeanExecutor(SingleThreadedExecutor):
         """One turn of rclpy's own spin, without waiting (what the lean path leaves)."""
         self._cb_iter = None  # its generator would resume on an old wait's ready lists
         self.delegated_turns += 1
-        super().spin_once(timeout_sec=0)
+        super()._spin_once_impl(timeout_sec=0)
 
     def _run_rclpy_handler(self, entity: Any, node: Any, take: Any) -> None:
         """Serve one ready entity exactly as rclpy's spin would: its own handler (a Task
@@ -148,9 +150,17 @@ class LeanExecutor(SingleThreadedExecutor):
         if handler.exception() is not None:
             raise handler.exception()
 
-    def spin_once(self, timeout_sec: float | None = None) -> None:
+    def _spin_once_impl(self, timeout_sec: float | TimeoutObject | None = None,
+                        wait_condition: Callable[[], bool] = lambda: False) -> None:
+        """One wait and what it found ready. rclpy's ``spin``, ``spin_once`` and
+        ``spin_until_future_complete`` all come here (a future's completion wakes the
+        wait through the executor's guard condition, as in rclpy)."""
         if self._is_shutdown or not self._context.ok():
-            return super().spin_once(timeout_sec=0)
+            return super()._spin_once_impl(timeout_sec=0)
+        if wait_condition():
+            return None
+        if isinstance(timeout_sec, TimeoutObject):
+            timeout_sec = timeout_sec.timeout
         now = time.monotonic()
         if now >= self._events_due or any(not task.done() for task, _, _ in self._tasks):
             self._events_due = now + EVENTS_PERIOD_S
