@@ -75,28 +75,19 @@ class _Plan:
         self.timers: dict[int, Any] = {}
         self.delegated: dict[int, tuple[Any, Any, Any]] = {}
         subs, timers, clients, services, guards = [], [], [], [], []
+        kinds = (("subscriptions", subs, self.subscriptions, executor._take_subscription),
+                 ("timers", timers, self.timers, executor._take_timer),
+                 ("clients", clients, None, executor._take_client),
+                 ("services", services, None, executor._take_service),
+                 ("guards", guards, None, executor._take_guard_condition))
         for node in executor.get_nodes():
-            for sub in node.subscriptions:
-                subs.append(sub)
-                if inspect.iscoroutinefunction(sub.callback):
-                    self.delegated[sub.handle.pointer] = (sub, node, executor._take_subscription)
-                else:
-                    self.subscriptions[sub.handle.pointer] = sub
-            for tmr in node.timers:
-                timers.append(tmr)
-                if inspect.iscoroutinefunction(tmr.callback):
-                    self.delegated[tmr.handle.pointer] = (tmr, node, executor._take_timer)
-                else:
-                    self.timers[tmr.handle.pointer] = tmr
-            for cli in node.clients:
-                clients.append(cli)
-                self.delegated[cli.handle.pointer] = (cli, node, executor._take_client)
-            for srv in node.services:
-                services.append(srv)
-                self.delegated[srv.handle.pointer] = (srv, node, executor._take_service)
-            for gc in node.guards:
-                guards.append(gc)
-                self.delegated[gc.handle.pointer] = (gc, node, executor._take_guard_condition)
+            for attribute, found, direct, take in kinds:
+                for entity in getattr(node, attribute):
+                    found.append(entity)
+                    if direct is not None and not inspect.iscoroutinefunction(entity.callback):
+                        direct[entity.handle.pointer] = entity
+                    else:
+                        self.delegated[entity.handle.pointer] = (entity, node, take)
         self.wake_pointer = executor._guard.handle.pointer
         guards += [executor._guard, executor._sigint_gc]
         self.entities = (subs, timers, clients, services, guards)
