@@ -68,7 +68,6 @@ __all__ = [
 ]
 
 
-
 def _run_whole(call: Callable[[], Any]) -> Any:
     """``call()`` with signals waiting until it returns (as the spin loop runs callbacks)."""
     _in_callback.depth += 1
@@ -78,6 +77,7 @@ def _run_whole(call: Callable[[], Any]) -> Any:
         _in_callback.depth -= 1
         if _deferred_handlers:
             run_deferred()
+
 
 class ExternalShutdownException(Exception):
     """The context was shut down (``rclpy.shutdown()``, SIGINT/SIGTERM) while spinning."""
@@ -269,7 +269,7 @@ class Executor:
         self.wake()
         return task
 
-    def _resume_task(self, task: Task) -> None:  # (queued: run whole by the spin loop)
+    def _resume_task(self, task: Task) -> None:  # (from the ready queue: run whole)
         """Run or resume ``task``; its exception (if it ends with one) propagates."""
         task()
         if task.done() and task.exception() is not None:
@@ -287,7 +287,7 @@ class Executor:
         ready = self._ready
         while ready:
             fn = ready.popleft()
-            _in_callback.depth += 1  # a signal waits for the callback (signals module)
+            _in_callback.depth += 1  # as _run_whole, inline on the hot path
             try:
                 result = fn()
             finally:

@@ -120,7 +120,7 @@ class LeanExecutor(SingleThreadedExecutor):
         super().__init__(context=context)
         self._plan: _Plan | None = None
         self._events_due = 0.0
-        self.delegated_turns = 0  # turns of rclpy's own spin (the rest was the lean path)
+        self.delegated_turns = 0  # what rclpy's own spin or handlers served (the rest: lean)
 
     def _delegate(self) -> None:
         """One turn of rclpy's own spin, without waiting (what the lean path leaves)."""
