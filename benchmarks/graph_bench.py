@@ -41,9 +41,9 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from unittest import mock
 
 from nh_bringup.graph_config import CONFIG_DIR, NODES, GraphRun
 from nh_bringup.graph_supervisor import run_graph
@@ -360,7 +360,10 @@ def graph_benchmark(config: GraphConfig, seconds: float, domain_id: int) -> dict
                        timeout=600.0, domain_id=domain_id,
                        backends=dict.fromkeys(names, config.backend),
                        compose=[names] if config.composed else [])
-        with _environment(NH_RCLPY_EXECUTOR=config.executor or None):
+        with mock.patch.dict(os.environ):  # the runner's children inherit it; restored after
+            os.environ.pop("NH_RCLPY_EXECUTOR", None)
+            if config.executor:
+                os.environ["NH_RCLPY_EXECUTOR"] = config.executor
             code, summary = run_graph(run)
     plant = summary["nodes"]["plant"]
     # Steady state: from each node's first step, without start-up (imports, discovery).
@@ -384,25 +387,6 @@ def graph_benchmark(config: GraphConfig, seconds: float, domain_id: int) -> dict
             "late_command_fraction": plant.get("late_commands", 0) / steps,
         })
     return out
-
-
-@contextlib.contextmanager
-def _environment(**values: str | None) -> Iterator[None]:
-    """``os.environ`` with ``values`` set (None: unset) for the children started inside."""
-    saved = {k: os.environ.get(k) for k in values}
-
-    def put(items: dict[str, str | None]) -> None:
-        for k, v in items.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-
-    put(values)
-    try:
-        yield
-    finally:
-        put(saved)
 
 
 def rclpy_available() -> str:

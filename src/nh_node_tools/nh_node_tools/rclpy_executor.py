@@ -51,18 +51,19 @@ def make_single_threaded_executor(logger: Any = None) -> SingleThreadedExecutor:
     """:class:`LeanExecutor` where this rclpy has what it needs, else rclpy's own."""
     if os.environ.get("NH_RCLPY_EXECUTOR", "lean").strip().lower() == "stock":
         return SingleThreadedExecutor()
-    needed = ("_guard", "_sigint_gc", "_tasks", "_context", "_cb_iter", "_spin_once_impl",
-              "_make_handler", "_take_subscription", "_take_timer", "_take_client",
-              "_take_service", "_take_guard_condition")
-    probe = SingleThreadedExecutor()
-    missing = [name for name in needed if not hasattr(probe, name)]
-    probe.shutdown()
-    if missing or not hasattr(_rclpy, "WaitSet"):
-        if logger is not None:
-            logger.warn(f"rclpy lacks {missing or ['_rclpy.WaitSet']}: using rclpy's own "
-                        "SingleThreadedExecutor")
-        return SingleThreadedExecutor()
-    return LeanExecutor()
+    executor = LeanExecutor()
+    needed = ("_guard", "_sigint_gc", "_tasks", "_context", "_cb_iter", "_make_handler",
+              "_take_subscription", "_take_timer", "_take_client", "_take_service",
+              "_take_guard_condition")
+    missing = [name for name in needed if not hasattr(executor, name)]
+    missing += [name for owner, name in ((SingleThreadedExecutor, "_spin_once_impl"),
+                                         (_rclpy, "WaitSet")) if not hasattr(owner, name)]
+    if not missing:
+        return executor
+    executor.shutdown()
+    if logger is not None:
+        logger.warn(f"rclpy lacks {missing}: using rclpy's own SingleThreadedExecutor")
+    return SingleThreadedExecutor()
 
 
 class _Plan:
