@@ -10,10 +10,13 @@ Criteria:
   and within effort_limit throughout; zero effort is applied (tracker or
   stabilizer killed) or commanded (plant killed) within the timeout plus
   ``SLACK`` of the kill;
-- recovery: after the restart rho decreases again: over the last
-  ``POST - 2`` seconds it falls by at least ``RECOVERY`` (10 %) and ends
-  below its value at the restart (plant restart: below the restart's first
-  rho, the robot starting over from x0);
+- recovery, by events rather than a fixed wait (a restart takes 1.5-2.6 s on a loaded
+  2-core machine, and rho is not monotone after it: the robot coasted while the node was
+  down, so rho first rises, then falls fast, and may swing up again): once the restarted
+  node is back in the loop (the plant applies a non-zero effort again), rho falls below
+  ``RECOVERED_FRACTION`` of its peak since the restart and below its first value after
+  the restart (plant restart: the robot starting over from x0), within
+  ``RECOVERY_TIMEOUT``;
 - a plant restart is a time jump for the controllers: both count it, and the
   tracker's adaptive elements restart from zero instead of carrying over.
 """
@@ -23,6 +26,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -32,11 +36,15 @@ from nh_kinematic_stabilizer.stabilizer_node import StabilizerNode
 from nh_kinematics.ros_messages import stamp_ns
 from reliability_helpers import FakeRobot, InProcess, monitored_graph, shipped_graph_run
 
-PRE, DOWN, POST = 3.0, 1.0, 7.0
+PRE, DOWN = 3.0, 1.0
 TIMEOUT = 0.2  # command_timeout = max_input_age = max_state_age in the shipped YAMLs
 SLACK = 0.15  # detection runs at 50-100 Hz on a shared, loaded 2-core machine
 LIMIT = 1000.0
-RECOVERY = 0.10
+# The nominal loop's rho falls 40-70 % in any 5 s (the in-process simulator, shipped
+# two_wheel params); after a restart it fell from its peak to 0.08-0.2 of it within
+# 2.5 s of the node being back (8 runs beside a CPU hog).
+RECOVERED_FRACTION = 0.5
+BACK_TIMEOUT = RECOVERY_TIMEOUT = 30.0  # bounds for a stall, not expected durations
 
 
 def _zero(values) -> bool:
@@ -47,6 +55,49 @@ def _rho_series(mon: FakeRobot) -> tuple[np.ndarray, np.ndarray]:
     pts = [(r.wall, r.msg.rho) for r in mon.v_d if r.msg.status == 0]
     arr = np.array(pts) if pts else np.zeros((0, 2))
     return arr[:, 0], arr[:, 1]
+
+
+def _back_in_loop(mon: FakeRobot, since: float) -> float | None:
+    """Wall time of the first state after ``since`` whose applied effort is not zero."""
+    return next((r.wall for r in mon.states if r.wall > since and not _zero(r.msg.effort)),
+                None)
+
+
+def _recovery(mon: FakeRobot, t_restart: float, t_back: float | None) -> dict:
+    """rho since the restart: its first value, its peak, the target (RECOVERED_FRACTION of
+    the peak, and below the first value) and whether a sample after ``t_back`` reached it."""
+    t, rho = _rho_series(mon)
+    since = rho[t > t_restart]
+    if not since.size or t_back is None:
+        return {"recovered": False, "samples": int(since.size)}
+    first, peak = float(since[0]), float(since.max())
+    target = min(first, RECOVERED_FRACTION * peak)
+    after = rho[t > t_back]
+    return {"recovered": bool(after.size and after.min() <= target), "first": first,
+            "peak": peak, "target": target, "lowest": float(after.min()) if after.size else None}
+
+
+def _every(seconds: float, predicate: Callable[[], bool]) -> Callable[[], bool]:
+    """``predicate`` asked at most every ``seconds`` (it scans every sample so far; asked
+    between every two callbacks it would slow the monitor down)."""
+    asked = [-math.inf]
+
+    def ask() -> bool:
+        now = time.monotonic()
+        if now - asked[0] < seconds:
+            return False
+        asked[0] = now
+        return predicate()
+
+    return ask
+
+
+def _rho_marks(mon: FakeRobot, t0: float) -> str:
+    """rho every 0.5 s from ``t0`` (what a failure prints)."""
+    t, rho = _rho_series(mon)
+    marks = [rho[i] for i in np.searchsorted(t, t0 + np.arange(0.0, t[-1] - t0, 0.5))
+             if i < rho.size] if t.size else []
+    return " ".join(f"{m:.2f}" for m in marks)
 
 
 def _check_efforts(mon: FakeRobot) -> None:
@@ -70,8 +121,15 @@ def test_kill_and_restart(victim: str, domain_id: int, tmp_path) -> None:
         assert all(graph.alive().values()), f"a node died with {victim}: {graph.alive()}"
         t_restart = time.time()
         graph.start(victim)
-        g.spin_for(POST)
+        back = g.spin_until(_every(0.05, lambda: _back_in_loop(mon, t_restart) is not None),
+                            BACK_TIMEOUT)
+        t_back = _back_in_loop(mon, t_restart)
+        g.spin_until(_every(0.05, lambda: _recovery(mon, t_restart, t_back)["recovered"]),
+                     RECOVERY_TIMEOUT)
+        g.spin_for(0.5)  # the graph goes on running after the recovery
         assert all(graph.alive().values()), graph.alive()
+    assert back, (f"{victim} restarted: no non-zero effort applied within {BACK_TIMEOUT} s "
+                  f"(rho every 0.5 s since the restart: {_rho_marks(mon, t_restart)})")
     _check_efforts(mon)
 
     # Safe while down.
@@ -93,17 +151,15 @@ def test_kill_and_restart(victim: str, domain_id: int, tmp_path) -> None:
                  < stamp_ns(r.msg.header.stamp) / 1e9 < t_restart]
         assert later and all(_zero(r.msg.effort) for r in later), "non-zero effort while down"
 
-    # Recovery: rho decreasing again after the restart.
+    # Recovery: rho falling again once the restarted node is back.
     t, rho = _rho_series(mon)
     pre = rho[(t > t_kill - PRE + 1.0) & (t < t_kill)]
-    post_t, post = t[t > t_restart], rho[t > t_restart]
-    assert post.size > 100, "no v_d after the restart"
-    window = post[post_t > post_t[-1] - (POST - 2.0)]
-    assert window[-1] < (1 - RECOVERY) * window[0], (
-        f"rho did not decrease after the restart: {window[0]:.3f} -> {window[-1]:.3f}")
-    print(f"rho: {pre[0]:.3f} -> {pre[-1]:.3f} before the kill; {post[0]:.3f} at the restart "
-          f"-> {window[0]:.3f} -> {post[-1]:.3f} at the end")
-    assert post[-1] < post[0], f"rho after restart {post[0]:.3f} -> {post[-1]:.3f}"
+    rec = _recovery(mon, t_restart, t_back)
+    print(f"rho: {pre[0]:.3f} -> {pre[-1]:.3f} before the kill; {victim} back in the loop "
+          f"{t_back - t_restart:.2f} s after its restart; since the restart {rec}")
+    assert rec["recovered"], (
+        f"rho did not recover within {RECOVERY_TIMEOUT} s of {victim} being back ({rec}; "
+        f"rho every 0.5 s since the restart: {_rho_marks(mon, t_restart)})")
     assert pre[-1] < pre[0], "no convergence before the fault either"
     summary = {n: graph.summary_of(n, "time_jumps") if n != "plant" else graph.summary_of(
         n, "max_applied_effort", "exit_code", "command_timeouts") for n in graph.children}
