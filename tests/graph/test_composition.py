@@ -48,6 +48,9 @@ def test_composed_lockstep_equals_in_process(compose, tmp_path, domain_id: int) 
     np.testing.assert_allclose(plant["v_final"], reference.v_final, rtol=0, atol=1e-9)
     if record:
         assert summary["recording"]["dropped"] == 0, summary["recording"]
+    for name in ("plant", "kinematic_stabilizer", "adaptive_tracker"):
+        node = summary["nodes"][name]  # start-up frozen before spinning (GcPauses)
+        assert node.get("gc_frozen_objects", 0) > 10_000, (name, node)
 
 
 def test_compose_arguments_are_checked() -> None:

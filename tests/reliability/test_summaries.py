@@ -4,7 +4,10 @@
   file, a failure is one line (returned and logged), never an exception;
 - a reader waits for the finished file while its writer runs;
 - the graph summary's distance to the goal wraps headings, as the experiments do (the
-  issue's 93.9 rad heading is 93.9 - 30 pi = -0.35 rad from the goal).
+  issue's 93.9 rad heading is 93.9 - 30 pi = -0.35 rad from the goal);
+- the garbage collector's figures (``GcPauses``): start-up objects frozen, every later
+  collection counted and timed (the nodes' summaries carry them,
+  tests/graph/test_composition.py).
 """
 
 from __future__ import annotations
@@ -60,3 +63,29 @@ def test_graph_summary_wraps_the_heading(tmp_path) -> None:
     summary = collect_summary(run, [child], 1.0)
     heading = summary["final_error"][2]
     assert abs(heading - (93.9 - 30 * math.pi)) < 1e-9 and abs(heading) < math.pi
+
+
+# In a child process: freezing pytest's own objects would outlive this test.
+_GC_PROGRAM = """
+import gc, json
+from nh_node_tools.node_tools import GC_PAUSES, process_stats
+before = "gc_collections" in process_stats()
+start_up = [[i] for i in range(50_000)]  # tracked objects alive at start-up
+GC_PAUSES.start()
+frozen = gc.get_freeze_count()
+loop = [[i] for i in range(1000)]
+gc.collect(0)
+gc.collect(1)
+print(json.dumps({"before": before, "frozen": frozen, **process_stats()}))
+"""
+
+
+def test_start_up_objects_are_frozen_and_collections_timed() -> None:
+    out = subprocess.run([sys.executable, "-c", _GC_PROGRAM], capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    stats = json.loads(out.stdout)
+    assert stats["before"] is False  # no figures before the watch starts
+    assert stats["frozen"] >= 50_000 and stats["gc_frozen_objects"] == stats["frozen"]
+    assert stats["gc_collections"] >= 2  # the two asked for (and any automatic one)
+    assert 0.0 < stats["gc_longest_pause_ms"] <= stats["gc_total_pause_ms"]
