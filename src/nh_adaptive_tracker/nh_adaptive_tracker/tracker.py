@@ -18,9 +18,11 @@ the adaptive elements side by side are one parameter matrix
 
     F = Theta y + k e,        Theta' = -sigma Theta + beta e y^T.
 
-The same code serves one state (``v[r]``, the tracker node's hot path) and a
-batch of starts (``v[B, r]``, the experiments), with gains that may differ per
-start (:meth:`AdaptiveTracker.per_start`) and a per-start freeze.
+The same operations serve a batch of starts (``v[B, r]``, the experiments: numpy
+over ``Theta [r, m, B]``), with gains that may differ per start
+(:meth:`AdaptiveTracker.per_start`) and a per-start freeze, and one state
+(``v[r]``, the tracker node's hot path: the same operations written out per
+element on floats, generated per r by :func:`unrolled_update_source`).
 
 Discretisation (the paper integrates "by the trapezoidal rule at 2 ms"): each
 adaptive element obeys the linear ODE ``p' = -sigma p + beta u(t)``; the
@@ -44,12 +46,20 @@ configuration ``x`` as a keyword (only the computed-torque baseline uses it).
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
-from nh_kinematics.errors import NhInputError, check_number, check_numbers, sums_finite
+from nh_kinematics.errors import (
+    NhInputError,
+    check_number,
+    check_numbers,
+    is_float_vector,
+    sums_finite,
+)
 
 TRACKER_LAWS = ("adaptive", "proportional", "computed_torque")
 Array = np.ndarray
@@ -81,6 +91,57 @@ def regressor(v: Array, v_d: Array, vdot_d: Array) -> Array:
     y[1:1 + r] = vdot_d
     y[1 + r:] = (v[:, None] * v_d[None, :]).reshape(r * r, *rest)
     return y
+
+
+# One state: generated straight-line code. Measured reason (this VM, r = 2, three
+# interleaved pairs): law (12) on numpy [r, m] arrays, a dozen numpy calls on 2- and
+# 14-element arrays, cost 14.8-17.1 us per sample on a slow day (8.7 on a quiet one);
+# the same operations on floats, unrolled, 4.7-6.3 (README Performance). Generated per
+# r, once per process.
+
+
+def unrolled_update_source(r: int) -> str:
+    """Python source of one state's law (12) step for reduced dimension ``r``: the batch
+    path's operations (:func:`regressor`, the integrand ``e y^T``, the Tustin step,
+    ``F = Theta y + k e``) per element on floats, Theta and the integrand memory as
+    flat row-major ``[r, m]`` lists. ``hold``: keep Theta (frozen, or no previous
+    sample). Returns ``(F, Theta, integrand)``."""
+    m = 1 + r + r * r
+    idx = [(i, j) for i in range(r) for j in range(m)]
+
+    def names(prefix: str, count: int) -> str:
+        return ", ".join(f"{prefix}{n}" for n in range(count)) + ","
+
+    lines = [
+        "def update_one_state(v, vd, ad, theta, prev, decay, gain, k, hold):",
+        f"    {names('v', r)} = v",
+        f"    {names('d', r)} = vd",
+        f"    {names('a', r)} = ad",
+        *(f"    e{i} = d{i} - v{i}" for i in range(r)),
+        "    y0 = 1.0",
+        *(f"    y{1 + i} = a{i}" for i in range(r)),
+        *(f"    y{1 + r + i * r + j} = v{i} * d{j}" for i in range(r) for j in range(r)),
+        *(f"    u{n} = e{i} * y{j}" for n, (i, j) in enumerate(idx)),
+        "    if not hold:",
+        f"        {names('t', r * m)} = theta",
+        f"        {names('p', r * m)} = prev",
+        "        theta = [" + ", ".join(f"t{n} * decay + (p{n} + u{n}) * gain"
+                                       for n in range(r * m)) + "]",
+        f"    {names('t', r * m)} = theta",
+        "    F = [" + ", ".join(
+            " + ".join(f"t{i * m + j} * y{j}" for j in range(m)) + f" + k * e{i}"
+            for i in range(r)) + "]",
+        f"    return F, theta, [{names('u', r * m)}]",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+@functools.cache
+def _unrolled_update(r: int) -> Callable[..., tuple[list[float], list[float], list[float]]]:
+    namespace: dict[str, Any] = {}
+    exec(compile(unrolled_update_source(r), f"<law (12) one state r={r}>", "exec"),  # noqa: S102
+         namespace)
+    return namespace["update_one_state"]
 
 
 def _batch_last(a: Array) -> Array:
@@ -166,14 +227,20 @@ class AdaptiveTracker:
         if not np.ndim(self._decay):
             self._decay, self._gain, self._k = float(self._decay), float(self._gain), float(k)
         self._shape = (*self.batch_shape, r)
+        self._one_state = None if self.batch_shape else _unrolled_update(r)
         self.reset()
 
     def reset(self, starts: Array | None = None) -> None:
         """Zero Theta and the integrand memory (of every start, or of the masked ones)."""
+        if self._one_state is not None:  # one state: flat [r, m] lists
+            if starts is None or np.any(starts):
+                self._theta: Any = [0.0] * (self.r * self.m)
+                self._prev: Any = None
+            return
         if starts is None:
             self._theta = np.zeros((self.r, self.m, *self.batch_shape))
             # integrand u = e y^T of the previous sample (None: no previous sample)
-            self._prev: Array | None = None
+            self._prev = None
             return
         m = np.asarray(starts, dtype=bool)
         self._theta[..., m] = 0.0
@@ -188,6 +255,8 @@ class AdaptiveTracker:
         (anti-windup while the actuators saturate); the integrand memory still
         moves on so the next step integrates only from this sample.
         """
+        if self._one_state is not None:
+            return self._update_one_state(v, v_d, vdot_d, bool(freeze))
         shape = self._shape
         v = _batch_last(_check_shape("v", v, shape))
         v_d = _batch_last(_check_shape("v_d", v_d, shape))
@@ -214,9 +283,28 @@ class AdaptiveTracker:
         F += self._k * e
         return F.T
 
+    def _update_one_state(self, v: Array, v_d: Array, vdot_d: Array, freeze: bool) -> Array:
+        """:meth:`update` for one state (the generated code, module docstring)."""
+        r = self.r
+        inputs = []
+        for name, value in (("v", v), ("v_d", v_d), ("vdot_d", vdot_d)):
+            if not is_float_vector(value, r):  # anything else: the explaining checks
+                value = _check_shape(name, value, (r,))
+            inputs.append(value.tolist())
+        vl, vdl, adl = inputs
+        if not math.isfinite(sum(vl) + sum(vdl) + sum(adl)):  # then look closer
+            _check_finite(v=np.array(vl), v_d=np.array(vdl), vdot_d=np.array(adl))
+        prev = self._prev
+        F, self._theta, self._prev = self._one_state(
+            vl, vdl, adl, self._theta, prev, self._decay, self._gain, self._k,
+            prev is None or freeze)
+        return np.array(F)
+
     @property
     def theta(self) -> Array:
         """Theta = [f A B] (``[r, m]``, or ``[B, r, m]`` for a batch; a copy)."""
+        if self._one_state is not None:
+            return np.array(self._theta).reshape(self.r, self.m)
         return np.moveaxis(self._theta, (0, 1), (-2, -1)).copy()
 
     # the paper's names for the blocks of Theta
@@ -235,8 +323,9 @@ class AdaptiveTracker:
     def norms(self) -> tuple[float, float, float] | tuple[Array, Array, Array]:
         """(|f|, |A|_F, |B|_F): floats for one state, arrays ``[B]`` for a batch."""
         r = self.r
-        if not self.batch_shape:  # one state: Python floats (the node's per-message path)
-            rows = self._theta.tolist()
+        if self._one_state is not None:  # one state: Python floats (per-message path)
+            m, th = self.m, self._theta
+            rows = [th[i * m:(i + 1) * m] for i in range(r)]
             return (math.sqrt(sum(row[0] * row[0] for row in rows)),
                     math.sqrt(sum(a * a for row in rows for a in row[1:1 + r])),
                     math.sqrt(sum(b * b for row in rows for b in row[1 + r:])))

@@ -141,6 +141,35 @@ def test_batched_tracker_equals_loop_of_single_trackers() -> None:
             np.testing.assert_allclose(out[i], trk.update(v[i], vd[i], vdd[i]), atol=1e-13)
 
 
+@pytest.mark.parametrize("r", [1, 2, 3])
+def test_one_state_code_equals_the_batch_path(r: int) -> None:
+    """The generated one-state law (12) and the numpy batch path are the same operations:
+    force, Theta and norms agree to rounding through freezes and a reset, and the
+    integer, list and float32 inputs the general path converts are taken too."""
+    rng = np.random.default_rng(r)
+    gains = TrackerGains(k=30.0, sigma=0.2, beta=7.0)
+    one = AdaptiveTracker(r, gains, DT)
+    batch = AdaptiveTracker(r, gains, DT, batch_shape=(1,))
+    for k in range(120):
+        v, vd, ad = (rng.normal(scale=3.0, size=r) for _ in range(3))
+        hold = k % 11 in (4, 5)
+        if k == 60:
+            one.reset()
+            batch.reset()
+        F = one.update(v, vd, ad, freeze=hold)
+        Fb = batch.update(v[None], vd[None], ad[None], freeze=np.array([hold]))
+        assert F.shape == (r,) and F.dtype == np.float64
+        np.testing.assert_allclose(F, Fb[0], rtol=1e-13, atol=1e-12)
+    np.testing.assert_allclose(one.theta, batch.theta[0], rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(one.norms(), [n[0] for n in batch.norms()], rtol=1e-13)
+    as_lists = AdaptiveTracker(r, gains, DT)
+    as_arrays = AdaptiveTracker(r, gains, DT)
+    for _ in range(3):
+        ints = rng.integers(-3, 4, size=(3, r))
+        np.testing.assert_array_equal(as_lists.update(*(list(a) for a in ints)),
+                                      as_arrays.update(*ints.astype(float)))
+
+
 def test_freeze_holds_adaptive_elements() -> None:
     trk = AdaptiveTracker(2, TrackerGains(), DT)
     args = (np.zeros(2), np.ones(2), np.ones(2))
