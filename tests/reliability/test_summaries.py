@@ -7,7 +7,8 @@
   issue's 93.9 rad heading is 93.9 - 30 pi = -0.35 rad from the goal);
 - the garbage collector's figures (``GcPauses``): start-up objects frozen, every later
   collection counted and timed (the nodes' summaries carry them,
-  tests/graph/test_composition.py).
+  tests/graph/test_composition.py), and the graph summary's line counts each process's
+  collector once.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from types import SimpleNamespace
 
 from nh_bringup.graph_config import GraphRun
 from nh_bringup.graph_processes import Child
-from nh_bringup.graph_summary import collect_summary
+from nh_bringup.graph_summary import collect_summary, format_summary
 from nh_node_tools.files import read_summary, write_json_atomic, write_summary
 
 
@@ -63,6 +64,20 @@ def test_graph_summary_wraps_the_heading(tmp_path) -> None:
     summary = collect_summary(run, [child], 1.0)
     heading = summary["final_error"][2]
     assert abs(heading - (93.9 - 30 * math.pi)) < 1e-9 and abs(heading) < math.pi
+
+
+def test_graph_summary_counts_each_collector_once() -> None:
+    gc = {"gc_collections": 6, "gc_longest_pause_ms": 0.21, "gc_total_pause_ms": 0.8,
+          "gc_frozen_objects": 64553}
+    nodes = {"plant": {"process": "plant", **gc, "gc_collections": 1,
+                       "gc_longest_pause_ms": 0.11},
+             "kinematic_stabilizer": {"process": "controllers", **gc},
+             "adaptive_tracker": {"process": "controllers", **gc},
+             "recorder": {"process": "recorder"}}
+    text = format_summary({"system": "two_wheel", "nodes": nodes})
+    assert ("gc pauses         longest 0.21 ms (controllers), 7 collections in 2 "
+            "process(es)") in text, text
+    assert "gc pauses" not in format_summary({"system": "two_wheel", "nodes": {}})
 
 
 # In a child process: freezing pytest's own objects would outlive this test.

@@ -133,6 +133,20 @@ def recording_problem(check: dict, allow_drops: bool = False) -> str | None:
     return "; ".join(parts) or None
 
 
+def _gc_pauses_line(nodes: dict) -> str | None:
+    """The garbage collector's pauses, one figure per process (composed nodes share one
+    collector and report the same figures): a pause delays whichever callback ran."""
+    per_process = {n.get("process", name): n for name, n in nodes.items()
+                   if "gc_longest_pause_ms" in n}
+    if not per_process:
+        return None
+    worst = max(per_process, key=lambda k: per_process[k]["gc_longest_pause_ms"])
+    total = sum(n["gc_collections"] for n in per_process.values())
+    return (f"gc pauses         longest {per_process[worst]['gc_longest_pause_ms']:.2f} ms "
+            f"({worst}), {total} collections in {len(per_process)} process(es); start-up "
+            "objects frozen")
+
+
 def format_summary(summary: dict) -> str:
     p = summary["nodes"].get("plant", {})
     lines = [f"system            {summary['system']}"]
@@ -171,6 +185,9 @@ def format_summary(summary: dict) -> str:
                          + (f" ({p['missed_deadline_events']} events, longest "
                             f"{p['longest_missed_periods']} periods)"
                             if p.get("missed_deadline_events") else ""))
+    gc_line = _gc_pauses_line(summary["nodes"])
+    if gc_line:
+        lines.append(gc_line)
     rec = summary["nodes"].get("recorder", {})
     if rec.get("recorded") is not None:
         dropped = summary.get("recording", {}).get("dropped")
