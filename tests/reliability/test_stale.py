@@ -107,6 +107,28 @@ def test_stabilizer_publishes_nothing_from_stale_state(domain_id: int, capfd) ->
     assert err.count("fresh state again") == 1
 
 
+def _publish_commands(g: InProcess, fake: FakeRobot, seconds: float) -> tuple[float, int, float]:
+    """Effort commands [5, 5] every ~10 ms for ``seconds``: (wall time of the last one,
+    how many, the longest wall gap between two of them)."""
+    end = time.monotonic() + seconds
+    count, longest, previous = 0, 0.0, None
+    while time.monotonic() < end:
+        fake.cmd_pub.publish(Float64MultiArray(data=[5.0, 5.0]))
+        last = time.time()
+        count += 1
+        if previous is not None:
+            longest = max(longest, last - previous)
+        previous = last
+        g.spin_for(0.01)
+    return last, count, longest
+
+
+def _states_around(fake: FakeRobot, wall: float, n: int = 6) -> str:
+    """The last ``n`` states as (stamp - wall in ms, effort): what a failure saw."""
+    return ", ".join(f"({(stamp_ns(r.msg.header.stamp) / 1e9 - wall) * 1e3:+.1f} ms, "
+                     f"{list(r.msg.effort)})" for r in fake.states[-n:])
+
+
 def test_plant_applies_zero_effort_when_commands_stop(domain_id: int, capfd) -> None:
     timeout = 0.1
     params = ["system:=two_wheel", "mode:=realtime", "expected_subscribers:=0",
@@ -117,13 +139,19 @@ def test_plant_applies_zero_effort_when_commands_stop(domain_id: int, capfd) -> 
         assert g.spin_until(lambda: plant.started and fake.cmd_pub.get_subscription_count() >= 1
                             and fake.states, 10)
         for period in (1, 2):
-            end = time.monotonic() + 0.3
-            while time.monotonic() < end:
-                fake.cmd_pub.publish(Float64MultiArray(data=[5.0, 5.0]))
-                last = time.time()
-                g.spin_for(0.01)
-            g.spin_for(0.004)
-            assert list(fake.states[-1].msg.effort) == [5.0, 5.0], "command not applied"
+            received = plant.commands_received
+            last, count, longest = _publish_commands(g, fake, 0.3)
+            # Event, not a fixed wait: the first state the plant stamps after the last
+            # command (well inside the timeout) must carry that command.
+            assert g.spin_until(lambda last=last: stamp_ns(fake.states[-1].msg.header.stamp) / 1e9
+                                > last, 5), "no state after the last command"
+            after = next(r for r in fake.states
+                         if stamp_ns(r.msg.header.stamp) / 1e9 > last)
+            assert list(after.msg.effort) == [5.0, 5.0], (
+                f"command not applied: {count} commands published (longest gap "
+                f"{longest * 1e3:.1f} ms), {plant.commands_received - received} received, "
+                f"{plant.timeouts} timeouts, {plant.missed_deadlines} missed deadlines; "
+                f"states (stamp - last command, effort): {_states_around(fake, last)}")
             n = len(fake.states)
             assert g.spin_until(lambda n=n: any(_zero(r.msg.effort) for r in fake.states[n:]),
                                 2), "plant kept applying the last command"
