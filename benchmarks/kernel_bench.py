@@ -18,7 +18,9 @@ both columns compute the same operations. Per law:
 - the plant's batched step: ``plant.step`` (numpy) against one compiled loop over the
   batch built from the plant's own one-state source (the model's ``rates``, written for
   ``math`` and numpy alike, and the integrator's unrolled RK4, edited only to take the
-  constants as a tuple: :func:`compiled_plant_step`), for the four systems.
+  constants as a tuple: :func:`compiled_plant_step`), for the four systems, serial and
+  as a ``prange`` loop over the batch's independent starts (numba's threads, one per CPU):
+  what the second core adds once the per-call overhead is compiled away.
 
 Nothing is asserted; ``./nh bench --only kernels`` writes ``results/kernels.md``.
 numba is a benchmark dependency only (requirements.lock): no package imports it.
@@ -158,13 +160,15 @@ def _edited(src: str, signature: str, edits: list[tuple[str, str]]) -> str:
     return signature + "\n" + textwrap.indent(text, "    ") + "\n"
 
 
-def compiled_plant_step(numba: Any, system: str) -> tuple[Callable[..., Any], Plant]:
+def compiled_plant_step(numba: Any, system: str, parallel: bool = False
+                        ) -> tuple[Callable[..., Any], Plant]:
     """The plant's batched step (RK4 x substeps, efforts and disturbance held) as one
     compiled loop over the batch, built from the plant's own one-state source: the model's
     ``rates`` (written for ``math`` and numpy alike; its constants passed as a tuple),
     ``half_angle_sincos`` and the integrator's unrolled one-state RK4. Returns
     ``(step(x, v, T, d, h, substeps), plant)``: ``step`` takes and returns what
-    ``plant.step`` does (no clipping or validation: the comparison is the arithmetic)."""
+    ``plant.step`` does (no clipping or validation: the comparison is the arithmetic).
+    ``parallel``: the loop over the batch as numba's ``prange`` (one thread per CPU)."""
     plant = make_plant(system)
     model = plant.model
     ns, nc = len(model.active) + plant.r, len(model.cyclic)
@@ -188,12 +192,13 @@ def compiled_plant_step(numba: Any, system: str) -> tuple[Callable[..., Any], Pl
     n_args = len(model.prepare([0.0] * plant.p, [0.0] * plant.q))
     cols = lambda name, lo, hi: ", ".join(f"{name}[{k}, i]" for k in range(lo, hi))  # noqa: E731
     loop = (f"def run(Y, A, K, h, substeps, out):\n"
-            f"    for i in range(Y.shape[1]):\n"
+            f"    for i in {'prange' if parallel else 'range'}(Y.shape[1]):\n"
             f"        r = rk4_one_state(({cols('Y', 0, ns)},), ({cols('Y', ns, ns + nc)},), "
             f"({cols('A', 0, n_args)},), h, substeps, K)\n"
             + "".join(f"        out[{j}, i] = r[{j}]\n" for j in range(ns + nc)))
+    namespace["prange"] = numba.prange
     exec(compile(loop, f"<compiled {system} batch step>", "exec"), namespace)
-    run = numba.njit(namespace["run"])
+    run = numba.njit(parallel=parallel)(namespace["run"])
     K = model._k[math]
     na, perm = len(model.active), model.config_perm
     rows = [*model.active, *(None for _ in range(plant.r)), *model.cyclic]
@@ -233,12 +238,16 @@ def plant_comparison(numba: Any, batch: int, repeats: int, rounds: int
         step, plant = compiled_plant_step(numba, system)
         xc, vc = step(x, v, T, d, h_dt / sub, sub)
         compile_s = time.perf_counter() - t0
+        parallel, _ = compiled_plant_step(numba, system, parallel=True)
+        xp_, vp_ = parallel(x, v, T, d, h_dt / sub, sub)
         xr, vr = plant.step(x, v, T, dt=h_dt, substeps=sub, disturbance=d)
         r = _alternating([partial(plant.step, x, v, T, dt=h_dt, substeps=sub, disturbance=d),
-                          partial(step, x, v, T, d, h_dt / sub, sub)], repeats, rounds)
-        res[system] = {"numpy_us": r[0], "compiled_us": r[1], "compile_s": compile_s,
-                       "max_abs_difference": float(max(np.max(np.abs(xc - xr)),
-                                                       np.max(np.abs(vc - vr))))}
+                          partial(step, x, v, T, d, h_dt / sub, sub),
+                          partial(parallel, x, v, T, d, h_dt / sub, sub)], repeats, rounds)
+        res[system] = {"numpy_us": r[0], "compiled_us": r[1], "parallel_us": r[2],
+                       "threads": numba.get_num_threads(), "compile_s": compile_s,
+                       "max_abs_difference": float(max(np.max(np.abs(a - b)) for a, b in (
+                           (xc, xr), (vc, vr), (xp_, xr), (vp_, vr))))}
     return res
 
 
@@ -308,8 +317,10 @@ def report(r: dict[str, Any]) -> str:
     b = next(iter(r["laws"].values()))["batch"]
     rows_plant = [[name, num(f["numpy_us"]), num(f["compiled_us"]),
                    num(f["numpy_us"] / f["compiled_us"]), num(b / f["compiled_us"] * 1e6),
+                   num(f["parallel_us"]), num(b / f["parallel_us"] * 1e6),
                    num(f["max_abs_difference"]), num(f["compile_s"] * 1e3)]
                   for name, f in r.get("plants", {}).items()]
+    threads = next((f["threads"] for f in r.get("plants", {}).values()), 1)
     rows_fn = [[name, num(f["numpy_us"]), num(f["compiled_loop_us"]),
                 num(f["compiled_loop_us"] / f["numpy_us"])]
                for name, f in r["elementary"].items()]
@@ -332,9 +343,11 @@ def report(r: dict[str, Any]) -> str:
         "plant's own one-state source (the model's `rates`, `half_angle_sincos`, the "
         "integrator's unrolled RK4; packing and unpacking included, no validation). "
         "`plant alone allows` is what the compiled step leaves for a closed loop whose "
-        "other parts cost nothing:", "",
+        "other parts cost nothing; `parallel` is the same loop as numba's `prange` on "
+        f"{threads} threads (the starts are independent; results bit-identical):", "",
         table(["system", "plant.step (numpy)", "compiled loop", "ratio",
-               "plant alone allows (system-steps/s)", "max abs difference",
+               "plant alone allows (system-steps/s)", f"parallel, {threads} threads",
+               "parallel allows (system-steps/s)", "max abs difference",
                "compile (ms)"], rows_plant), ""])
 
 

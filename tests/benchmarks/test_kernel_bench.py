@@ -45,16 +45,19 @@ def test_compiled_laws_agree_with_the_generated_python() -> None:
     assert set(r["plants"]) == set(SYSTEM_NAMES)
     for name, f in r["plants"].items():
         assert f["max_abs_difference"] < 1e-12, (name, f)
-        assert f["numpy_us"] > 0 and f["compiled_us"] > 0
+        assert f["numpy_us"] > 0 and f["compiled_us"] > 0 and f["parallel_us"] > 0
+        assert f["threads"] >= 1
     assert "| space |" in kernel_bench.report(r)
 
 
+@pytest.mark.parametrize("parallel", [False, True], ids=["serial", "prange"])
 @pytest.mark.parametrize("system", SYSTEM_NAMES)
-def test_compiled_plant_step_is_the_plants_one_state_step(system: str) -> None:
+def test_compiled_plant_step_is_the_plants_one_state_step(system: str, parallel: bool) -> None:
     """The compiled loop, built from the plant's own source, advances each start exactly
-    as the plant's one-state step does (the same operations on floats)."""
+    as the plant's one-state step does (the same operations on floats), also when the
+    starts are shared out over threads."""
     numba = pytest.importorskip("numba", reason="numba is installed by ./nh bench only")
-    step, plant = kernel_bench.compiled_plant_step(numba, system)
+    step, plant = kernel_bench.compiled_plant_step(numba, system, parallel=parallel)
     x, v, T, d = kernel_bench.plant_batch_states(system, 8)
     xc, vc = step(x, v, T, d, protocol.DT / protocol.SUBSTEPS, protocol.SUBSTEPS)
     assert np.abs(vc - v).max() > 1e-6  # it moved
