@@ -17,35 +17,39 @@ both columns compute the same operations. Per law:
   (what a compiled plant stage would call);
 - the plant's batched step: ``plant.step`` (numpy) against one compiled loop over the
   batch built from the plant's own one-state source (the model's ``rates``, written for
-  ``math`` and numpy alike, and the integrator's unrolled RK4, edited only to take the
-  constants as a tuple: :func:`compiled_plant_step`), for the four systems, serial and
-  as a ``prange`` loop over the batch's independent starts (numba's threads, one per CPU):
-  what the second core adds once the per-call overhead is compiled away.
+  ``math`` and numpy alike, and the integrator's unrolled RK4, specialized by
+  :class:`compiled_loop.Specializer`: :func:`compiled_plant_step`), for the four
+  systems, serial and as a ``prange`` loop over the batch's independent starts (numba's
+  threads, one per CPU): what the second core adds once the per-call overhead is
+  compiled away;
+- the whole batched closed loop: ``simulate_batch`` against
+  :func:`compiled_loop.compiled_closed_loop` (the same one-state code of every block,
+  compiled as one loop), serial and ``prange``: issue #12's batch target.
 
 Nothing is asserted; ``./nh bench --only kernels`` writes ``results/kernels.md``.
-numba is a benchmark dependency only (requirements.lock): no package imports it.
+numba is a benchmark dependency only (requirements-bench.lock): no package imports it.
 """
 
 from __future__ import annotations
 
-import ast
-import inspect
 import json
 import math
 import os
-import re
 import subprocess
 import sys
 import tempfile
-import textwrap
 import time
 from collections.abc import Callable
 from functools import partial
 from typing import Any
 
 import numpy as np
+from compiled_loop import Specializer, compiled_closed_loop
 from law_bench import _alternating
+from nh_experiments.closed_loop import simulate_batch
 from nh_experiments.report import num, table
+from nh_experiments.runs import base_config
+from nh_experiments.starts import sample_starts
 from nh_kinematic_stabilizer.laws import make_law
 from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
 from nh_plant.dynamics import SYSTEM_NAMES, Plant, make_plant
@@ -55,7 +59,6 @@ from perf_bench import batch_step_inputs
 from nh_experiments import protocol
 from nh_kinematic_stabilizer import _generated_laws
 from nh_kinematics import make_system
-from nh_plant import model_base
 
 #: law -> (a chained state, a system whose stabilizer uses the law)
 LAWS = {
@@ -136,70 +139,30 @@ def elementary_functions(numba: Any, batch: int, repeats: int, rounds: int
     return res
 
 
-def _edited(src: str, signature: str, edits: list[tuple[str, str]]) -> str:
-    """The function in ``src`` with ``signature`` for its first line, its docstring
-    dropped, each (old, new) text edit made to its body (every one must apply: a kernel
-    written differently fails here, not silently), ``xp.`` read as ``math.`` and a final
-    ``return [...]`` made a tuple (numba returns a tuple without building a list)."""
-    fn = ast.parse(textwrap.dedent(src)).body[0]
-    assert isinstance(fn, ast.FunctionDef)
-    body = fn.body[1:] if isinstance(fn.body[0], ast.Expr) and isinstance(
-        getattr(fn.body[0], "value", None), ast.Constant) else fn.body
-    last = body[-1]
-    if isinstance(last, ast.Return) and isinstance(last.value, ast.List):
-        last.value = ast.Tuple(last.value.elts, ast.Load())
-    text = "\n".join(ast.unparse(stmt) for stmt in body)
-    for old, new in edits:
-        if old not in text:
-            raise RuntimeError(f"kernel source has no {old!r}:\n{text}")
-        text = text.replace(old, new)
-    text = re.sub(r"\bxp\.", "math.", text)  # the module argument: math on floats
-    names = {n.id for n in ast.walk(ast.parse(text)) if isinstance(n, ast.Name)}
-    if names & {"self", "xp"}:
-        raise RuntimeError(f"kernel source still uses {names & {'self', 'xp'}}:\n{text}")
-    return signature + "\n" + textwrap.indent(text, "    ") + "\n"
-
-
 def compiled_plant_step(numba: Any, system: str, parallel: bool = False
                         ) -> tuple[Callable[..., Any], Plant]:
     """The plant's batched step (RK4 x substeps, efforts and disturbance held) as one
-    compiled loop over the batch, built from the plant's own one-state source: the model's
-    ``rates`` (written for ``math`` and numpy alike; its constants passed as a tuple),
-    ``half_angle_sincos`` and the integrator's unrolled one-state RK4. Returns
-    ``(step(x, v, T, d, h, substeps), plant)``: ``step`` takes and returns what
-    ``plant.step`` does (no clipping or validation: the comparison is the arithmetic).
-    ``parallel``: the loop over the batch as numba's ``prange`` (one thread per CPU)."""
+    compiled loop over the batch, built from the plant's own one-state code: the
+    integrator's unrolled RK4 with the model's ``rates`` (and what it calls), specialized
+    by :class:`compiled_loop.Specializer`. Returns ``(step(x, v, T, d, h, substeps),
+    plant)``: ``step`` takes and returns what ``plant.step`` does (no clipping or
+    validation: the comparison is the arithmetic). ``parallel``: the loop over the batch
+    as numba's ``prange`` (one thread per CPU)."""
     plant = make_plant(system)
     model = plant.model
     ns, nc = len(model.active) + plant.r, len(model.cyclic)
-    namespace: dict[str, Any] = {"math": math}
-    sincos = _edited(inspect.getsource(model_base.half_angle_sincos),
-                     "def half_angle_sincos(th, half, one, two):", [])
-    exec(compile(sincos, "<compiled half_angle_sincos>", "exec"), namespace)
-    namespace["half_angle_sincos"] = numba.njit(namespace["half_angle_sincos"])
-    rates_src = inspect.getsource(type(model).rates)
-    edits = [("self._k[xp]", "K")]
-    if "half_angle_sincos" in rates_src:
-        edits.append(("half_angle_sincos(th, xp, ", "half_angle_sincos(th, "))
-    rates = _edited(rates_src, "def rates(ys, args, K):", edits)
-    exec(compile(rates, f"<compiled {system} rates>", "exec"), namespace)
-    namespace["rates"] = numba.njit(namespace["rates"])
-    rk4 = _edited(unrolled_rk4_source(ns, nc), "def rk4_one_state(ys, yc, args, h, substeps, K):",
-                  [("= (*ys, *yc)", "= ys + yc"), ("rates([", "rates(("),
-                   ("], args, math)", "), args, K)")])
-    exec(compile(rk4, f"<compiled rk4 {ns}+{nc}>", "exec"), namespace)
-    namespace["rk4_one_state"] = numba.njit(namespace["rk4_one_state"])
+    spec = Specializer(numba)
+    rk4 = spec.source(unrolled_rk4_source(ns, nc), {0: model.rates})
     n_args = len(model.prepare([0.0] * plant.p, [0.0] * plant.q))
     cols = lambda name, lo, hi: ", ".join(f"{name}[{k}, i]" for k in range(lo, hi))  # noqa: E731
-    loop = (f"def run(Y, A, K, h, substeps, out):\n"
+    loop = (f"def run(Y, A, h, substeps, out):\n"
             f"    for i in {'prange' if parallel else 'range'}(Y.shape[1]):\n"
-            f"        r = rk4_one_state(({cols('Y', 0, ns)},), ({cols('Y', ns, ns + nc)},), "
-            f"({cols('A', 0, n_args)},), h, substeps, K)\n"
+            f"        r = {rk4}(({cols('Y', 0, ns)},), ({cols('Y', ns, ns + nc)},), "
+            f"({cols('A', 0, n_args)},), h, substeps)\n"
             + "".join(f"        out[{j}, i] = r[{j}]\n" for j in range(ns + nc)))
-    namespace["prange"] = numba.prange
-    exec(compile(loop, f"<compiled {system} batch step>", "exec"), namespace)
-    run = numba.njit(parallel=parallel)(namespace["run"])
-    K = model._k[math]
+    spec.namespace["prange"] = numba.prange
+    exec(compile(loop, f"<compiled {system} batch step>", "exec"), spec.namespace)
+    run = numba.njit(parallel=parallel)(spec.namespace["run"])
     na, perm = len(model.active), model.config_perm
     rows = [*model.active, *(None for _ in range(plant.r)), *model.cyclic]
 
@@ -211,7 +174,7 @@ def compiled_plant_step(numba: Any, system: str, parallel: bool = False
         A = np.stack(np.broadcast_arrays(*model.prepare([T[:, j] for j in range(plant.p)],
                                                         [d[:, j] for j in range(plant.q)])))
         out = np.empty_like(Y)
-        run(Y, A, K, h, substeps, out)
+        run(Y, A, h, substeps, out)
         xn = np.stack([out[j] if j < na else out[j + plant.r] for j in perm], axis=-1)
         return xn, out[na:na + plant.r].T
 
@@ -248,6 +211,42 @@ def plant_comparison(numba: Any, batch: int, repeats: int, rounds: int
                        "threads": numba.get_num_threads(), "compile_s": compile_s,
                        "max_abs_difference": float(max(np.max(np.abs(a - b)) for a, b in (
                            (xc, xr), (vc, vr), (xp_, xr), (vp_, vr))))}
+    return res
+
+
+def closed_loop_comparison(numba: Any, batch: int, steps: int, rounds: int,
+                           systems: tuple[str, ...] = SYSTEM_NAMES
+                           ) -> dict[str, dict[str, float]]:
+    """Per system: ``simulate_batch`` (numpy) against the whole closed loop compiled
+    (:mod:`compiled_loop`), serial and ``prange``, on the perf bench's batch (reference
+    gains, ``steps`` samples): system-steps per second (best of ``rounds`` interleaved),
+    compile time and the largest difference of the final states."""
+    res: dict[str, dict[str, float]] = {}
+    for system in systems:
+        base = sample_starts(system, min(batch, 20))
+        starts = np.resize(base, (batch, base.shape[1]))
+        cfg = base_config(system, steps * protocol.DT, gains=protocol.REFERENCE_GAINS,
+                          record_every=steps)
+        t0 = time.perf_counter()  # building, then numba's compilation at the first call
+        serial = compiled_closed_loop(numba, cfg)
+        xs, vs = serial(starts)
+        compile_s = time.perf_counter() - t0
+        parallel = compiled_closed_loop(numba, cfg, parallel=True)
+        xp_, vp_ = parallel(starts)
+        ref = simulate_batch(cfg, starts)
+        best = [math.inf] * 3
+        for _ in range(rounds):
+            for k, fn in enumerate((partial(simulate_batch, cfg, starts),
+                                    partial(serial, starts), partial(parallel, starts))):
+                t = time.perf_counter()
+                fn()
+                best[k] = min(best[k], time.perf_counter() - t)
+        rate = [batch * steps / b for b in best]
+        res[system] = {"numpy": rate[0], "compiled": rate[1], "parallel": rate[2],
+                       "threads": numba.get_num_threads(), "compile_s": compile_s,
+                       "max_abs_difference": float(max(np.max(np.abs(a - b)) for a, b in (
+                           (xs, ref.x_final), (vs, ref.v_final), (xp_, ref.x_final),
+                           (vp_, ref.v_final))))}
     return res
 
 
@@ -298,7 +297,11 @@ def kernel_comparison(quick: bool = False, batch: int = 1000) -> dict[str, Any]:
         }
     funcs = elementary_functions(numba, batch, b_repeats * 10, rounds)
     plants = plant_comparison(numba, batch, b_repeats, rounds)
-    return {"numba": numba.__version__, "laws": laws, "elementary": funcs, "plants": plants}
+    # (quick: one system; each compiles in ~5 s)
+    loops = closed_loop_comparison(numba, batch, 20 if quick else 200, rounds,
+                                   SYSTEM_NAMES[:1] if quick else SYSTEM_NAMES)
+    return {"numba": numba.__version__, "laws": laws, "elementary": funcs, "plants": plants,
+            "closed_loops": loops}
 
 
 def report(r: dict[str, Any]) -> str:
@@ -321,6 +324,11 @@ def report(r: dict[str, Any]) -> str:
                    num(f["max_abs_difference"]), num(f["compile_s"] * 1e3)]
                   for name, f in r.get("plants", {}).items()]
     threads = next((f["threads"] for f in r.get("plants", {}).values()), 1)
+    loops = r.get("closed_loops", {})
+    rows_loop = [[name, num(f["numpy"]), num(f["compiled"]), num(f["parallel"]),
+                  num(f["parallel"] / f["numpy"]), num(f["max_abs_difference"]),
+                  num(f["compile_s"])] for name, f in loops.items()]
+    steps_note = next(iter(loops.values()), {}).get("threads", 1)
     rows_fn = [[name, num(f["numpy_us"]), num(f["compiled_loop_us"]),
                 num(f["compiled_loop_us"] / f["numpy_us"])]
                for name, f in r["elementary"].items()]
@@ -348,7 +356,16 @@ def report(r: dict[str, Any]) -> str:
         table(["system", "plant.step (numpy)", "compiled loop", "ratio",
                "plant alone allows (system-steps/s)", f"parallel, {threads} threads",
                "parallel allows (system-steps/s)", "max abs difference",
-               "compile (ms)"], rows_plant), ""])
+               "compile (ms)"], rows_plant), "",
+        f"The whole batched closed loop at batch {b} (issue #12's target >= 2e6 "
+        "system-steps/s): `simulate_batch` (numpy) against the loop compiled as one loop "
+        "over the starts from the nodes' own one-state code (`benchmarks/compiled_loop.py`: "
+        "chart, law, blend, law (12), B^-1, the plant's RK4), serial and as `prange` on "
+        f"{steps_note} threads; the perf bench's batch (reference gains, 200 samples), "
+        "system-steps/s, best of interleaved runs; the difference is of the final states "
+        "against `simulate_batch`:", "",
+        table(["system", "simulate_batch (numpy)", "compiled loop", f"{steps_note} threads",
+               "threads / numpy", "max abs difference", "compile (s)"], rows_loop), ""])
 
 
 def _section(ctx: Any) -> Any:

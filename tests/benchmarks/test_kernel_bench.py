@@ -48,6 +48,11 @@ def test_compiled_laws_agree_with_the_generated_python() -> None:
         assert f["numpy_us"] > 0 and f["compiled_us"] > 0 and f["parallel_us"] > 0
         assert f["threads"] >= 1
     assert "| space |" in kernel_bench.report(r)
+    assert list(r["closed_loops"]) == ["two_wheel"]  # quick: one system
+    loop = r["closed_loops"]["two_wheel"]
+    assert loop["max_abs_difference"] < 1e-12, loop
+    assert loop["numpy"] > 0 and loop["compiled"] > 0 and loop["parallel"] > 0
+    assert "The whole batched closed loop" in kernel_bench.report(r)
 
 
 @pytest.mark.parametrize("parallel", [False, True], ids=["serial", "prange"])

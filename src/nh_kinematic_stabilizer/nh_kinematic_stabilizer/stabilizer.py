@@ -159,6 +159,7 @@ class KinematicStabilizer:
             frac * hi if math.isfinite(hi) else 1.0,
         )
         self._saturate = math.isfinite(lo) or math.isfinite(hi)
+        self._z_origin = (0.0,) * system.chained_dim  # where the law is taken in the ball
 
     def __repr__(self) -> str:
         return (
@@ -194,32 +195,49 @@ class KinematicStabilizer:
     def compute(self, t: float | Array, x: object, v: object) -> StabilizerOutput:
         """v_d, vdot_d (module docstring) at time t, state x, measured velocity v."""
         ta = t if type(t) is float and math.isfinite(t) else self.law._t(t)
-        z, ((a, b), (c, d)), w_meas, ((ra, rb), (rc, rd)) = self.system.chained_parts(
-            x, v, self.singular_margin)
+        z, Tm, w_meas, Tm_rate = self.system.chained_parts(x, v, self.singular_margin)
         # v_d = 0 in the inner ball: there the law is evaluated at z = 0 (finite, no 1/rho
         # blow-up; s = s' = 0 there, so only finiteness matters). One state: the law at z
         # gives rho too, and is redone at 0 if inside.
         if type(z[0]) is float:
-            w1, w2, wd1, wd2, rho, rhodot = self._law_rates(ta, z, w_meas)
-            if rho <= 0.5 * self.eps:
-                w1, w2, wd1, wd2, _, rhodot = self._law_rates(ta, [0.0] * len(z), w_meas)
+            rates = self._one_state_rates(ta, z, w_meas)
         else:
             rho = self.law._rho_parts(z)
             inner = rho <= 0.5 * self.eps
             zl = [np.where(inner, 0.0, zk) for zk in z] if inner.any() else z
             w1, w2, wd1, wd2, _, rhodot = self._law_rates(ta, zl, w_meas)
+            rates = (w1, w2, wd1, wd2, rho, rhodot)
+        blended = self._blend(rates, Tm, Tm_rate)
+        if type(z[0]) is type(rates[0]) is float:  # one state, scalar law path: one array
+            buf = np.array((*blended, *z))
+            return StabilizerOutput(buf[0:2], buf[2:4], buf[6], np.bool_(buf[6] <= self.eps),
+                                    buf[7:], buf[4:6])
+        vd1, vd2, ad1, ad2, sw1, sw2, rho = blended
+        return StabilizerOutput(stack_parts((vd1, vd2)), stack_parts((ad1, ad2)),
+                                np.asarray(rho), np.asarray(rho <= self.eps), stack_parts(z),
+                                stack_parts((sw1, sw2)))
+
+    def _one_state_rates(self, ta: float, z: Sequence[float], w_meas: Sequence[float]
+                         ) -> tuple[float, ...]:
+        """The law's rates for one state, at z = 0 inside the inner ball (see compute)."""
+        w1, w2, wd1, wd2, rho, rhodot = self._law_rates(ta, z, w_meas)
+        if rho <= 0.5 * self.eps:
+            w1, w2, wd1, wd2, _, rhodot = self._law_rates(ta, self._z_origin, w_meas)
+        return w1, w2, wd1, wd2, rho, rhodot
+
+    def _blend(self, rates: Sequence[Any], Tm: Any, Tm_rate: Any) -> tuple[Any, ...]:
+        """Theorem 1's v_d = s(rho) Tm w and its total derivative from the law's
+        ``(w1, w2, w1', w2', rho, rho')``: ``(v_d1, v_d2, vdot_d1, vdot_d2, s w1, s w2,
+        rho)``, floats or arrays."""
+        w1, w2, wd1, wd2, rho, rhodot = rates
+        (a, b), (c, d) = Tm
+        (ra, rb), (rc, rd) = Tm_rate
         s, ds = smoothstep(rho, self.eps)
         v1, v2 = a * w1 + b * w2, c * w1 + d * w2
         g = ds * rhodot  # s'(rho) rhodot
         vd1 = s * (ra * w1 + rb * w2 + a * wd1 + b * wd2) + g * v1
         vd2 = s * (rc * w1 + rd * w2 + c * wd1 + d * wd2) + g * v2
-        if type(z[0]) is type(w1) is float:  # one state on the scalar law path: one array
-            buf = np.array((s * v1, s * v2, vd1, vd2, s * w1, s * w2, rho, *z))
-            return StabilizerOutput(buf[0:2], buf[2:4], buf[6], np.bool_(rho <= self.eps),
-                                    buf[7:], buf[4:6])
-        return StabilizerOutput(stack_parts((s * v1, s * v2)), stack_parts((vd1, vd2)),
-                                np.asarray(rho), np.asarray(rho <= self.eps), stack_parts(z),
-                                stack_parts((s * w1, s * w2)))
+        return s * v1, s * v2, vd1, vd2, s * w1, s * w2, rho
 
     def chained_input(self, t: float | Array, z: object) -> Array:
         """``w**(t, z)``: the law with the z2 saturation, before the Theorem 1 blend."""
