@@ -8,9 +8,9 @@ and Theorem 1 blend, the generated laws, B^-1, the plant model's ``prepare`` and
 ``rates``, the integrator's unrolled RK4, law (12)'s unrolled update) into plain
 functions numba can compile: ``self`` attributes become the object's constants, the
 ``xp`` module argument becomes ``math``, and the branches that pick the one-state path
-(``type(z) is float``, ``np.ndim(q) == 0``) are decided. What is left by hand is the
-order of one sample (:func:`_step_source`: the sample order of ``closed_loop``'s module
-docstring) and the effort clip with its anti-windup flag (``SampledTracker.step``,
+(``type(z) is float``, ``np.ndim(q) == 0``) are decided. What is left by hand (in
+:func:`compiled_closed_loop`) is the order of one sample (as in ``closed_loop``'s module
+docstring) and the effort clip with its anti-windup flag (``SampledTracker.step``'s
 three lines); ``tests/benchmarks/test_compiled_loop.py`` holds the result equal to
 ``simulate_batch``.
 
@@ -62,8 +62,13 @@ class Specializer:
     def __init__(self, numba: Any) -> None:
         self.numba = numba
         self.namespace: dict[str, Any] = {"math": math}
-        self._names: dict[tuple[int, str], str] = {}
-        self._keep: list[Any] = []  # objects whose id() names a specialization
+        self._names: dict[tuple[Any, ...], str] = {}  # (id(owner), qualname, bound) -> name
+        self._keep: list[Any] = []  # objects whose id() is in a key: kept alive
+        self._count = 0  # specializations made (their names' suffix)
+
+    def _new_name(self, base: str) -> str:
+        self._count += 1
+        return f"{base.lstrip('_')}_{self._count}"
 
     def constant(self, value: Any) -> str:
         name = f"_c{len(self.namespace)}"
@@ -89,8 +94,7 @@ class Specializer:
         if key in self._names:
             return self._names[key]
         self._keep.extend([owner, *bound.values()])
-        name = f"{func.__name__.lstrip('_')}_{len(self._names)}"
-        self._names[key] = name
+        name = self._names[key] = self._new_name(func.__name__)
         tree = ast.parse(textwrap.dedent(inspect.getsource(func))).body[0]
         assert isinstance(tree, ast.FunctionDef), func
         fdef = _Rewrite(self, owner, func.__globals__, bound).specialize(tree, name)
@@ -103,8 +107,7 @@ class Specializer:
         :meth:`function`."""
         tree = ast.parse(text).body[0]
         assert isinstance(tree, ast.FunctionDef)
-        name = f"{tree.name}_{len(self._names)}"
-        self._names[(id(text), name, ())] = name
+        name = self._new_name(tree.name)
         self._keep.extend((bound or {}).values())
         fdef = _Rewrite(self, None, {"math": math}, bound or {}).specialize(tree, name)
         self.define(ast.unparse(fdef), name)

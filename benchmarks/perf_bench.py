@@ -317,7 +317,9 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
           "",
           table(["system", "steps/s (wall)", "steps/s (CPU)", "us/step (wall)"], rows_loop), "",
           f"Batched closed loop (`simulate_batch`, {steps} steps, reference gains, best of 3), "
-          "system-steps/s wall (CPU); target >= 2e6 at batch 1000:",
+          "system-steps/s wall (CPU); target >= 2e6 at batch 1000 (the same loop compiled "
+          "as one loop, one and two threads: `results/kernels.md`, \"The whole batched "
+          "closed loop\"):",
           "", table(["system"] + [f"batch {b}" for b in batches], rows_batch), "",
           f"Where a batched step goes at batch {big} (microseconds per call, median / p99):", "",
           table(["system", "stabilizer.compute", "tracker.update (batch)",
