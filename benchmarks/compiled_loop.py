@@ -294,11 +294,8 @@ class _Rewrite(ast.NodeTransformer):
             if isinstance(target, FunctionType) and target.__module__.startswith("nh_"):
                 callee = target
             elif isinstance(target, type) and target.__module__.startswith("nh_"):
-                # a NamedTuple (ChainedParts): numba builds it as a plain tuple
-                node.func = ast.Name("_tuple_of", ast.Load())
-                self.spec.namespace.setdefault("_tuple_of", _tuple_of(self.spec.numba))
-                node.args = [ast.Tuple([self.visit(a) for a in node.args], ast.Load())]
-                return node
+                # a NamedTuple (ChainedParts): compiled as a plain tuple of its fields
+                return ast.Tuple([self.visit(a) for a in node.args], ast.Load())
         args = [a for a in node.args if not (isinstance(a, ast.Name) and (
             a.id in self.modules or isinstance(self.globals.get(a.id), ModuleType)))]
         bound: dict[int, Any] = {}
@@ -336,13 +333,6 @@ def _is_call(node: ast.AST, name: str) -> bool:
 
 def _ends(body: list[ast.stmt]) -> bool:
     return bool(body) and isinstance(body[-1], ast.Return | ast.Raise)
-
-
-def _tuple_of(numba: Any) -> Callable[..., Any]:
-    @numba.njit
-    def tuple_of(t):  # noqa: ANN001, ANN202 - numba types it
-        return t
-    return tuple_of
 
 
 def _tuple(items: list[str]) -> str:

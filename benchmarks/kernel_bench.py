@@ -48,13 +48,11 @@ from compiled_loop import Specializer, compiled_closed_loop
 from law_bench import _alternating
 from nh_experiments.closed_loop import simulate_batch
 from nh_experiments.report import num, table
-from nh_experiments.runs import base_config
-from nh_experiments.starts import sample_starts
 from nh_kinematic_stabilizer.laws import make_law
 from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
 from nh_plant.dynamics import SYSTEM_NAMES, Plant, make_plant
 from nh_plant.integrator import unrolled_rk4_source
-from perf_bench import batch_step_inputs
+from perf_bench import batch_config, batch_starts, batch_step_inputs
 
 from nh_experiments import protocol
 from nh_kinematic_stabilizer import _generated_laws
@@ -223,10 +221,7 @@ def closed_loop_comparison(numba: Any, batch: int, steps: int, rounds: int,
     compile time and the largest difference of the final states."""
     res: dict[str, dict[str, float]] = {}
     for system in systems:
-        base = sample_starts(system, min(batch, 20))
-        starts = np.resize(base, (batch, base.shape[1]))
-        cfg = base_config(system, steps * protocol.DT, gains=protocol.REFERENCE_GAINS,
-                          record_every=steps)
+        starts, cfg = batch_starts(system, batch), batch_config(system, steps)
         t0 = time.perf_counter()  # building, then numba's compilation at the first call
         serial = compiled_closed_loop(numba, cfg)
         xs, vs = serial(starts)

@@ -34,14 +34,13 @@ from typing import Any
 import numpy as np
 from nh_adaptive_tracker.sampled import SampledTracker
 from nh_adaptive_tracker.tracker import AdaptiveTracker
-from nh_experiments.closed_loop import ClosedLoop, simulate, simulate_batch
+from nh_experiments.closed_loop import ClosedLoop, ClosedLoopConfig, simulate, simulate_batch
 from nh_experiments.report import num, table
 from nh_experiments.runs import base_config
 from nh_experiments.starts import sample_starts
 from nh_kinematic_stabilizer.sampled import SampledStabilizer
 
 from nh_experiments import protocol
-from nh_kinematics import make_system
 
 SYSTEMS = ("two_wheel", "car", "hopping", "space")
 BATCH_SIZES = (1, 10, 100, 1000)
@@ -158,12 +157,21 @@ def closed_loop_rate(system: str, steps: int, repeats: int = 3) -> dict[str, flo
             "steps_per_s_cpu": steps / cpu, "us_per_step_wall": wall / steps * 1e6}
 
 
+def batch_starts(system: str, batch: int) -> np.ndarray:
+    """The benches' batch of ``batch`` starts: the first 20 seeded starts, repeated."""
+    base = sample_starts(system, min(batch, 20))
+    return np.resize(base, (batch, base.shape[1]))
+
+
+def batch_config(system: str, steps: int) -> ClosedLoopConfig:
+    """A reference-gain batch run of ``steps`` samples recording only its ends."""
+    return base_config(system, steps * protocol.DT, gains=protocol.REFERENCE_GAINS,
+                       record_every=steps)
+
+
 def batch_rate(system: str, batch: int, steps: int, repeats: int = 3) -> dict[str, float]:
     """System-steps per second of ``simulate_batch`` at one batch size, best of ``repeats``."""
-    base = sample_starts(system, min(batch, 20))
-    starts = np.resize(base, (batch, base.shape[1]))
-    cfg = base_config(system, steps * protocol.DT, gains=protocol.REFERENCE_GAINS,
-                      record_every=steps)
+    starts, cfg = batch_starts(system, batch), batch_config(system, steps)
     wall, cpu = _best_of(lambda: simulate_batch(cfg, starts), repeats)
     return {"batch": batch, "steps": steps, "repeats": repeats,
             "system_steps_per_s_wall": batch * steps / wall,
@@ -174,8 +182,7 @@ def batch_rate(system: str, batch: int, steps: int, repeats: int = 3) -> dict[st
 def batch_step_inputs(system: str, batch: int) -> tuple[ClosedLoop, Any, Any, Any, Any, Any]:
     """``(loop, x, v, stabilizer output, F, T)``: one batched step's inputs, on states from
     a short reference-gain batch run (t = 0.5 s) of ``batch`` starts."""
-    base = sample_starts(system, min(batch, 20))
-    starts = np.resize(base, (batch, base.shape[1]))
+    starts = batch_starts(system, batch)
     cfg = base_config(system, 0.5, gains=protocol.REFERENCE_GAINS, record_every=1)
     res = simulate_batch(cfg, starts)
     loop = ClosedLoop(cfg, batch_shape=(batch,))
@@ -204,7 +211,7 @@ def batch_block_times(system: str, batch: int, n: int) -> dict[str, dict[str, fl
 
 def peak_memory(system: str, batch: int, steps: int) -> dict[str, float]:
     """tracemalloc peak (MiB) of a batch run and the process's peak RSS (MiB) so far."""
-    starts = np.resize(sample_starts(system, 20), (batch, make_system(system).n))
+    starts = batch_starts(system, batch)
     cfg = base_config(system, steps * protocol.DT, gains=protocol.REFERENCE_GAINS,
                       record_every=1)
     tracemalloc.start()
@@ -218,7 +225,8 @@ def peak_memory(system: str, batch: int, steps: int) -> dict[str, float]:
             "tracemalloc_peak_mib": peak / 2**20, "process_peak_rss_mib": rss_kib / 1024}
 
 
-__all__ = ["BATCH_SIZES", "SYSTEMS", "batch_block_times", "batch_rate", "closed_loop_rate",
+__all__ = ["BATCH_SIZES", "SYSTEMS", "batch_block_times", "batch_config", "batch_rate",
+           "batch_starts", "closed_loop_rate",
            "peak_memory", "per_call_passes", "per_call_times"]
 
 
