@@ -18,16 +18,15 @@ both columns compute the same operations. Per law:
 - the plant's batched step: ``plant.step`` (numpy) against one compiled loop over the
   batch built from the plant's own one-state source (the model's ``rates``, written for
   ``math`` and numpy alike, and the integrator's unrolled RK4, specialized by
-  :class:`compiled_loop.Specializer`: :func:`compiled_plant_step`), for the four
-  systems, serial and as a ``prange`` loop over the batch's independent starts (numba's
-  threads, one per CPU): what the second core adds once the per-call overhead is
-  compiled away;
-- the whole batched closed loop: ``simulate_batch`` against
-  :func:`compiled_loop.compiled_closed_loop` (the same one-state code of every block,
-  compiled as one loop), serial and ``prange``: issue #12's batch target.
+  :class:`nh_experiments.compiled.Specializer`: :func:`compiled_plant_step`), for the
+  four systems, serial and as a ``prange`` loop over the batch's independent starts
+  (numba's threads, one per CPU): what the second core adds once the per-call overhead
+  is compiled away.
 
+The whole batched closed loop compiled is an engine of the experiments
+(``simulate_batch(engine="compiled")``); the perf bench times it (``results/perf.md``).
 Nothing is asserted; ``./nh bench --only kernels`` writes ``results/kernels.md``.
-numba is a benchmark dependency only (requirements-bench.lock): no package imports it.
+numba is an optional extra (requirements-bench.lock): the nodes never import it.
 """
 
 from __future__ import annotations
@@ -44,15 +43,14 @@ from functools import partial
 from typing import Any
 
 import numpy as np
-from compiled_loop import Specializer, compiled_closed_loop
 from law_bench import _alternating
-from nh_experiments.closed_loop import simulate_batch
+from nh_experiments.compiled import Specializer
 from nh_experiments.report import num, table
 from nh_kinematic_stabilizer.laws import make_law
 from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
 from nh_plant.dynamics import SYSTEM_NAMES, Plant, make_plant
 from nh_plant.integrator import unrolled_rk4_source
-from perf_bench import batch_config, batch_starts, batch_step_inputs
+from perf_bench import batch_step_inputs
 
 from nh_experiments import protocol
 from nh_kinematic_stabilizer import _generated_laws
@@ -142,7 +140,7 @@ def compiled_plant_step(numba: Any, system: str, parallel: bool = False
     """The plant's batched step (RK4 x substeps, efforts and disturbance held) as one
     compiled loop over the batch, built from the plant's own one-state code: the
     integrator's unrolled RK4 with the model's ``rates`` (and what it calls), specialized
-    by :class:`compiled_loop.Specializer`. Returns ``(step(x, v, T, d, h, substeps),
+    by :class:`~nh_experiments.compiled.Specializer`. Returns ``(step(x, v, T, d, h, substeps),
     plant)``: ``step`` takes and returns what ``plant.step`` does (no clipping or
     validation: the comparison is the arithmetic). ``parallel``: the loop over the batch
     as numba's ``prange`` (one thread per CPU)."""
@@ -212,39 +210,6 @@ def plant_comparison(numba: Any, batch: int, repeats: int, rounds: int
     return res
 
 
-def closed_loop_comparison(numba: Any, batch: int, steps: int, rounds: int,
-                           systems: tuple[str, ...] = SYSTEM_NAMES
-                           ) -> dict[str, dict[str, float]]:
-    """Per system: ``simulate_batch`` (numpy) against the whole closed loop compiled
-    (:mod:`compiled_loop`), serial and ``prange``, on the perf bench's batch (reference
-    gains, ``steps`` samples): system-steps per second (best of ``rounds`` interleaved),
-    compile time and the largest difference of the final states."""
-    res: dict[str, dict[str, float]] = {}
-    for system in systems:
-        starts, cfg = batch_starts(system, batch), batch_config(system, steps)
-        t0 = time.perf_counter()  # building, then numba's compilation at the first call
-        serial = compiled_closed_loop(numba, cfg)
-        xs, vs = serial(starts)
-        compile_s = time.perf_counter() - t0
-        parallel = compiled_closed_loop(numba, cfg, parallel=True)
-        xp_, vp_ = parallel(starts)
-        ref = simulate_batch(cfg, starts)
-        best = [math.inf] * 3
-        for _ in range(rounds):
-            for k, fn in enumerate((partial(simulate_batch, cfg, starts),
-                                    partial(serial, starts), partial(parallel, starts))):
-                t = time.perf_counter()
-                fn()
-                best[k] = min(best[k], time.perf_counter() - t)
-        rate = [batch * steps / b for b in best]
-        res[system] = {"numpy": rate[0], "compiled": rate[1], "parallel": rate[2],
-                       "threads": numba.get_num_threads(), "compile_s": compile_s,
-                       "max_abs_difference": float(max(np.max(np.abs(a - b)) for a, b in (
-                           (xs, ref.x_final), (vs, ref.v_final), (xp_, ref.x_final),
-                           (vp_, ref.v_final))))}
-    return res
-
-
 def kernel_comparison(quick: bool = False, batch: int = 1000) -> dict[str, Any]:
     """The figures of the module docstring, per law (``{"numba": None}`` without numba)."""
     try:
@@ -292,11 +257,7 @@ def kernel_comparison(quick: bool = False, batch: int = 1000) -> dict[str, Any]:
         }
     funcs = elementary_functions(numba, batch, b_repeats * 10, rounds)
     plants = plant_comparison(numba, batch, b_repeats, rounds)
-    # (quick: one system; each compiles in ~5 s)
-    loops = closed_loop_comparison(numba, batch, 20 if quick else 200, rounds,
-                                   SYSTEM_NAMES[:1] if quick else SYSTEM_NAMES)
-    return {"numba": numba.__version__, "laws": laws, "elementary": funcs, "plants": plants,
-            "closed_loops": loops}
+    return {"numba": numba.__version__, "laws": laws, "elementary": funcs, "plants": plants}
 
 
 def report(r: dict[str, Any]) -> str:
@@ -319,11 +280,6 @@ def report(r: dict[str, Any]) -> str:
                    num(f["max_abs_difference"]), num(f["compile_s"] * 1e3)]
                   for name, f in r.get("plants", {}).items()]
     threads = next((f["threads"] for f in r.get("plants", {}).values()), 1)
-    loops = r.get("closed_loops", {})
-    rows_loop = [[name, num(f["numpy"]), num(f["compiled"]), num(f["parallel"]),
-                  num(f["parallel"] / f["numpy"]), num(f["max_abs_difference"]),
-                  num(f["compile_s"])] for name, f in loops.items()]
-    steps_note = next(iter(loops.values()), {}).get("threads", 1)
     rows_fn = [[name, num(f["numpy_us"]), num(f["compiled_loop_us"]),
                 num(f["compiled_loop_us"] / f["numpy_us"])]
                for name, f in r["elementary"].items()]
@@ -351,16 +307,7 @@ def report(r: dict[str, Any]) -> str:
         table(["system", "plant.step (numpy)", "compiled loop", "ratio",
                "plant alone allows (system-steps/s)", f"parallel, {threads} threads",
                "parallel allows (system-steps/s)", "max abs difference",
-               "compile (ms)"], rows_plant), "",
-        f"The whole batched closed loop at batch {b} (issue #12's target >= 2e6 "
-        "system-steps/s): `simulate_batch` (numpy) against the loop compiled as one loop "
-        "over the starts from the nodes' own one-state code (`benchmarks/compiled_loop.py`: "
-        "chart, law, blend, law (12), B^-1, the plant's RK4), serial and as `prange` on "
-        f"{steps_note} threads; the perf bench's batch (reference gains, 200 samples), "
-        "system-steps/s, best of interleaved runs; the difference is of the final states "
-        "against `simulate_batch`:", "",
-        table(["system", "simulate_batch (numpy)", "compiled loop", f"{steps_note} threads",
-               "threads / numpy", "max abs difference", "compile (s)"], rows_loop), ""])
+               "compile (ms)"], rows_plant), ""])
 
 
 def _section(ctx: Any) -> Any:

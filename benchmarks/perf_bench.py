@@ -8,6 +8,10 @@
 * batched closed loop (``simulate_batch``): system-steps per second (batch
   size x steps / time) at batch 1, 10, 100, 1000, wall-clock and CPU time,
   and the per-block split of a batched step;
+* the batched closed loop by engine at batch 1000: numpy against the compiled engine
+  (``ClosedLoopConfig(engine="compiled")``, numba) on one thread and on all of numba's
+  threads, its compile time and the agreement of the final states (issue #12's batch
+  target);
 * peak memory: ``tracemalloc`` peak of a batch-1000 run and the process's
   peak resident set size (``resource.getrusage``).
 
@@ -28,6 +32,7 @@ import sys
 import time
 import tracemalloc
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -179,6 +184,43 @@ def batch_rate(system: str, batch: int, steps: int, repeats: int = 3) -> dict[st
             "us_per_step_wall": wall / steps * 1e6}
 
 
+def engine_comparison(system: str, batch: int, steps: int, rounds: int = 3
+                      ) -> dict[str, float] | None:
+    """System-steps/s of ``simulate_batch`` on the numpy engine against the compiled one
+    on one thread and on all of numba's, best of ``rounds`` interleaved; the first
+    compiled call's time (numba's compilation, once per process and system) and the
+    largest difference of the final states. None without numba."""
+    try:
+        import numba
+    except ImportError:
+        return None
+    starts, cfg = batch_starts(system, batch), batch_config(system, steps)
+    compiled = replace(cfg, engine="compiled")
+    t0 = time.perf_counter()
+    fast = simulate_batch(compiled, starts)
+    compile_s = time.perf_counter() - t0
+    ref = simulate_batch(cfg, starts)
+    threads = numba.get_num_threads()
+
+    def one_thread() -> None:
+        numba.set_num_threads(1)
+        try:
+            simulate_batch(compiled, starts)
+        finally:
+            numba.set_num_threads(threads)
+
+    runs = {"numpy": lambda: simulate_batch(cfg, starts), "compiled_1_thread": one_thread,
+            "compiled": lambda: simulate_batch(compiled, starts)}
+    best = dict.fromkeys(runs, math.inf)
+    for _ in range(rounds):
+        for name, fn in runs.items():
+            best[name] = min(best[name], _best_of(fn, 1)[0])
+    return {**{name: batch * steps / wall for name, wall in best.items()},
+            "threads": threads, "batch": batch, "steps": steps, "compile_s": compile_s,
+            "max_abs_difference": float(max(np.max(np.abs(fast.x_final - ref.x_final)),
+                                            np.max(np.abs(fast.v_final - ref.v_final))))}
+
+
 def batch_step_inputs(system: str, batch: int) -> tuple[ClosedLoop, Any, Any, Any, Any, Any]:
     """``(loop, x, v, stabilizer output, F, T)``: one batched step's inputs, on states from
     a short reference-gain batch run (t = 0.5 s) of ``batch`` starts."""
@@ -226,7 +268,7 @@ def peak_memory(system: str, batch: int, steps: int) -> dict[str, float]:
 
 
 __all__ = ["BATCH_SIZES", "SYSTEMS", "batch_block_times", "batch_config", "batch_rate",
-           "batch_starts", "closed_loop_rate",
+           "batch_starts", "closed_loop_rate", "engine_comparison",
            "peak_memory", "per_call_passes", "per_call_times"]
 
 
@@ -298,6 +340,30 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
                                       f"({num(r['system_steps_per_s_cpu'])})"
                                       for r in data["batch"][system]])
     big = batches[-1]
+    # the compiled engine at batch 1000 (quick: one system at the quick batch; each
+    # system's loop compiles in 5-15 s)
+    data["engines"] = {}
+    for system in SYSTEMS[:1] if ctx.quick else SYSTEMS:
+        data["engines"][system] = engine_comparison(system, big, steps)
+    rows_engine = [[system, num(f["numpy"]), num(f["compiled_1_thread"]), num(f["compiled"]),
+                    num(f["compiled"] / f["numpy"]), num(f["compile_s"]),
+                    num(f["max_abs_difference"])]
+                   for system, f in data["engines"].items() if f is not None]
+    threads = next((f["threads"] for f in data["engines"].values() if f), 0)
+    engine_caption = (
+        f"Batched closed loop by engine at batch {big} (the same batch; target >= 2e6 "
+        "system-steps/s): the numpy engine against the compiled engine "
+        "(`ClosedLoopConfig(engine=\"compiled\")`, numba: `nh_experiments/compiled.py`) "
+        f"on one thread and on numba's {threads}, system-steps/s wall, best of 3 "
+        "interleaved; compile: the first compiled call (once per process and system); "
+        "difference: of the final states:")
+    engine_table = table(["system", "numpy", "compiled, 1 thread",
+                          f"compiled, {threads} threads", "compiled / numpy", "compile (s)",
+                          "max abs difference"], rows_engine)
+    if not rows_engine:
+        engine_caption = ("Batched closed loop by engine: numba is not installed here (an "
+                          "optional extra, requirements-bench.lock): no compiled engine.")
+        engine_table = ""
     rows_split = []
     data["batch_blocks"] = {}
     for system in SYSTEMS:
@@ -324,11 +390,10 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
           "In-process closed loop (`simulate`, one start, recording every sample, best of 3):",
           "",
           table(["system", "steps/s (wall)", "steps/s (CPU)", "us/step (wall)"], rows_loop), "",
-          f"Batched closed loop (`simulate_batch`, {steps} steps, reference gains, best of 3), "
-          "system-steps/s wall (CPU); target >= 2e6 at batch 1000 (the same loop compiled "
-          "as one loop, one and two threads: `results/kernels.md`, \"The whole batched "
-          "closed loop\"):",
+          f"Batched closed loop (`simulate_batch`, numpy engine, {steps} steps, reference "
+          "gains, best of 3), system-steps/s wall (CPU):",
           "", table(["system"] + [f"batch {b}" for b in batches], rows_batch), "",
+          engine_caption, "", engine_table, "",
           f"Where a batched step goes at batch {big} (microseconds per call, median / p99):", "",
           table(["system", "stabilizer.compute", "tracker.update (batch)",
                  "efforts_from_force", "plant.step"], rows_split), "",

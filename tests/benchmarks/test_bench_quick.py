@@ -31,6 +31,10 @@ def test_bench_quick_writes_every_section(tmp_path) -> None:
     # the per-call table carries its machine floor: the yardstick timed in the same passes
     assert all(perf["calls"][s]["yardstick"]["median_us"] > 0 for s in perf["calls"])
     assert "yardstick" in (tmp_path / "perf.md").read_text()
+    engine = perf["engines"]["two_wheel"]  # None without numba (the report says so)
+    assert engine is None or (engine["compiled"] > 0 and engine["max_abs_difference"] < 1e-9)
+    assert ("compiled engine" if engine is None else "compiled, 1 thread") in (
+        tmp_path / "perf.md").read_text()
 
 
 def test_sections_can_be_selected_and_added(tmp_path) -> None:

@@ -1,8 +1,8 @@
 """The compiled-kernel comparison runs and its two columns compute the same thing (so
 the bench does not rot; its timings are for the reader, the machine is shared).
 
-numba is a benchmark extra (requirements-bench.lock, installed by ``./nh bench``): with
-it the comparison itself runs, without it the report says so."""
+numba is an optional extra (requirements-bench.lock, installed by ``./nh bench`` and
+``./nh test``): with it the comparison itself runs, without it the report says so."""
 
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ def test_without_numba_the_report_says_so(monkeypatch) -> None:
 
 
 def test_compiled_laws_agree_with_the_generated_python() -> None:
-    pytest.importorskip("numba", reason="numba is installed by ./nh bench only")
+    pytest.importorskip("numba", reason="numba (optional extra) not installed")
     r = kernel_bench.kernel_comparison(quick=True, batch=50)
     assert set(r["laws"]) == set(kernel_bench.LAWS)
     for name, f in r["laws"].items():
@@ -48,11 +48,6 @@ def test_compiled_laws_agree_with_the_generated_python() -> None:
         assert f["numpy_us"] > 0 and f["compiled_us"] > 0 and f["parallel_us"] > 0
         assert f["threads"] >= 1
     assert "| space |" in kernel_bench.report(r)
-    assert list(r["closed_loops"]) == ["two_wheel"]  # quick: one system
-    loop = r["closed_loops"]["two_wheel"]
-    assert loop["max_abs_difference"] < 1e-12, loop
-    assert loop["numpy"] > 0 and loop["compiled"] > 0 and loop["parallel"] > 0
-    assert "The whole batched closed loop" in kernel_bench.report(r)
 
 
 @pytest.mark.parametrize("parallel", [False, True], ids=["serial", "prange"])
@@ -61,7 +56,7 @@ def test_compiled_plant_step_is_the_plants_one_state_step(system: str, parallel:
     """The compiled loop, built from the plant's own source, advances each start exactly
     as the plant's one-state step does (the same operations on floats), also when the
     starts are shared out over threads."""
-    numba = pytest.importorskip("numba", reason="numba is installed by ./nh bench only")
+    numba = pytest.importorskip("numba", reason="numba (optional extra) not installed")
     step, plant = kernel_bench.compiled_plant_step(numba, system, parallel=parallel)
     x, v, T, d = kernel_bench.plant_batch_states(system, 8)
     xc, vc = step(x, v, T, d, protocol.DT / protocol.SUBSTEPS, protocol.SUBSTEPS)

@@ -39,6 +39,7 @@ Section 2 it converges with k = 10 (issue #15).
 from __future__ import annotations
 
 import functools
+import importlib.util
 
 import numpy as np
 import pytest
@@ -65,6 +66,10 @@ CONVERGES_BY = {
 #: systems the paper's gains do not stabilize within the horizon
 PAPER_GAINS_STALL = ("car",)
 FACTOR = 100.0
+#: the compiled engine where numba is installed (``./nh test`` installs it): equal to the
+#: numpy engine to rounding (tests/experiments/test_compiled_engine.py) and ~10x faster on
+#: these runs; the numpy engine otherwise
+ENGINE = "compiled" if importlib.util.find_spec("numba") else "numpy"
 
 
 @functools.cache
@@ -72,7 +77,7 @@ def _runs(system: str):
     """Both gain sets from the same 10 starts, one batch (cached per system)."""
     starts = sample_starts(system, N_STARTS)
     variants = [Variant(name, gains) for name, gains in protocol.GAIN_SETS.items()]
-    return run_variants(base_config(system, HORIZON[system]), starts, variants)
+    return run_variants(base_config(system, HORIZON[system], engine=ENGINE), starts, variants)
 
 
 def _measures(system: str, gains: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -141,8 +146,8 @@ def test_theorem1_final_error_shrinks_with_beta_under_the_paper_disturbance() ->
     F_max per start (peak |F_1| of the undisturbed beta = 10 run): 30-540 N.
     """
     starts = sample_starts("two_wheel", 5)
-    res = theorem1_sweep(base_config("two_wheel", 60.0), starts, protocol.PAPER_GAINS,
-                         betas=BETAS, disturbed=True)
+    res = theorem1_sweep(base_config("two_wheel", 60.0, engine=ENGINE), starts,
+                         protocol.PAPER_GAINS, betas=BETAS, disturbed=True)
     rows = res.trend()
     for row in rows:
         print({k: round(v, 5) if isinstance(v, float) else v for k, v in row.items()})

@@ -74,6 +74,7 @@ from .freeze_guard import FreezeGuard
 
 TRACKER_CHOICES = ("adaptive", "proportional", "computed_torque", "kinematic_ideal")
 STABILIZER_CHOICES = ("chained", "polar")
+ENGINE_CHOICES = ("numpy", "compiled")
 
 
 @dataclass
@@ -106,6 +107,9 @@ class ClosedLoopConfig:
     # "chained": KinematicStabilizer(law); "polar": PolarMoveToPose (two_wheel only)
     stabilizer: str = "chained"
     stabilizer_params: dict = field(default_factory=dict)
+    # how simulate_batch runs it: "numpy" (the reference) or "compiled" (numba, an optional
+    # extra; 5-15x faster at batch 1000); the results agree to rounding
+    engine: str = "numpy"
 
     def __post_init__(self) -> None:
         self.x0 = np.asarray(self.x0, dtype=float)
@@ -121,6 +125,8 @@ class ClosedLoopConfig:
             raise NhInputError(
                 f"t_final={self.t_final}, dt={self.dt}, substeps={self.substeps} must be positive"
             )
+        if self.engine not in ENGINE_CHOICES:
+            raise NhInputError(f"engine={self.engine!r}: expected one of {ENGINE_CHOICES}")
         if self.record_every < 1:
             raise NhInputError(f"record_every={self.record_every} must be >= 1")
 
@@ -333,17 +339,23 @@ def simulate_batch(
     per_start_params: PerStart | None = None,
     on_singular: str = "raise",
 ) -> SimResult:
-    """Run many initial conditions at once (numpy over the batch axis); x0s is (B, n).
+    """Run many initial conditions at once; x0s is (B, n).
 
     ``per_start_params`` varies gains / eps / disturbance across the starts;
     ``on_singular="freeze"`` stops failing starts instead of raising (module
-    docstring).  ``config.x0`` is not used.
+    docstring).  ``config.x0`` is not used.  ``config.engine`` runs it: numpy over the
+    batch axis (the reference) or the same loop compiled (:mod:`nh_experiments.compiled`).
     """
     x0s = np.asarray(x0s, dtype=float)
     if x0s.ndim != 2:
         raise NhInputError(f"simulate_batch: x0s has shape {x0s.shape}, expected (B, n)")
     if on_singular not in ("raise", "freeze"):
         raise NhInputError(f"on_singular={on_singular!r}: expected 'raise' or 'freeze'")
+    if config.engine == "compiled":
+        from .compiled import simulate_batch_compiled  # imports numba (optional)
+
+        return simulate_batch_compiled(config, x0s, per_start_params,
+                                       freeze=on_singular == "freeze")
     return _run(config, x0s, batch_shape=x0s.shape[:1], per_start_params=per_start_params,
                 freeze=on_singular == "freeze")
 

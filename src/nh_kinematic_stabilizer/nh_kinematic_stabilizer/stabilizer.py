@@ -200,14 +200,14 @@ class KinematicStabilizer:
         # blow-up; s = s' = 0 there, so only finiteness matters). One state: the law at z
         # gives rho too, and is redone at 0 if inside.
         if type(z[0]) is float:
-            rates = self._one_state_rates(ta, z, w_meas)
+            rates = self._one_state_rates(ta, z, w_meas, self.eps)
         else:
             rho = self.law._rho_parts(z)
             inner = rho <= 0.5 * self.eps
             zl = [np.where(inner, 0.0, zk) for zk in z] if inner.any() else z
             w1, w2, wd1, wd2, _, rhodot = self._law_rates(ta, zl, w_meas)
             rates = (w1, w2, wd1, wd2, rho, rhodot)
-        blended = self._blend(rates, Tm, Tm_rate)
+        blended = self._blend(rates, Tm, Tm_rate, self.eps)
         if type(z[0]) is type(rates[0]) is float:  # one state, scalar law path: one array
             buf = np.array((*blended, *z))
             return StabilizerOutput(buf[0:2], buf[2:4], buf[6], np.bool_(buf[6] <= self.eps),
@@ -217,22 +217,25 @@ class KinematicStabilizer:
                                 np.asarray(rho), np.asarray(rho <= self.eps), stack_parts(z),
                                 stack_parts((sw1, sw2)))
 
-    def _one_state_rates(self, ta: float, z: Sequence[float], w_meas: Sequence[float]
-                         ) -> tuple[float, ...]:
-        """The law's rates for one state, at z = 0 inside the inner ball (see compute)."""
+    def _one_state_rates(self, ta: float, z: Sequence[float], w_meas: Sequence[float],
+                         eps: float) -> tuple[float, ...]:
+        """The law's rates for one state, at z = 0 inside the inner ball (see compute).
+        (``eps`` is an argument, not ``self.eps``: the compiled batch engine passes each
+        start's own.)"""
         w1, w2, wd1, wd2, rho, rhodot = self._law_rates(ta, z, w_meas)
-        if rho <= 0.5 * self.eps:
+        if rho <= 0.5 * eps:
             w1, w2, wd1, wd2, _, rhodot = self._law_rates(ta, self._z_origin, w_meas)
         return w1, w2, wd1, wd2, rho, rhodot
 
-    def _blend(self, rates: Sequence[Any], Tm: Any, Tm_rate: Any) -> tuple[Any, ...]:
+    def _blend(self, rates: Sequence[Any], Tm: Any, Tm_rate: Any, eps: Any
+               ) -> tuple[Any, ...]:
         """Theorem 1's v_d = s(rho) Tm w and its total derivative from the law's
         ``(w1, w2, w1', w2', rho, rho')``: ``(v_d1, v_d2, vdot_d1, vdot_d2, s w1, s w2,
-        rho)``, floats or arrays."""
+        rho)``, floats or arrays (``eps``: a number, or one per start)."""
         w1, w2, wd1, wd2, rho, rhodot = rates
         (a, b), (c, d) = Tm
         (ra, rb), (rc, rd) = Tm_rate
-        s, ds = smoothstep(rho, self.eps)
+        s, ds = smoothstep(rho, eps)
         v1, v2 = a * w1 + b * w2, c * w1 + d * w2
         g = ds * rhodot  # s'(rho) rhodot
         vd1 = s * (ra * w1 + rb * w2 + a * wd1 + b * wd2) + g * v1

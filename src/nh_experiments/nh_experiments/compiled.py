@@ -1,0 +1,658 @@
+"""The compiled engine of :func:`~nh_experiments.closed_loop.simulate_batch`
+(``ClosedLoopConfig(engine="compiled")``): the whole batched closed loop as one numba
+loop over the starts, built from the nodes' own one-state code.
+
+Why a second engine (measured, issue #12; ``results/kernels.md``): the numpy engine's
+cost at batch 1000 is per-operation overhead over ~2 ms of simulated time (a few hundred
+small array operations per sample), 2.7-4.1e5 system-steps/s on a slow day; the same
+loop compiled runs 0.8-3.0e6 on one thread and 1.5-5.4e6 on two. The numpy engine stays
+the reference (and the only one without numba, an optional extra:
+``requirements-bench.lock``).
+
+Nothing here restates a formula. :class:`Specializer` turns the one-state methods the
+nodes run (the chart and chained form of ``nh_kinematics``, the stabilizer's law rates
+and Theorem 1 blend, the generated laws, B^-1, the plant model's ``prepare``,
+``rates`` and domain check, the integrator's unrolled RK4, law (12)'s unrolled update)
+into plain functions numba can compile: ``self`` attributes and module constants become
+constants, the ``xp`` module argument becomes ``math``, and the branches that pick the
+one-state path (``type(z) is float``, ``np.ndim(q) == 0``) are decided. Written by hand
+(:func:`_sample_loop_source`): the order of one sample (``closed_loop``'s module
+docstring), the per-sample guards of the nodes' classes (``SampledStabilizer``'s
+non-finite v_d, ``SampledTracker.step``'s non-finite force, clip and anti-windup flag),
+the freeze guard's rules (``freeze_guard``) and the recording and statistics of
+``closed_loop._loop``; ``tests/experiments/test_compiled_engine.py`` holds every output
+equal to the numpy engine's, with disturbance, per-start gains and ball radii, clipping
+and frozen starts.
+
+Scope: the adaptive tracker with the chained-form stabilizer (the experiments' loop);
+anything else is refused with the reason. The starts run in parallel on numba's threads;
+each start's arithmetic is its own, so the result does not depend on the thread count.
+Compiled loops are kept per process, keyed by what they hold as constants (system, goal,
+law, plant parameters): a second run of the same system compiles nothing.
+"""
+
+from __future__ import annotations
+
+import ast
+import inspect
+import math
+import textwrap
+from collections.abc import Callable
+from types import FunctionType, MethodType, ModuleType
+from typing import Any
+
+import numpy as np
+from nh_adaptive_tracker.tracker import unrolled_update_source
+from nh_kinematics.errors import NhInputError, SingularStateError
+from nh_plant.errors import PlantSingularStateError
+from nh_plant.integrator import unrolled_rk4_source
+
+from . import freeze_guard
+from .closed_loop import ClosedLoop, ClosedLoopConfig, PerStart, SimResult
+
+_CONSTANT_TYPES = (int, float, bool, type(None))
+
+
+def _is_constant(value: Any) -> bool:
+    if isinstance(value, _CONSTANT_TYPES) or isinstance(value, np.floating):
+        return True
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        return True
+    return isinstance(value, tuple) and all(_is_constant(v) for v in value)
+
+
+def _plain(value: Any) -> Any:
+    """A constant as Python floats and tuples (0-d arrays and numpy scalars as floats)."""
+    if isinstance(value, tuple):
+        return tuple(_plain(v) for v in value)
+    if isinstance(value, np.ndarray | np.floating):
+        return float(value)
+    return value
+
+
+class Specializer:
+    """Plain numba-compiled functions from bound methods and module functions (module
+    docstring). ``function(f)`` returns the name of ``f``'s compiled specialization in
+    :attr:`namespace`; every callee it reaches is specialized once."""
+
+    def __init__(self, numba: Any) -> None:
+        self.numba = numba
+        self.namespace: dict[str, Any] = {"math": math}
+        self._names: dict[tuple[Any, ...], str] = {}  # (id(owner), qualname, bound) -> name
+        self._keep: list[Any] = []  # objects whose id() is in a key: kept alive
+        self._count = 0  # specializations made (their names' suffix)
+
+    def _new_name(self, base: str) -> str:
+        self._count += 1
+        return f"{base.lstrip('_')}_{self._count}"
+
+    def constant(self, value: Any) -> str:
+        name = f"_c{len(self.namespace)}"
+        self.namespace[name] = _plain(value)
+        return name
+
+    def constant_function(self, fn: Callable[..., Any]) -> str:
+        """A function fixed at specialization: a ``math`` builtin, or specialized."""
+        if isinstance(fn, FunctionType | MethodType):
+            return self.function(fn)
+        name = f"_f{len(self.namespace)}"
+        self.namespace[name] = fn
+        return name
+
+    def function(self, fn: Callable[..., Any], bound: dict[int, Any] | None = None,
+                 predicate: bool = False) -> str:
+        """The namespace name of ``fn`` (a bound method or a plain function), compiled;
+        ``bound``: parameters (by position, after ``self``) fixed to a function, such as
+        ``math.atan`` passed where numpy's would be for a batch. ``predicate``: ``fn``
+        returns None or a message (a domain check); compiled, it returns whether it
+        would give a message."""
+        owner = fn.__self__ if isinstance(fn, MethodType) else None
+        func = fn.__func__ if isinstance(fn, MethodType) else fn
+        bound = bound or {}
+        key = (id(owner), func.__qualname__, tuple((i, id(v)) for i, v in sorted(bound.items())),
+               predicate)
+        if key in self._names:
+            return self._names[key]
+        self._keep.extend([owner, *bound.values()])
+        name = self._names[key] = self._new_name(func.__name__)
+        tree = ast.parse(textwrap.dedent(inspect.getsource(func))).body[0]
+        assert isinstance(tree, ast.FunctionDef), func
+        fdef = _Rewrite(self, owner, func.__globals__, bound, predicate).specialize(tree, name)
+        self.define(ast.unparse(fdef), name)
+        return name
+
+    def source(self, text: str, bound: dict[int, Any] | None = None) -> str:
+        """The namespace name of the (first) function generated as ``text`` (the
+        integrator's unrolled RK4, law (12)'s unrolled update), specialized like
+        :meth:`function`."""
+        tree = ast.parse(text).body[0]
+        assert isinstance(tree, ast.FunctionDef)
+        name = self._new_name(tree.name)
+        self._keep.extend((bound or {}).values())
+        fdef = _Rewrite(self, None, {"math": math}, bound or {}).specialize(tree, name)
+        self.define(ast.unparse(fdef), name)
+        return name
+
+    def define(self, source: str, name: str) -> None:
+        """Compile ``source`` (defining ``name``) into the namespace, numba-compiled."""
+        exec(compile(source, f"<specialized {name}>", "exec"), self.namespace)  # noqa: S102
+        # numpy's error model: 1/0 gives inf (a step that fails shows as non-finite)
+        self.namespace[name] = self.numba.njit(error_model="numpy")(self.namespace[name])
+
+
+class _Rewrite(ast.NodeTransformer):
+    """One function's specialization (see :class:`Specializer`)."""
+
+    def __init__(self, spec: Specializer, owner: Any, globals_: dict[str, Any],
+                 bound: dict[int, Any], predicate: bool = False) -> None:
+        self.spec, self.owner, self.globals, self.bound = spec, owner, globals_, bound
+        self.predicate = predicate
+        self.modules: set[str] = set()  # parameter names that carry the xp module
+        self.renamed: dict[str, str] = {}  # bound parameters -> their namespace names
+        self.local: set[str] = set()  # names the function binds (never module constants)
+
+    def specialize(self, fdef: ast.FunctionDef, name: str) -> ast.FunctionDef:
+        args = fdef.args
+        self.local = {a.arg for a in (*args.args, *args.kwonlyargs)} | {
+            n.id for n in ast.walk(fdef) if isinstance(n, ast.Name)
+            and isinstance(n.ctx, ast.Store)}
+        params = [a for a in args.args if a.arg != "self"]
+        self.modules = {a.arg for a in params if a.arg == "xp"}
+        for i, value in self.bound.items():
+            self.renamed[params[i].arg] = self.spec.constant_function(value)
+        args.args = [a for a in params if a.arg not in self.modules
+                     and a.arg not in self.renamed]
+        args.kwonlyargs, args.kw_defaults = [], []
+        for a in args.args:
+            a.annotation = None
+        fdef.returns, fdef.decorator_list, fdef.name = None, [], name
+        body = fdef.body
+        if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
+            body = body[1:]  # the docstring
+        fdef.body = self._block(body) or [ast.Pass()]
+        return ast.fix_missing_locations(fdef)
+
+    # ------------------------------------------------------------- evaluation
+    def _value(self, node: ast.AST) -> tuple[bool, Any]:
+        """(True, value) if ``node`` is a chain of ``self`` attributes / subscripts by
+        the module argument or constants, known now; else (False, None)."""
+        if isinstance(node, ast.Name):
+            if node.id == "self" and self.owner is not None:
+                return True, self.owner
+            if node.id in self.modules:
+                return True, math
+            if isinstance(self.globals.get(node.id), ModuleType):
+                return True, self.globals[node.id]
+            return False, None
+        if isinstance(node, ast.Compare) and len(node.ops) == 1 and isinstance(
+                node.ops[0], ast.Is | ast.IsNot):
+            ok, a = self._value(node.left)
+            ok2, b = self._value(node.comparators[0])
+            if ok and ok2:
+                return True, (a is b) == isinstance(node.ops[0], ast.Is)
+            return False, None
+        if isinstance(node, ast.Constant):
+            return True, node.value
+        if isinstance(node, ast.Attribute):
+            ok, base = self._value(node.value)
+            if ok and not isinstance(base, ModuleType):
+                return True, getattr(base, node.attr)
+            return False, None
+        if isinstance(node, ast.Subscript):
+            ok, base = self._value(node.value)
+            ok2, key = self._value(node.slice)
+            if ok and ok2 and not isinstance(base, ModuleType):
+                return True, base[key]
+        return False, None
+
+    def _decided(self, node: ast.AST) -> bool | None:
+        """The one-state path's answer to a test, where it is fixed: ``type(a) is float``
+        (chains of ``is``), ``np.ndim(a) == 0``; constants; ``and`` / ``or`` / ``not``."""
+        if isinstance(node, ast.Constant):
+            return bool(node.value)
+        if isinstance(node, ast.Compare):
+            calls = [node.left, *node.comparators]
+            if all(isinstance(o, ast.Is) for o in node.ops) and all(
+                    _is_call(c, "type") or (isinstance(c, ast.Name) and c.id == "float")
+                    for c in calls) and any(_is_call(c, "type") for c in calls):
+                return True
+            if (len(node.ops) == 1 and isinstance(node.ops[0], ast.Eq)
+                    and _is_call(node.left, "ndim")
+                    and isinstance(node.comparators[0], ast.Constant)):
+                return node.comparators[0].value == 0
+            ok, value = self._value(node)
+            if ok:
+                return bool(value)
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.Not):
+            inner = self._decided(node.operand)
+            return None if inner is None else not inner
+        if isinstance(node, ast.BoolOp):
+            parts = [self._decided(v) for v in node.values]
+            if isinstance(node.op, ast.And):
+                if False in parts:
+                    return False
+                return True if all(p is True for p in parts) else None
+            if True in parts:
+                return True
+            return False if all(p is False for p in parts) else None
+        if isinstance(node, ast.Call) and not node.args and not node.keywords:
+            ok, fn = self._value(node.func)  # a parameter query of self: ask it now
+            if ok and isinstance(fn, MethodType):
+                value = fn()
+                if isinstance(value, bool):
+                    return value
+        if isinstance(node, ast.Call) and _is_call(node, "isfinite"):
+            ok, value = self._value(node.args[0])
+            if ok and _is_constant(value):
+                return math.isfinite(value)
+        return None
+
+    def _simplify_test(self, node: ast.expr) -> ast.expr:
+        """Drop the decided operands of an ``and`` / ``or`` (``type(r) is float and
+        r >= eps`` -> ``r >= eps``)."""
+        if isinstance(node, ast.BoolOp):
+            keep = [v for v in node.values if self._decided(v) is None]
+            keep = [self._simplify_test(v) for v in keep]
+            return keep[0] if len(keep) == 1 else ast.BoolOp(node.op, keep)
+        return self.visit(node)
+
+    # ------------------------------------------------------------- statements
+    def _block(self, stmts: list[ast.stmt]) -> list[ast.stmt]:
+        out: list[ast.stmt] = []
+        for stmt in stmts:
+            if isinstance(stmt, ast.If):
+                decided = self._decided(stmt.test)
+                if decided is not None:
+                    out.extend(self._block(stmt.body if decided else stmt.orelse))
+                    if decided and _ends(stmt.body):
+                        return out
+                    continue
+                stmt.test = self._simplify_test(stmt.test)
+                stmt.body = self._block(stmt.body) or [ast.Pass()]
+                stmt.orelse = self._block(stmt.orelse)
+                out.append(stmt)
+                continue
+            if isinstance(stmt, ast.Try):  # the one-state path's body, without handlers
+                out.extend(self._block(stmt.body))
+                continue
+            new = self.visit(stmt)
+            out.append(new)
+            if isinstance(new, ast.Return | ast.Raise):
+                return out
+        return out
+
+    def visit_IfExp(self, node: ast.IfExp) -> ast.AST:
+        decided = self._decided(node.test)
+        if decided is not None:
+            return self.visit(node.body if decided else node.orelse)
+        node.test = self._simplify_test(node.test)
+        return self.generic_visit(node)
+
+    def visit_Return(self, node: ast.Return) -> ast.AST:
+        if self.predicate:  # a message or None -> whether there is a message
+            none = node.value is None or (isinstance(node.value, ast.Constant)
+                                          and node.value.value is None)
+            return ast.Return(ast.Constant(not none))
+        if isinstance(node.value, ast.List):  # numba returns tuples without a list
+            node.value = ast.Tuple(node.value.elts, ast.Load())
+        return self.generic_visit(node)
+
+    # ------------------------------------------------------------ expressions
+    def visit_Attribute(self, node: ast.Attribute) -> ast.AST:
+        if isinstance(node.value, ast.Name) and node.value.id in self.modules:
+            return ast.Attribute(ast.Name("math", ast.Load()), node.attr, ast.Load())
+        ok, value = self._value(node)
+        if ok:
+            if _is_constant(value):
+                return ast.Name(self.spec.constant(value), ast.Load())
+            raise TypeError(f"{ast.unparse(node)} is {type(value).__name__}, not a constant")
+        return self.generic_visit(node)
+
+    def visit_Subscript(self, node: ast.Subscript) -> ast.AST:
+        ok, value = self._value(node)
+        if ok and _is_constant(value):
+            return ast.Name(self.spec.constant(value), ast.Load())
+        return self.generic_visit(node)
+
+    def visit_Call(self, node: ast.Call) -> ast.AST:
+        callee = None
+        ok, value = self._value(node.func)
+        if ok and callable(value):
+            callee = value
+        elif isinstance(node.func, ast.Name) and node.func.id not in self.modules:
+            target = self.globals.get(node.func.id)
+            if isinstance(target, FunctionType) and target.__module__.startswith("nh_"):
+                callee = target
+            elif isinstance(target, type) and target.__module__.startswith("nh_"):
+                # a NamedTuple (ChainedParts): compiled as a plain tuple of its fields
+                return ast.Tuple([self.visit(a) for a in node.args], ast.Load())
+        args = [a for a in node.args if not (isinstance(a, ast.Name) and (
+            a.id in self.modules or isinstance(self.globals.get(a.id), ModuleType)))]
+        bound: dict[int, Any] = {}
+        if callee is not None:  # arguments known to be functions fix the callee's parameter
+            for i, a in enumerate(args):
+                ok, value = self._value(a)
+                if ok and callable(value) and not isinstance(value, type):
+                    bound[i] = value
+        node.args = [self.visit(a) for i, a in enumerate(args) if i not in bound]
+        node.keywords = [self.visit(k) for k in node.keywords]
+        if callee is not None:
+            node.func = ast.Name(self.spec.function(callee, bound), ast.Load())
+        else:
+            node.func = self.visit(node.func)
+        return node
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        if node.id in self.renamed:
+            return ast.Name(self.renamed[node.id], ast.Load())
+        if node.id not in self.local and isinstance(node.ctx, ast.Load):
+            value = self.globals.get(node.id)  # a module constant (R_MIN, _HALF_PI)
+            if value is not None and _is_constant(value):
+                return ast.Name(self.spec.constant(value), ast.Load())
+        return node
+
+    def visit_List(self, node: ast.List) -> ast.AST:
+        if isinstance(node.ctx, ast.Load):
+            return ast.Tuple([self.visit(e) for e in node.elts], ast.Load())
+        return self.generic_visit(node)
+
+
+def _is_call(node: ast.AST, name: str) -> bool:
+    if not isinstance(node, ast.Call):
+        return False
+    f = node.func
+    return (isinstance(f, ast.Name) and f.id == name) or (
+        isinstance(f, ast.Attribute) and f.attr == name)
+
+
+def _ends(body: list[ast.stmt]) -> bool:
+    return bool(body) and isinstance(body[-1], ast.Return | ast.Raise)
+
+
+def _tuple(items: list[str]) -> str:
+    """A tuple display of ``items`` (``(a,)`` for one)."""
+    return f"({', '.join(items)}{',' if len(items) == 1 else ''})"
+
+
+
+
+# ------------------------------------------------------------------------------ engine
+#: why a start stopped (per start; 0: it did not)
+_CHART, _INVALID_V_D, _BAD_FORCE, _PLANT = 1, 2, 3, 4
+_CAUSES = {
+    _CHART: (SingularStateError, "left the chart (or diverged)"),
+    _INVALID_V_D: (NhInputError, "got a non-finite v_d"),
+    _BAD_FORCE: (NhInputError, "got a non-finite force"),
+    _PLANT: (PlantSingularStateError, "left the plant model's domain in its step"),
+}
+#: samples per call of the compiled loop (the disturbance is drawn per call)
+CHUNK = 256
+
+
+def _sample_loop_source(loop: ClosedLoop, spec: Specializer) -> str:
+    """The compiled loop's source: samples ``k0 .. k1 - 1`` of every start, in
+    ``closed_loop``'s order, with the freeze guard's rules and the recording (module
+    docstring). Every system here has r = p = 2."""
+    system, stab, model = loop.system, loop.stabilizer, loop.plant.model
+    n, r, q, cd = system.n, system.r, loop.plant.q, system.chained_dim
+    m = loop.tracker.m
+    na, nc = len(model.active), len(model.cyclic)
+    n_chart = len(system._chart_values(system.goal.tolist()))
+    chained = spec.function(system._chained_parts)
+    chart = spec.function(system._chart_values)
+    law_rates = spec.function(stab._one_state_rates)
+    blend = spec.function(stab._blend)
+    update = spec.source(unrolled_update_source(r))
+    b_inv = spec.function(system._B_inv_entries)
+    prepare = spec.function(model.prepare)
+    outside = spec.function(model.domain_error_scalar, predicate=True)
+    rk4 = spec.source(unrolled_rk4_source(na + r, nc), {0: model.rates})
+    goal = [spec.constant(float(g)) for g in system.goal]
+
+    def each(fmt: str, count: int, sep: str = ", ") -> str:
+        return sep.join(fmt.format(j=j) for j in range(count))
+
+    xs, vs, th = each("x{j}", n), each("v{j}", r), each("th{j}", r * m)
+    outs = [f"o{j}" for j in range(na + r + nc)]
+    config_rows = [f"o{j}" if j < na else f"o{j + r}" for j in model.config_perm]
+    margin = {0: "math.inf", 1: "cv[0][1]"}.get(n_chart, f"min({each('cv[{j}][1]', n_chart)})")
+    near = " and ".join(f"abs(x{j} - {goal[j]}) < far_max" for j in range(n))
+
+    def sum_sq(cols: range) -> str:  # of Theta's columns cols, over its r rows
+        return " + ".join(f"th{i * m + j} * th{i * m + j}" for i in range(r) for j in cols)
+
+    norm_f, norm_a, norm_b = sum_sq(range(1)), sum_sq(range(1, 1 + r)), sum_sq(range(1 + r, m))
+    finite = "math.isfinite"
+    zeros_rm = _tuple(["0.0"] * (r * m))
+    return f"""
+def one_start(i, {_PARAMS}):
+    if True:
+        {xs}, = {each('X[i, {j}]', n)},
+        {vs}, = {each('V[i, {j}]', r)},
+        theta = {_tuple([f'TH[i, {j}]' for j in range(r * m)])}
+        prev = {_tuple([f'PREV[i, {j}]' for j in range(r * m)])}
+        hold, alive, failed, cause = HOLD[i], ALIVE[i], FAILED[i], CAUSE[i]
+        last_rho = LAST_RHO[i]
+        {each('lz{j}', cd)}, = {each('LAST_Z[i, {j}]', cd)},
+        decay, gain, kgain, eps = DECAY[i], GAIN[i], KGAIN[i], EPS[i]
+        fp0, fp1, tp0, tp1, ts0, ts1 = F_PEAK[i, 0], F_PEAK[i, 1], T_PEAK[i, 0], \
+            T_PEAK[i, 1], T_SQ[i, 0], T_SQ[i, 1]
+        count = COUNT[i]
+        for k in range(k0, k1):
+            t = k * dt
+            # the freeze guard's rules: near the chart's edge, or diverged
+            if alive:
+                {f"cv = {chart}({_tuple(xs.split(', '))})" if n_chart else ""}
+                if not ({margin} > margin_min and {near}):
+                    alive, failed, cause = False, t, {_CHART}
+            if alive:
+                xs, vs = {_tuple(xs.split(', '))}, {_tuple(vs.split(', '))}
+            else:  # a stopped start: the blocks see the goal at rest
+                xs, vs = {_tuple(goal)}, {_tuple(['0.0'] * r)}
+            # stabilizer (SampledStabilizer: time from the stamp, non-finite v_d -> 0)
+            z, Tm, w, R = {chained}(xs, vs)
+            vd0, vd1, ad0, ad1, _sw0, _sw1, rho = {blend}(
+                {law_rates}((k * dt_ns) / 1e9, z, w, eps), Tm, R, eps)
+            if not ({finite}(vd0) and {finite}(vd1) and {finite}(ad0) and {finite}(ad1)):
+                vd0, vd1, ad0, ad1 = 0.0, 0.0, 0.0, 0.0
+                if alive:
+                    alive, failed, cause = False, t, {_INVALID_V_D}
+            # tracker (SampledTracker.step: law (12), B^-1, non-finite -> reset, clip)
+            F, theta, prev = {update}(vs, (vd0, vd1), (ad0, ad1), theta, prev, decay,
+                                      gain, kgain, hold)
+            F0, F1 = F
+            bad = not ({finite}(F0) and {finite}(F1))
+            if bad:
+                F0, F1 = 0.0, 0.0
+            (a, b), (c, d) = {b_inv}(xs)
+            T0 = a * F0 + b * F1
+            T1 = c * F0 + d * F1
+            if not ({finite}(T0) and {finite}(T1)):
+                F0, F1, T0, T1 = 0.0, 0.0, 0.0, 0.0
+                bad = True
+            if bad:
+                theta, prev = {zeros_rm}, {zeros_rm}
+                if freeze and alive:
+                    alive, failed, cause = False, t, {_BAD_FORCE}
+            saturated = abs(T0) > limit or abs(T1) > limit
+            if saturated:
+                T0 = min(max(T0, -limit), limit)
+                T1 = min(max(T1, -limit), limit)
+            hold = saturated and anti_windup
+            if alive:  # statistics of the live starts; a stopped one commands nothing
+                fp0, fp1 = max(fp0, abs(F0)), max(fp1, abs(F1))
+                tp0, tp1 = max(tp0, abs(T0)), max(tp1, abs(T1))
+                ts0, ts1 = ts0 + T0 * T0, ts1 + T1 * T1
+                count += 1.0
+            else:
+                F0, F1, T0, T1 = 0.0, 0.0, 0.0, 0.0
+            if k % every == 0:
+                j = k // every
+                {each('R_X[j, i, {j}] = x{j}', n, '; ')}
+                {each('R_V[j, i, {j}] = v{j}', r, '; ')}
+                if alive:
+                    last_rho = rho
+                    {each('lz{j}', cd)}, = {each('z[{j}]', cd)},
+                    R_VD[j, i, 0], R_VD[j, i, 1] = vd0, vd1
+                    R_AD[j, i, 0], R_AD[j, i, 1] = ad0, ad1
+                R_RHO[j, i] = last_rho
+                {each('R_Z[j, i, {j}] = lz{j}', cd, '; ')}
+                R_F[j, i, 0], R_F[j, i, 1] = F0, F1
+                R_T[j, i, 0], R_T[j, i, 1] = T0, T1
+                R_SAT[j, i] = saturated
+                {th}, = theta
+                R_NORMS[j, i, 0] = math.sqrt({norm_f})
+                R_NORMS[j, i, 1] = math.sqrt({norm_a})
+                R_NORMS[j, i, 2] = math.sqrt({norm_b})
+            if k == steps or not alive:
+                continue
+            # plant: its clip, then RK4 with the efforts and disturbance held
+            T0 = min(max(T0, -plant_limit[0]), plant_limit[0])
+            T1 = min(max(T1, -plant_limit[1]), plant_limit[1])
+            if {outside}(xs):
+                alive, failed, cause = False, t + dt, {_PLANT}
+                continue
+            args = {prepare}((T0, T1), {_tuple([f'D[k - k0, i, {j}]' for j in range(q)])})
+            {', '.join(outs)}, = {rk4}({_tuple([f'x{j}' for j in model.active] + vs.split(', '))},
+                {_tuple([f'x{j}' for j in model.cyclic])}, args, h, substeps)
+            if not ({' and '.join(f'{finite}({o})' for o in outs)}) or {outside}(
+                    {_tuple(config_rows)}):
+                alive, failed, cause = False, t + dt, {_PLANT}
+                continue
+            {xs}, = {', '.join(config_rows)},
+            {vs}, = {', '.join(outs[na:na + r])},
+        {each('X[i, {j}] = x{j}', n, '; ')}
+        {each('V[i, {j}] = v{j}', r, '; ')}
+        {each('TH[i, {j}] = theta[{j}]', r * m, '; ')}
+        {each('PREV[i, {j}] = prev[{j}]', r * m, '; ')}
+        HOLD[i], ALIVE[i], FAILED[i], CAUSE[i] = hold, alive, failed, cause
+        LAST_RHO[i] = last_rho
+        {each('LAST_Z[i, {j}] = lz{j}', cd, '; ')}
+        F_PEAK[i, 0], F_PEAK[i, 1], T_PEAK[i, 0], T_PEAK[i, 1] = fp0, fp1, tp0, tp1
+        T_SQ[i, 0], T_SQ[i, 1] = ts0, ts1
+        COUNT[i] = count
+"""
+
+
+#: the parameters of the compiled loop (``one_start`` takes the start's index first)
+_PARAMS = """k0, k1, steps, X, V, TH, PREV, HOLD, ALIVE, FAILED, CAUSE, LAST_RHO, LAST_Z,
+    F_PEAK, T_PEAK, T_SQ, COUNT, DECAY, GAIN, KGAIN, EPS, D, every,
+    R_X, R_V, R_VD, R_AD, R_RHO, R_Z, R_F, R_T, R_SAT, R_NORMS,
+    dt, dt_ns, h, substeps, limit, plant_limit, anti_windup, margin_min, far_max, freeze"""
+#: the parallel loop over the starts (a call per start keeps numba's parallel analysis
+#: out of the sample loop)
+_CHUNK_SOURCE = f"""
+def chunk({_PARAMS}):
+    for i in prange(X.shape[0]):
+        one_start(i, {_PARAMS})
+"""
+
+
+def _numba() -> ModuleType:
+    try:
+        import numba
+    except ImportError as exc:
+        raise NhInputError(
+            "engine='compiled' needs numba, an optional extra (requirements-bench.lock; "
+            "./nh bench and ./nh test install it); engine='numpy' needs nothing more"
+        ) from exc
+    return numba
+
+
+#: compiled loops of this process, by what they hold as constants (module docstring)
+_COMPILED: dict[str, Callable[..., None]] = {}
+
+
+def _cache_key(c: ClosedLoopConfig) -> str:
+    goal = None if c.goal is None else np.asarray(c.goal, dtype=float).tolist()
+    return repr((c.system, goal, c.law, sorted(c.law_params.items()), c.time_scale,
+                 sorted(c.stabilizer_params.items()), c.plant_params))
+
+
+def compiled_sample_loop(config: ClosedLoopConfig) -> Callable[..., None]:
+    """The compiled loop of ``config``'s system (:func:`_sample_loop_source`), compiled
+    on first use in this process (2-10 s) and kept."""
+    if config.tracker != "adaptive" or config.stabilizer != "chained":
+        raise NhInputError(
+            f"engine='compiled' runs the adaptive tracker with the chained-form stabilizer, "
+            f"not tracker={config.tracker!r}, stabilizer={config.stabilizer!r}; use "
+            "engine='numpy'")
+    key = _cache_key(config)
+    if key not in _COMPILED:
+        numba = _numba()
+        spec = Specializer(numba)
+        spec.define(_sample_loop_source(ClosedLoop(config), spec), "one_start")
+        spec.namespace["prange"] = numba.prange
+        exec(compile(_CHUNK_SOURCE, "<compiled closed loop>", "exec"), spec.namespace)  # noqa: S102
+        _COMPILED[key] = numba.njit(parallel=True)(spec.namespace["chunk"])
+    return _COMPILED[key]
+
+
+def simulate_batch_compiled(config: ClosedLoopConfig, x0s: np.ndarray,
+                            per_start_params: PerStart | None, freeze: bool) -> SimResult:
+    """:func:`~nh_experiments.closed_loop.simulate_batch` on the compiled engine (its
+    arguments checked there); the same :class:`SimResult`."""
+    chunk = compiled_sample_loop(config)
+    b = x0s.shape[0]
+    # the batch's objects: they check the config and the per-start parameters exactly as
+    # the numpy engine does, and hold the per-start coefficients and disturbance streams
+    loop = ClosedLoop(config, batch_shape=(b,), per_start_params=per_start_params)
+    system, plant, tracker = loop.system, loop.plant, loop.tracker
+    x = np.array(x0s, dtype=float, order="C")  # one layout: one compiled signature
+    system.check_state(x)
+    n, r, p, q, cd = system.n, system.r, system.p, plant.q, system.chained_dim
+    steps, every = config.steps, config.record_every
+    n_rec = steps // every + 1
+
+    def per_start(value: Any) -> np.ndarray:  # a writable copy: one compiled signature
+        return np.array(np.broadcast_to(np.asarray(value, dtype=float), (b,)))
+
+    coefficients = [per_start(a) for a in (tracker._decay, tracker._gain, tracker._k,
+                                           loop.stabilizer.eps)]
+    state = dict(
+        X=x, V=np.zeros((b, r)), TH=np.zeros((b, r * tracker.m)),
+        PREV=np.zeros((b, r * tracker.m)), HOLD=np.ones(b, dtype=bool),  # no previous sample
+        ALIVE=np.ones(b, dtype=bool), FAILED=np.full(b, math.inf),
+        CAUSE=np.zeros(b, dtype=np.int64), LAST_RHO=np.zeros(b), LAST_Z=np.zeros((b, cd)),
+        F_PEAK=np.zeros((b, r)), T_PEAK=np.zeros((b, p)), T_SQ=np.zeros((b, p)),
+        COUNT=np.zeros(b))
+    rec = dict(
+        R_X=np.zeros((n_rec, b, n)), R_V=np.zeros((n_rec, b, r)),
+        R_VD=np.zeros((n_rec, b, r)), R_AD=np.zeros((n_rec, b, r)),
+        R_RHO=np.zeros((n_rec, b)), R_Z=np.zeros((n_rec, b, cd)),
+        R_F=np.zeros((n_rec, b, r)), R_T=np.zeros((n_rec, b, p)),
+        R_SAT=np.zeros((n_rec, b), dtype=bool), R_NORMS=np.zeros((n_rec, b, 3)))
+    sampled = loop.sampled_tracker
+    margin_min, far_max = ((freeze_guard.FREEZE_MARGIN, freeze_guard.DIVERGED_DISTANCE) if freeze
+                           else (loop.stabilizer.singular_margin, math.inf))
+    constants = (config.dt, round(config.dt * 1e9), config.dt / config.substeps,
+                 config.substeps, sampled.effort_limit,
+                 np.array(plant._limit_list or [math.inf] * p), sampled.anti_windup,
+                 margin_min, far_max, freeze)
+    no_disturbance = np.zeros((CHUNK, b, q))
+    for k0 in range(0, steps + 1, CHUNK):
+        k1 = min(k0 + CHUNK, steps + 1)
+        d = no_disturbance[:k1 - k0]
+        if loop.disturbance is not None:  # the held disturbance of each period advanced
+            d = np.zeros((k1 - k0, b, q))
+            for k in range(k0, min(k1, steps)):
+                d[k - k0] = loop.disturbance.value(k)
+        chunk(k0, k1, steps, *state.values(), *coefficients, d, every, *rec.values(),
+              *constants)
+        if not freeze and state["CAUSE"].any():
+            _raise_first_failure(state["FAILED"], state["CAUSE"])
+    t = np.arange(n_rec) * every * config.dt
+    rms = np.sqrt(state["T_SQ"] / np.maximum(state["COUNT"], 1.0)[:, None])
+    return SimResult(
+        t=t, x=rec["R_X"], v=rec["R_V"], v_d=rec["R_VD"], vdot_d=rec["R_AD"],
+        rho=rec["R_RHO"], z=rec["R_Z"], force=rec["R_F"], effort=rec["R_T"],
+        adaptive_norms=rec["R_NORMS"], saturated=rec["R_SAT"], x_final=state["X"],
+        v_final=state["V"], force_peak=state["F_PEAK"], effort_peak=state["T_PEAK"],
+        effort_rms=rms, failed_at=state["FAILED"], config=config)
+
+
+def _raise_first_failure(failed: np.ndarray, cause: np.ndarray) -> None:
+    """``on_singular="raise"``: the error of the first start that stopped."""
+    i = int(np.argmin(np.where(cause > 0, failed, math.inf)))
+    error, what = _CAUSES[int(cause[i])]
+    raise error(f"start {i} {what} at t={failed[i]:.6g} s (engine='compiled')")
