@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 import perf_bench
+from nh_experiments.closed_loop import ENGINE_CHOICES
 from nh_experiments.paper_disturbance import paper_disturbance_per_start
 from nh_experiments.plots import plot_comparison, plot_reproduction
 from nh_experiments.report import num, pair, table
@@ -174,12 +175,13 @@ def _theorem1(ctx: BenchContext) -> SectionOutput:
                             "starts": starts.tolist(), "horizon_s": horizon, "window_s": window}
     for gname in ("paper", "reference"):
         gains = protocol.GAIN_SETS[gname]
-        base = base_config(system, horizon, gains=gains)
+        base = base_config(system, horizon, gains=gains, engine=ctx.engine)
         _, f_max = ctx.memo(("fmax", system, gname),
                             lambda b=base: paper_disturbance_per_start(b, starts))
         sweeps = {}
         for dt in dts:
-            cfg = base_config(system, horizon, dt=dt, record_every=int(round(0.1 / dt)))
+            cfg = base_config(system, horizon, dt=dt, record_every=int(round(0.1 / dt)),
+                              engine=ctx.engine)
             sweeps[dt] = ctx.memo(("sweep", system, gname, dt), lambda c=cfg, g=gains, f=f_max: (
                 theorem1_sweep(c, starts, g, betas=betas, disturbed=True, f_max=f,
                                window=min(window, horizon / 2))))
@@ -325,6 +327,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=None, help="output directory")
     ap.add_argument("--seed", type=int, default=DEFAULT_SEED, help="seed of the starts")
     ap.add_argument("--list", action="store_true", help="list the sections and exit")
+    ap.add_argument("--engine", choices=ENGINE_CHOICES, default=None,
+                    help="batch engine of the experiments (default: compiled where numba "
+                         "is installed, else numpy; results agree to rounding)")
     args = ap.parse_args(argv)
     if args.list:
         for s in SECTIONS.values():
@@ -336,7 +341,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"unknown section(s) {unknown}; known: {list(SECTIONS)}")
     out = args.out or default_results_dir() / ("quick" if args.quick else "")
     t0 = time.perf_counter()
-    run(names, args.quick, out, args.seed)
+    run(names, args.quick, out, args.seed, engine=args.engine)
     print(f"[bench] wrote {out}/bench.md in {time.perf_counter() - t0:.0f} s")
     return 0
 

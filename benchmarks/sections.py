@@ -11,6 +11,7 @@ batch of a system, its baselines) are computed once per invocation
 
 from __future__ import annotations
 
+import importlib.util
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -39,6 +40,9 @@ class BenchContext:
     seed: int = DEFAULT_SEED
     log: Callable[[str], None] = print
     cache: dict[Any, Any] = field(default_factory=dict)
+    #: the batch engine of the method and sweep runs (``ClosedLoopConfig.engine``; the
+    #: baselines' other trackers always run on numpy)
+    engine: str = "numpy"
 
     def memo(self, key: Any, fn: Callable[[], Any]) -> Any:
         """``fn()`` computed once per invocation under ``key``."""
@@ -75,7 +79,8 @@ class BenchContext:
     def method(self, system: str, disturbed: bool = False) -> rp.MethodRuns:
         def run() -> rp.MethodRuns:
             clean = self.method(system) if disturbed else None
-            return rp.run_method(system, self.starts(system), self.horizon(system), clean)
+            return rp.run_method(system, self.starts(system), self.horizon(system), clean,
+                                 engine=self.engine)
 
         return self.memo(("method", system, disturbed), run)
 
@@ -130,16 +135,28 @@ def _header(info: dict[str, Any], quick: bool) -> str:
         f"{info['utc']}",
         "- gains: paper k=10, sigma=0.1, beta=10, eps=1e-3; reference k=100 (rest unchanged); "
         "shipped: " + ", ".join(f"{s} {g}" for s, g in protocol.SHIPPED.items())
-        + "; 2 ms sampling, RK4 x4 plant substeps", "",
+        + "; 2 ms sampling, RK4 x4 plant substeps",
+        f"- experiments' batch engine: {info.get('batch_engine', 'numpy')} (the baselines' "
+        "other trackers: numpy)", "",
     ])
 
 
+def default_engine() -> str:
+    """The compiled engine where numba is installed (``./nh bench`` installs it: equal to
+    the numpy engine to rounding, 4-7x faster), else numpy."""
+    return "compiled" if importlib.util.find_spec("numba") else "numpy"
+
+
 def run(sections: list[str], quick: bool, out: Path, seed: int = DEFAULT_SEED,
-        log: Callable[[str], None] = print) -> dict[str, SectionOutput]:
-    """Run the named sections into ``out``; returns their outputs."""
-    ctx = BenchContext(quick=quick, out=out, seed=seed, log=log)
+        log: Callable[[str], None] = print, engine: str | None = None
+        ) -> dict[str, SectionOutput]:
+    """Run the named sections into ``out``; returns their outputs. ``engine``: that of
+    the experiments' batches (None: :func:`default_engine`)."""
+    ctx = BenchContext(quick=quick, out=out, seed=seed, log=log,
+                       engine=engine or default_engine())
+    log(f"[bench] experiments' batch engine: {ctx.engine}")
     out.mkdir(parents=True, exist_ok=True)
-    info = machine_info()
+    info = {**machine_info(), "batch_engine": ctx.engine}
     done: dict[str, SectionOutput] = {}
     for name in sections:
         sec = SECTIONS[name]

@@ -22,7 +22,7 @@ from nh_experiments.starts import sample_starts
 from nh_kinematics.errors import NhInputError, SingularStateError
 from nh_plant.dynamics import SYSTEM_NAMES
 
-from nh_experiments import compiled, freeze_guard, protocol
+from nh_experiments import compiled, freeze_guard, protocol, specializer
 
 try:
     import numba
@@ -182,7 +182,7 @@ SCALE_LIMIT = 3.0
 
 @needs_numba
 def test_specializer_keeps_the_one_state_path_and_inlines_constants() -> None:
-    spec = compiled.Specializer(numba)
+    spec = specializer.Specializer(numba)
     fn = spec.namespace[spec.function(_Gain().apply)]
     assert fn(0.25) == (math.sin(0.5) + 0.5, 0.5 - 1.0)
     check = spec.namespace[spec.function(_Gain().check, predicate=True)]

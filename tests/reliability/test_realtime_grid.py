@@ -5,9 +5,11 @@ The plant used to start its grid before its start-up log line and first
 publish, so its timer woke a fixed, run-dependent fraction of a period off the
 grid; near half a period, ordinary jitter read as missed deadlines (0.1-6 % of
 periods in the graph bench, varying with how long the log line took). Here the
-first publish is made to take 1.5 ms (three quarters of a period): on the old
-grid the very first tick was already a missed deadline. And a stall is counted
-as what it is: one event of several missed periods.
+first publish is made to take 20 ms (ten periods): on the old grid the first tick
+was ten periods late and ten missed deadlines; on the timer's it is late by the
+wake-up latency only (tens of us; a millisecond or two on a loaded machine, which
+a 1.5 ms publish could not tell from the bug: it failed once in CI that way). And a
+stall is counted as what it is: one event of several missed periods.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ def test_ticks_are_on_the_plants_period_grid(domain_id: int) -> None:
         def slow_first_publish() -> None:
             if slow_once:
                 slow_once.clear()
-                time.sleep(1.5e-3)  # a console or rosout write that took long
+                time.sleep(20e-3)  # a console or rosout write that took long
             publish()
 
         plant.publish_state = slow_first_publish
@@ -48,10 +50,11 @@ def test_ticks_are_on_the_plants_period_grid(domain_id: int) -> None:
         plant.realtime_tick = timed_tick
         assert g.spin_until(lambda: len(phases) >= 200, 20), (
             f"the realtime plant ticked {len(phases)} times in 20 s")
-    # The first tick is late only by the machine's timer latency (a miss needs > 1 ms).
-    assert missed_after[0] == 0, (
-        f"the first tick, {phases[0]:.2f} period after it was due, counted as a missed "
-        "deadline: the grid started before the timer")
+    # The first tick is late only by the machine's timer latency, not by the publish
+    # (ten periods on a grid started before the timer; 4 leaves room for a loaded machine).
+    assert phases[0] < 4 and missed_after[0] <= 3, (
+        f"the first tick was {phases[0]:.2f} periods late ({missed_after[0]} missed "
+        "deadlines): the grid started before the timer")
     median = statistics.median(phases)
     # Wake-ups are late by tens of us; 0.45 period (0.9 ms) leaves room for a loaded machine.
     assert 0.0 <= median < 0.45, (

@@ -426,14 +426,20 @@ class Executor:
         if self._waitset is not None and self._context._session is self._session:
             return  # the usual case, without the context's lock (a shutdown: ok() says)
         session = self._context.session
-        if self._waitset is None or session is not self._session:
+        # Under the lock that shutdown() takes: the signal watcher thread may shut the
+        # executor down meanwhile (seen in CI: shutdown() cleared the wait set between
+        # its creation and the attach), and a wait set made after it must not be kept.
+        with self._lock:
+            if self._is_shutdown or not (self._waitset is None or session is not self._session):
+                return
             # first spin, or the context was shut down and initialized again
+            waitset = WaitSet(session.participant)
+            wake = GuardCondition(session.participant)
+            waitset.attach(wake)
             self._session = session
             self._attached.clear()
             self._triggers = None  # until _sync has seen the new wait set
-            self._waitset = WaitSet(session.participant)
-            self._wake_gc = GuardCondition(session.participant)
-            self._waitset.attach(self._wake_gc)
+            self._waitset, self._wake_gc = waitset, wake
             self._dirty = True
             self._context.on_shutdown(self._on_context_shutdown)
 
@@ -513,7 +519,7 @@ class Executor:
             ws, wake = self._waitset, self._wake_gc  # held locally: see _sync
             if self._dirty:
                 self._sync()
-            if self._is_shutdown:
+            if self._is_shutdown or ws is None:  # shut down (by another thread) meanwhile
                 return
             triggers = self._triggers
             timeout = self._timeout_ns(timeout_sec)

@@ -64,9 +64,10 @@ def method_variants(f_max: dict[str, np.ndarray] | None = None) -> list[Variant]
 
 
 def run_method(system: str, starts: np.ndarray, horizon: float,
-               undisturbed: MethodRuns | None = None) -> MethodRuns:
-    """The method batch; with ``undisturbed`` given, the disturbed version of it."""
-    cfg = base_config(system, horizon)
+               undisturbed: MethodRuns | None = None, engine: str = "numpy") -> MethodRuns:
+    """The method batch; with ``undisturbed`` given, the disturbed version of it
+    (``engine``: ``ClosedLoopConfig.engine``)."""
+    cfg = base_config(system, horizon, engine=engine)
     if undisturbed is None:
         return MethodRuns(system, False, run_variants(cfg, starts, method_variants()))
     f_max = {name: disturbance_scale(undisturbed.results[name]) for name in PROPORTIONAL_OF}
