@@ -11,7 +11,6 @@ batch of a system, its baselines) are computed once per invocation
 
 from __future__ import annotations
 
-import importlib.util
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -19,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from nh_experiments.closed_loop import fastest_engine
 from nh_experiments.report import machine_info, write_json
 from nh_experiments.starts import DEFAULT_SEED, sample_starts
 
@@ -141,19 +141,14 @@ def _header(info: dict[str, Any], quick: bool) -> str:
     ])
 
 
-def default_engine() -> str:
-    """The compiled engine where numba is installed (``./nh bench`` installs it: equal to
-    the numpy engine to rounding, 4-7x faster), else numpy."""
-    return "compiled" if importlib.util.find_spec("numba") else "numpy"
-
-
 def run(sections: list[str], quick: bool, out: Path, seed: int = DEFAULT_SEED,
         log: Callable[[str], None] = print, engine: str | None = None
         ) -> dict[str, SectionOutput]:
     """Run the named sections into ``out``; returns their outputs. ``engine``: that of
-    the experiments' batches (None: :func:`default_engine`)."""
+    the experiments' batches (None: the compiled one where numba is installed, which
+    ``./nh bench`` installs)."""
     ctx = BenchContext(quick=quick, out=out, seed=seed, log=log,
-                       engine=engine or default_engine())
+                       engine=engine or fastest_engine())
     log(f"[bench] experiments' batch engine: {ctx.engine}")
     out.mkdir(parents=True, exist_ok=True)
     info = {**machine_info(), "batch_engine": ctx.engine}

@@ -39,10 +39,10 @@ Section 2 it converges with k = 10 (issue #15).
 from __future__ import annotations
 
 import functools
-import importlib.util
 
 import numpy as np
 import pytest
+from nh_experiments.closed_loop import fastest_engine
 from nh_experiments.runs import Variant, base_config, run_variants
 from nh_experiments.starts import sample_starts
 from nh_experiments.sweep import BETAS, theorem1_sweep
@@ -67,9 +67,9 @@ CONVERGES_BY = {
 PAPER_GAINS_STALL = ("car",)
 FACTOR = 100.0
 #: the compiled engine where numba is installed (``./nh test`` installs it): equal to the
-#: numpy engine to rounding (tests/experiments/test_compiled_engine.py) and ~10x faster on
-#: these runs; the numpy engine otherwise
-ENGINE = "compiled" if importlib.util.find_spec("numba") else "numpy"
+#: numpy engine to rounding (tests/experiments/test_compiled_engine.py) and ~4x faster on
+#: these runs, compilation included; the numpy engine otherwise
+ENGINE = fastest_engine()
 
 
 @functools.cache

@@ -46,6 +46,7 @@ Every run also accumulates, at every sample (independent of
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
@@ -75,6 +76,12 @@ from .freeze_guard import FreezeGuard
 TRACKER_CHOICES = ("adaptive", "proportional", "computed_torque", "kinematic_ideal")
 STABILIZER_CHOICES = ("chained", "polar")
 ENGINE_CHOICES = ("numpy", "compiled")
+
+
+def fastest_engine() -> str:
+    """``"compiled"`` where numba (an optional extra) is installed, else ``"numpy"``: the
+    engines agree to rounding, the compiled one is 4-7x faster at batch 1000."""
+    return "compiled" if importlib.util.find_spec("numba") else "numpy"
 
 
 @dataclass
@@ -383,7 +390,12 @@ class _Stats:
         self.effort_sq += sq
 
     def rms(self) -> np.ndarray:
-        return np.sqrt(self.effort_sq / np.maximum(self.count, 1.0)[..., None])
+        return effort_rms(self.effort_sq, self.count)
+
+
+def effort_rms(effort_sq: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """RMS effort per component from the sum of T^2 [..., p] over ``count`` [...] samples."""
+    return np.sqrt(effort_sq / np.maximum(count, 1.0)[..., None])
 
 
 def _run(

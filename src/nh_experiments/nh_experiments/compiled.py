@@ -44,7 +44,7 @@ from nh_plant.errors import PlantSingularStateError
 from nh_plant.integrator import unrolled_rk4_source
 
 from . import freeze_guard
-from .closed_loop import ClosedLoop, ClosedLoopConfig, PerStart, SimResult
+from .closed_loop import ClosedLoop, ClosedLoopConfig, PerStart, SimResult, effort_rms
 from .specializer import Specializer
 
 
@@ -250,7 +250,7 @@ def _cache_key(c: ClosedLoopConfig) -> str:
 
 def compiled_sample_loop(config: ClosedLoopConfig) -> Callable[..., None]:
     """The compiled loop of ``config``'s system (:func:`_sample_loop_source`), compiled
-    on first use in this process (2-10 s) and kept."""
+    on first use in this process (5-15 s) and kept."""
     if config.tracker != "adaptive" or config.stabilizer != "chained":
         raise NhInputError(
             f"engine='compiled' runs the adaptive tracker with the chained-form stabilizer, "
@@ -308,26 +308,25 @@ def simulate_batch_compiled(config: ClosedLoopConfig, x0s: np.ndarray,
                  config.substeps, sampled.effort_limit,
                  np.array(plant._limit_list or [math.inf] * p), sampled.anti_windup,
                  margin_min, far_max, freeze)
-    no_disturbance = np.zeros((CHUNK, b, q))
+    held = np.zeros((CHUNK, b, q))  # the disturbance of each period of a chunk (or none)
     for k0 in range(0, steps + 1, CHUNK):
         k1 = min(k0 + CHUNK, steps + 1)
-        d = no_disturbance[:k1 - k0]
-        if loop.disturbance is not None:  # the held disturbance of each period advanced
-            d = np.zeros((k1 - k0, b, q))
-            for k in range(k0, min(k1, steps)):
+        d = held[:k1 - k0]
+        if loop.disturbance is not None:
+            for k in range(k0, min(k1, steps)):  # sample `steps` advances nothing
                 d[k - k0] = loop.disturbance.value(k)
         chunk(k0, k1, steps, *state.values(), *coefficients, d, every, *rec.values(),
               *constants)
         if not freeze and state["CAUSE"].any():
             _raise_first_failure(state["FAILED"], state["CAUSE"])
     t = np.arange(n_rec) * every * config.dt
-    rms = np.sqrt(state["T_SQ"] / np.maximum(state["COUNT"], 1.0)[:, None])
     return SimResult(
         t=t, x=rec["R_X"], v=rec["R_V"], v_d=rec["R_VD"], vdot_d=rec["R_AD"],
         rho=rec["R_RHO"], z=rec["R_Z"], force=rec["R_F"], effort=rec["R_T"],
         adaptive_norms=rec["R_NORMS"], saturated=rec["R_SAT"], x_final=state["X"],
         v_final=state["V"], force_peak=state["F_PEAK"], effort_peak=state["T_PEAK"],
-        effort_rms=rms, failed_at=state["FAILED"], config=config)
+        effort_rms=effort_rms(state["T_SQ"], state["COUNT"]), failed_at=state["FAILED"],
+        config=config)
 
 
 def _raise_first_failure(failed: np.ndarray, cause: np.ndarray) -> None:
