@@ -156,9 +156,8 @@ def compiled_plant_step(numba: Any, system: str, parallel: bool = False
             f"        r = {rk4}(({cols('Y', 0, ns)},), ({cols('Y', ns, ns + nc)},), "
             f"({cols('A', 0, n_args)},), h, substeps)\n"
             + "".join(f"        out[{j}, i] = r[{j}]\n" for j in range(ns + nc)))
-    spec.namespace["prange"] = numba.prange
-    exec(compile(loop, f"<compiled {system} batch step>", "exec"), spec.namespace)
-    run = numba.njit(parallel=parallel)(spec.namespace["run"])
+    spec.define(loop, parallel=parallel)
+    run = spec.build(f"compiled {system} batch step").module.run
     na, perm = len(model.active), model.config_perm
     rows = [*model.active, *(None for _ in range(plant.r)), *model.cyclic]
 

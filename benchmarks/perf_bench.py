@@ -10,8 +10,8 @@
   and the per-block split of a batched step;
 * the batched closed loop by engine at batch 1000: numpy against the compiled engine
   (``ClosedLoopConfig(engine="compiled")``, numba) on one thread and on all of numba's
-  threads, its compile time and the agreement of the final states (issue #12's batch
-  target);
+  threads, its start-up in a new process (compiling; loading from the disk cache) and
+  the agreement of the final states (issue #12's batch target);
 * peak memory: ``tracemalloc`` peak of a batch-1000 run and the process's
   peak resident set size (``resource.getrusage``).
 
@@ -184,21 +184,64 @@ def batch_rate(system: str, batch: int, steps: int, repeats: int = 3) -> dict[st
             "us_per_step_wall": wall / steps * 1e6}
 
 
+#: a new process's first compiled call (import excluded), printed as JSON
+_STARTUP_SNIPPET = """
+import json, sys, time
+from dataclasses import replace
+from nh_experiments import compiled
+from nh_experiments.closed_loop import simulate_batch
+from perf_bench import batch_config, batch_starts
+system = sys.argv[1]
+cfg = replace(batch_config(system, 1), engine="compiled")
+starts = batch_starts(system, 2)
+t0 = time.perf_counter()
+simulate_batch(cfg, starts)
+print(json.dumps({"first_call_s": time.perf_counter() - t0,
+                  "from_cache": compiled.compiled_sample_loop(cfg).loaded_from_cache}))
+"""
+
+
+def compiled_startup(system: str) -> dict[str, float]:
+    """The compiled engine's start-up in new processes: the first call (build, then
+    compile) with an empty disk cache, then in a second process the first call that
+    loads the machine code the first left (``compiled.cache_dir``)."""
+    import tempfile
+
+    out: dict[str, float] = {}
+    with tempfile.TemporaryDirectory(prefix="nh-compiled-") as tmp:
+        env = {**os.environ, "NH_CACHE_DIR": tmp,
+               "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent),
+                                              os.environ.get("PYTHONPATH", "")])}
+        for name, expect_cached in (("compile_s", False), ("load_s", True)):
+            cmd = [sys.executable, "-c", _STARTUP_SNIPPET, system]
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
+            lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+            if proc.returncode or not lines:
+                raise RuntimeError(f"compiled start-up of {system} failed "
+                                   f"({proc.returncode}): {proc.stderr[-800:]}")
+            got = json.loads(lines[-1])
+            if got["from_cache"] is not expect_cached:
+                raise RuntimeError(f"compiled start-up of {system}: expected "
+                                   f"from_cache={expect_cached}, got {got}")
+            out[name] = got["first_call_s"]
+    return out
+
+
 def engine_comparison(system: str, batch: int, steps: int, rounds: int = 3
                       ) -> dict[str, float] | None:
     """System-steps/s of ``simulate_batch`` on the numpy engine against the compiled one
-    on one thread and on all of numba's, best of ``rounds`` interleaved; the first
-    compiled call's time (numba's compilation, once per process and system) and the
-    largest difference of the final states. None without numba."""
+    on one thread and on all of numba's, best of ``rounds`` interleaved; the compiled
+    engine's start-up in a new process (:func:`compiled_startup`: compiling, and loading
+    from the disk cache) and the largest difference of the final states. None without
+    numba."""
     try:
         import numba
     except ImportError:
         return None
+    startup = compiled_startup(system)
     starts, cfg = batch_starts(system, batch), batch_config(system, steps)
     compiled = replace(cfg, engine="compiled")
-    t0 = time.perf_counter()
     fast = simulate_batch(compiled, starts)
-    compile_s = time.perf_counter() - t0
     ref = simulate_batch(cfg, starts)
     threads = numba.get_num_threads()
 
@@ -216,7 +259,7 @@ def engine_comparison(system: str, batch: int, steps: int, rounds: int = 3
         for name, fn in runs.items():
             best[name] = min(best[name], _best_of(fn, 1)[0])
     return {**{name: batch * steps / wall for name, wall in best.items()},
-            "threads": threads, "batch": batch, "steps": steps, "compile_s": compile_s,
+            "threads": threads, "batch": batch, "steps": steps, **startup,
             "max_abs_difference": float(max(np.max(np.abs(fast.x_final - ref.x_final)),
                                             np.max(np.abs(fast.v_final - ref.v_final))))}
 
@@ -346,7 +389,7 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
     for system in SYSTEMS[:1] if ctx.quick else SYSTEMS:
         data["engines"][system] = engine_comparison(system, big, steps)
     rows_engine = [[system, num(f["numpy"]), num(f["compiled_1_thread"]), num(f["compiled"]),
-                    num(f["compiled"] / f["numpy"]), num(f["compile_s"]),
+                    num(f["compiled"] / f["numpy"]), num(f["compile_s"]), num(f["load_s"]),
                     num(f["max_abs_difference"])]
                    for system, f in data["engines"].items() if f is not None]
     threads = next((f["threads"] for f in data["engines"].values() if f), 0)
@@ -355,11 +398,12 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
         "system-steps/s): the numpy engine against the compiled engine "
         "(`ClosedLoopConfig(engine=\"compiled\")`, numba: `nh_experiments/compiled.py`) "
         f"on one thread and on numba's {threads}, system-steps/s wall, best of 3 "
-        "interleaved; compile: the first compiled call (once per process and system); "
-        "difference: of the final states:")
+        "interleaved; start-up: a new process's first compiled call (batch 2, import "
+        "excluded), compiling with an empty disk cache, then loading what that left "
+        "(`compiled.cache_dir`); difference: of the final states:")
     engine_table = table(["system", "numpy", "compiled, 1 thread",
                           f"compiled, {threads} threads", "compiled / numpy", "compile (s)",
-                          "max abs difference"], rows_engine)
+                          "load from cache (s)", "max abs difference"], rows_engine)
     if not rows_engine:
         engine_caption = ("Batched closed loop by engine: numba is not installed here (an "
                           "optional extra, requirements-bench.lock): no compiled engine.")

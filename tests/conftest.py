@@ -19,6 +19,20 @@ def _runtime_env(monkeypatch: pytest.MonkeyPatch) -> None:
         monkeypatch.delenv(var, raising=False)
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _compiled_loop_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
+    """The compiled engine's disk cache is this session's (shared by its tests, never the
+    developer's ~/.cache/nh), unless NH_CACHE_DIR names one."""
+    if "NH_CACHE_DIR" in os.environ:
+        yield
+        return
+    os.environ["NH_CACHE_DIR"] = str(tmp_path_factory.mktemp("nh-cache"))
+    try:
+        yield
+    finally:
+        os.environ.pop("NH_CACHE_DIR", None)
+
+
 @pytest.fixture
 def domain_id() -> Iterator[int]:
     """A DDS domain id nobody else on this machine uses during the test (also exported

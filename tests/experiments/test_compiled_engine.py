@@ -183,9 +183,10 @@ SCALE_LIMIT = 3.0
 @needs_numba
 def test_specializer_keeps_the_one_state_path_and_inlines_constants() -> None:
     spec = specializer.Specializer(numba)
-    fn = spec.namespace[spec.function(_Gain().apply)]
+    apply, check = spec.function(_Gain().apply), spec.function(_Gain().check, predicate=True)
+    module = spec.build("test").module
+    fn, check = getattr(module, apply), getattr(module, check)
     assert fn(0.25) == (math.sin(0.5) + 0.5, 0.5 - 1.0)
-    check = spec.namespace[spec.function(_Gain().check, predicate=True)]
     assert check(3.5) is True and check(2.5) is False  # module constant inlined
 
     # a non-constant attribute cannot become a compiled constant: said, not miscompiled

@@ -25,15 +25,21 @@ and frozen starts.
 Scope: the adaptive tracker with the chained-form stabilizer (the experiments' loop);
 anything else is refused with the reason. The starts run in parallel on numba's threads;
 each start's arithmetic is its own, so the result does not depend on the thread count.
-Compiled loops are kept per process, keyed by what they hold as constants (system, goal,
-law, plant parameters): a second run of the same system compiles nothing.
+Compiled loops are kept per process, keyed by the config less the fields passed as
+arguments (``ARGUMENT_FIELDS``: gains, ball radius, limits, dt, disturbance, ...), and
+between processes in a disk cache (:func:`cache_dir`) named by the hash of the generated
+code: a second run of the same system compiles nothing, a new process loads the machine
+code in about a second.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import textwrap
-from collections.abc import Callable
+import warnings
+from dataclasses import fields
+from pathlib import Path
 from types import ModuleType
 from typing import Any
 
@@ -45,7 +51,7 @@ from nh_plant.integrator import unrolled_rk4_source
 
 from . import freeze_guard
 from .closed_loop import ClosedLoop, ClosedLoopConfig, PerStart, SimResult, effort_rms
-from .specializer import Specializer
+from .specializer import CompiledModule, Specializer
 
 
 def _tuple(items: list[str]) -> str:
@@ -238,19 +244,55 @@ def _numba() -> ModuleType:
     return numba
 
 
-#: compiled loops of this process, by what they hold as constants (module docstring)
-_COMPILED: dict[str, Callable[..., None]] = {}
+#: compiled loops of this process, by the config less its argument fields
+_COMPILED: dict[str, CompiledModule] = {}
+#: ClosedLoopConfig fields the compiled loop takes as arguments (or per-start arrays);
+#: every other field keys a loop, so a field added later is keyed until it is listed
+#: here (a wrong omission costs a rebuild that finds the same module, never a wrong loop)
+ARGUMENT_FIELDS = frozenset({
+    "x0", "t_final", "dt", "substeps", "gains", "eps", "effort_limit", "disturbance_bias",
+    "disturbance_std", "seed", "record_every", "engine"})
+#: environment variable naming the directory of compiled loops kept between processes
+CACHE_ENV = "NH_CACHE_DIR"
+
+
+def cache_dir() -> Path | None:
+    """Where compiled loops are kept between processes: ``$NH_CACHE_DIR/compiled``
+    (default ``$XDG_CACHE_HOME/nh``, else ``~/.cache/nh``); ``NH_CACHE_DIR=off`` keeps
+    them in this process only (as does a directory that cannot be made, with a
+    warning)."""
+    root = os.environ.get(CACHE_ENV, "")
+    if root.lower() in ("off", "none", "0"):
+        return None
+    if not root:
+        root = os.path.join(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache", "nh")
+    path = Path(root) / "compiled"
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        warnings.warn(f"compiled loops are not kept between processes: {exc}",
+                      RuntimeWarning, stacklevel=3)
+        return None
+    return path
 
 
 def _cache_key(c: ClosedLoopConfig) -> str:
-    goal = None if c.goal is None else np.asarray(c.goal, dtype=float).tolist()
-    return repr((c.system, goal, c.law, sorted(c.law_params.items()), c.time_scale,
-                 sorted(c.stabilizer_params.items()), c.plant_params))
+    def keyable(value: Any) -> Any:
+        if isinstance(value, np.ndarray):
+            return value.tolist()
+        if isinstance(value, dict):
+            return sorted((k, keyable(v)) for k, v in value.items())
+        return value
+
+    return repr([(f.name, keyable(getattr(c, f.name))) for f in fields(c)
+                 if f.name not in ARGUMENT_FIELDS])
 
 
-def compiled_sample_loop(config: ClosedLoopConfig) -> Callable[..., None]:
-    """The compiled loop of ``config``'s system (:func:`_sample_loop_source`), compiled
-    on first use in this process (5-15 s) and kept."""
+def compiled_sample_loop(config: ClosedLoopConfig) -> CompiledModule:
+    """The module of ``config``'s compiled loop (:func:`_sample_loop_source`; its
+    function ``chunk``), built on first use in this process (~0.1 s) and kept; the
+    machine code comes from the disk cache (:func:`cache_dir`) where a process made it
+    before, else numba compiles it at the first :meth:`~CompiledModule.ready` (5-15 s)."""
     if config.tracker != "adaptive" or config.stabilizer != "chained":
         raise NhInputError(
             f"engine='compiled' runs the adaptive tracker with the chained-form stabilizer, "
@@ -258,12 +300,10 @@ def compiled_sample_loop(config: ClosedLoopConfig) -> Callable[..., None]:
             "engine='numpy'")
     key = _cache_key(config)
     if key not in _COMPILED:
-        numba = _numba()
-        spec = Specializer(numba)
-        spec.define(_sample_loop_source(ClosedLoop(config), spec), "one_start")
-        spec.namespace["prange"] = numba.prange
-        exec(compile(_CHUNK_SOURCE, "<compiled closed loop>", "exec"), spec.namespace)  # noqa: S102
-        _COMPILED[key] = numba.njit(parallel=True)(spec.namespace["chunk"])
+        spec = Specializer(_numba())
+        spec.define(_sample_loop_source(ClosedLoop(config), spec))
+        spec.define(_CHUNK_SOURCE, parallel=True)
+        _COMPILED[key] = spec.build(f"compiled closed loop of {config.system}", cache_dir())
     return _COMPILED[key]
 
 
@@ -271,7 +311,7 @@ def simulate_batch_compiled(config: ClosedLoopConfig, x0s: np.ndarray,
                             per_start_params: PerStart | None, freeze: bool) -> SimResult:
     """:func:`~nh_experiments.closed_loop.simulate_batch` on the compiled engine (its
     arguments checked there); the same :class:`SimResult`."""
-    chunk = compiled_sample_loop(config)
+    module = compiled_sample_loop(config)
     b = x0s.shape[0]
     # the batch's objects: they check the config and the per-start parameters exactly as
     # the numpy engine does, and hold the per-start coefficients and disturbance streams
@@ -309,6 +349,8 @@ def simulate_batch_compiled(config: ClosedLoopConfig, x0s: np.ndarray,
                  np.array(plant._limit_list or [math.inf] * p), sampled.anti_windup,
                  margin_min, far_max, freeze)
     held = np.zeros((CHUNK, b, q))  # the disturbance of each period of a chunk (or none)
+    chunk = module.ready("chunk", (0, 1, steps, *state.values(), *coefficients, held, every,
+                                   *rec.values(), *constants))
     for k0 in range(0, steps + 1, CHUNK):
         k1 = min(k0 + CHUNK, steps + 1)
         d = held[:k1 - k0]

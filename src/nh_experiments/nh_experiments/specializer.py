@@ -12,6 +12,12 @@ one-state path (``type(z) is float``, ``np.ndim(q) == 0``, zero-argument paramet
 queries of ``self``) are decided. Every callee it reaches is specialized once. A
 non-constant attribute raises rather than miscompiling.
 
+The specializations, their constants written as literals, make one module
+(:class:`CompiledModule`). In a cache directory it is a file named by the hash of its
+text, so numba's own disk cache keeps its machine code: a process that builds the same
+module again loads it (about a second) instead of compiling it (5-15 s for a closed
+loop; ``results/perf.md``).
+
 Why our own (measured reason): numba compiles functions, not objects: the nodes'
 methods read their parameters from ``self`` and take the array module as an argument,
 so that one source serves one state (floats, ``math``) and batches (numpy). Rewriting
@@ -22,10 +28,17 @@ formula is what the project rules out.
 from __future__ import annotations
 
 import ast
+import hashlib
+import importlib.util
 import inspect
 import math
+import os
+import sys
+import tempfile
 import textwrap
+import warnings
 from collections.abc import Callable
+from pathlib import Path
 from types import FunctionType, MethodType, ModuleType
 from typing import Any
 
@@ -53,40 +66,46 @@ def _plain(value: Any) -> Any:
 
 class Specializer:
     """Plain numba-compiled functions from bound methods and module functions (module
-    docstring). ``function(f)`` returns the name of ``f``'s compiled specialization in
-    :attr:`namespace`; every callee it reaches is specialized once."""
+    docstring). ``function(f)`` returns the name of ``f``'s specialization in the module
+    :meth:`build` makes of them all; every callee it reaches is specialized once."""
 
     def __init__(self, numba: Any) -> None:
         self.numba = numba
-        self.namespace: dict[str, Any] = {"math": math}
+        self._constants: list[str] = []  # "name = literal" lines of the module
+        self._imports: set[str] = {"math"}
+        self._defs: list[str] = []  # the numba functions, decorated
         self._names: dict[tuple[Any, ...], str] = {}  # (id(owner), qualname, bound) -> name
         self._keep: list[Any] = []  # objects whose id() is in a key: kept alive
-        self._count = 0  # specializations made (their names' suffix)
+        self._count = 0  # names made (their suffix)
 
     def _new_name(self, base: str) -> str:
         self._count += 1
         return f"{base.lstrip('_')}_{self._count}"
 
     def constant(self, value: Any) -> str:
-        name = f"_c{len(self.namespace)}"
-        self.namespace[name] = _plain(value)
+        name = self._new_name("_c")
+        self._constants.append(f"{name} = {_literal(_plain(value))}")
         return name
 
     def constant_function(self, fn: Callable[..., Any]) -> str:
         """A function fixed at specialization: a ``math`` builtin, or specialized."""
         if isinstance(fn, FunctionType | MethodType):
             return self.function(fn)
-        name = f"_f{len(self.namespace)}"
-        self.namespace[name] = fn
+        module = getattr(fn, "__module__", None)
+        if module is None or getattr(sys.modules.get(module), fn.__name__, None) is not fn:
+            raise TypeError(f"{fn!r} has no importable name: it cannot be compiled in")
+        self._imports.add(module)
+        name = self._new_name("_f")
+        self._constants.append(f"{name} = {module}.{fn.__name__}")
         return name
 
     def function(self, fn: Callable[..., Any], bound: dict[int, Any] | None = None,
                  predicate: bool = False) -> str:
-        """The namespace name of ``fn`` (a bound method or a plain function), compiled;
-        ``bound``: parameters (by position, after ``self``) fixed to a function, such as
-        ``math.atan`` passed where numpy's would be for a batch. ``predicate``: ``fn``
-        returns None or a message (a domain check); compiled, it returns whether it
-        would give a message."""
+        """The name of ``fn``'s specialization (a bound method or a plain function) in
+        the module :meth:`build` makes; ``bound``: parameters (by position, after
+        ``self``) fixed to a function, such as ``math.atan`` passed where numpy's would
+        be for a batch. ``predicate``: ``fn`` returns None or a message (a domain
+        check); compiled, it returns whether it would give a message."""
         owner = fn.__self__ if isinstance(fn, MethodType) else None
         func = fn.__func__ if isinstance(fn, MethodType) else fn
         bound = bound or {}
@@ -99,26 +118,134 @@ class Specializer:
         tree = ast.parse(textwrap.dedent(inspect.getsource(func))).body[0]
         assert isinstance(tree, ast.FunctionDef), func
         fdef = _Rewrite(self, owner, func.__globals__, bound, predicate).specialize(tree, name)
-        self.define(ast.unparse(fdef), name)
+        self.define(ast.unparse(fdef))
         return name
 
     def source(self, text: str, bound: dict[int, Any] | None = None) -> str:
-        """The namespace name of the (first) function generated as ``text`` (the
-        integrator's unrolled RK4, law (12)'s unrolled update), specialized like
+        """The name of the specialization of the (first) function generated as ``text``
+        (the integrator's unrolled RK4, law (12)'s unrolled update), made like
         :meth:`function`."""
         tree = ast.parse(text).body[0]
         assert isinstance(tree, ast.FunctionDef)
         name = self._new_name(tree.name)
         self._keep.extend((bound or {}).values())
         fdef = _Rewrite(self, None, {"math": math}, bound or {}).specialize(tree, name)
-        self.define(ast.unparse(fdef), name)
+        self.define(ast.unparse(fdef))
         return name
 
-    def define(self, source: str, name: str) -> None:
-        """Compile ``source`` (defining ``name``) into the namespace, numba-compiled."""
-        exec(compile(source, f"<specialized {name}>", "exec"), self.namespace)  # noqa: S102
-        # numpy's error model: 1/0 gives inf (a step that fails shows as non-finite)
-        self.namespace[name] = self.numba.njit(error_model="numpy")(self.namespace[name])
+    def define(self, source: str, parallel: bool = False) -> None:
+        """Add ``source`` (one function, using the names made so far) to the module, to
+        be numba-compiled: with numpy's error model (1/0 gives inf: a step that fails
+        shows as non-finite), or ``parallel`` (``prange`` loops, numba's own model)."""
+        options = "parallel=True" if parallel else 'error_model="numpy"'
+        self._defs.append(f"@numba.njit({options}, cache=CACHE)\n{source.strip()}\n")
+
+    def text(self, title: str) -> str:
+        """The module's source: its imports, constants and decorated functions."""
+        imports = "".join(f"import {m}\n" for m in sorted(self._imports | {"numba"}))
+        return (f'"""{title}: generated by nh_experiments.specializer (do not edit; the '
+                f'file is named by the hash of this text)."""\n\n{imports}'
+                "from numba import prange\n\nCACHE = True\n"
+                + "".join(f"{c}\n" for c in self._constants) + "\n\n"
+                + "\n\n".join(self._defs))
+
+    def build(self, title: str, cache_dir: Path | None = None) -> CompiledModule:
+        """The functions as one module (:class:`CompiledModule`): a file in
+        ``cache_dir``, whose machine code numba keeps beside it, or (None) in memory."""
+        return CompiledModule(self.text(title), cache_dir)
+
+
+class CompiledModule:
+    """A :class:`Specializer`'s module, loaded. With a cache directory it is the file
+    ``nh_specialized_<hash>.py`` there (written once; the hash of its text names it, so
+    a changed constant is another file) and numba saves each function's machine code in
+    its ``__pycache__``: another process with the same code loads it instead of
+    compiling (:meth:`ready`). Without one the text runs in memory, uncached."""
+
+    def __init__(self, text: str, cache_dir: Path | None) -> None:
+        self.text, self.cache_dir = text, cache_dir
+        digest = hashlib.sha256(text.encode()).hexdigest()[:24]
+        self.name = f"nh_specialized_{digest}"
+        self.path = None if cache_dir is None else cache_dir / f"{self.name}.py"
+        self.module = self._load()
+        self.loaded_from_cache: bool | None = None  # known after ready()
+
+    def _load(self) -> ModuleType:
+        if self.path is None:
+            module = ModuleType(self.name)
+            code = self.text.replace("\nCACHE = True\n", "\nCACHE = False\n", 1)
+            exec(compile(code, f"<{self.name}>", "exec"), module.__dict__)  # noqa: S102
+            return module
+        if self.name in sys.modules:  # this process has it (compiled or not yet)
+            module = sys.modules[self.name]
+            self.path = Path(module.__file__)  # the same text, maybe in another directory
+            return module
+        _write_once(self.path, self.text)
+        spec = importlib.util.spec_from_file_location(self.name, self.path)
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        # numba's cached code names its module: importable while this process runs
+        sys.modules[self.name] = module
+        spec.loader.exec_module(module)
+        return module
+
+    def _cache_files(self) -> list[Path]:
+        if self.path is None:
+            return []
+        return sorted((self.path.parent / "__pycache__").glob(f"{self.name}.*.nb[ic]"))
+
+    def ready(self, name: str, args: tuple[Any, ...]) -> Callable[..., Any]:
+        """Function ``name`` compiled for the types of ``args``: loaded from numba's
+        cache if it holds them, else compiled (and saved there). A cache that cannot be
+        read (a truncated file, another numba's) is removed with a warning and the
+        function compiled afresh."""
+        import numba
+
+        signature = tuple(numba.typeof(a) for a in args)
+        fn = getattr(self.module, name)
+        try:
+            fn.compile(signature)
+        except Exception as exc:  # numba's cache load raises whatever its pickle does
+            broken = self._cache_files()
+            if not broken:
+                raise
+            warnings.warn(f"{self.path.parent / '__pycache__'}: numba's cache of "
+                          f"{self.name} cannot be read ({type(exc).__name__}: {exc}); "
+                          "removed, compiling afresh", RuntimeWarning, stacklevel=2)
+            for f in broken:
+                f.unlink(missing_ok=True)
+            sys.modules.pop(self.name, None)
+            self.module = self._load()
+            fn = getattr(self.module, name)
+            fn.compile(signature)
+        self.loaded_from_cache = bool(fn.stats.cache_hits)
+        return fn
+
+
+def _write_once(path: Path, text: str) -> None:
+    """``path`` holding ``text``: left alone if it does, else written whole (a temporary
+    file renamed over it: a process reading it never sees half of it). numba stamps its
+    cache with a hash of the file, so a rewrite of the same text keeps the cache."""
+    try:
+        if path.read_text() == text:
+            return
+    except (OSError, UnicodeDecodeError):
+        pass
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def _literal(value: Any) -> str:
+    """Python source for a constant (floats exactly: repr round-trips; inf and nan by
+    name)."""
+    if isinstance(value, tuple):
+        return f"({''.join(_literal(v) + ', ' for v in value)})"
+    if isinstance(value, float) and not math.isfinite(value):
+        return "math.nan" if math.isnan(value) else ("math.inf" if value > 0 else "-math.inf")
+    return repr(value)
 
 
 class _Rewrite(ast.NodeTransformer):
