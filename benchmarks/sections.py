@@ -86,12 +86,14 @@ class BenchContext:
 
     def baselines(self, system: str, disturbed: bool = False) -> bl.BaselineRuns:
         return self.memo(("baselines", system, disturbed), lambda: bl.run_baselines(
-            self.method(system, disturbed), self.starts(system), self.horizon(system)))
+            self.method(system, disturbed), self.starts(system), self.horizon(system),
+            engine=self.engine))
 
     def heavy(self, system: str) -> bl.BaselineRuns:
         """The heavy + bias condition of ``system`` (baselines module docstring)."""
         return self.memo(("heavy", system), lambda: bl.run_heavy(
-            self.method(system), self.starts(system), self.horizon(system)))
+            self.method(system), self.starts(system), self.horizon(system),
+            engine=self.engine))
 
 
 @dataclass

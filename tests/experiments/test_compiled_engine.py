@@ -22,7 +22,7 @@ from nh_experiments.starts import sample_starts
 from nh_kinematics.errors import NhInputError, SingularStateError
 from nh_plant.dynamics import SYSTEM_NAMES
 
-from nh_experiments import compiled, freeze_guard, protocol, specializer
+from nh_experiments import baselines, compiled, freeze_guard, protocol, specializer
 
 try:
     import numba
@@ -74,6 +74,23 @@ def test_engines_agree_over_the_experiments_scope(system: str) -> None:
         assert np.abs(ref[name].x_final - starts).max() > 1e-3  # the starts moved
         assert np.abs(ref[name].adaptive_norms).max() > 0 or name == "proportional"
         assert_same_result(fast[name], ref[name])
+
+
+@needs_numba
+@pytest.mark.parametrize("system, change", [
+    ("two_wheel", {"law": "smooth_time_varying"}),  # law (9): the baselines' smooth row
+    ("space", {"plant_params": "heavy", "disturbance_bias": 0.5}),  # heavy + bias
+])
+def test_engines_agree_on_the_baselines_adaptive_rows(system: str, change: dict) -> None:
+    """The baselines' rows on the compiled engine: another generated law, and true
+    parameters the plant is given (baked into the compiled loop) with a bias."""
+    if change.get("plant_params") == "heavy":
+        change = {**change, "plant_params": baselines.heavy_params(system)}
+    starts = sample_starts(system, 4)
+    cfg = base_config(system, 0.6, record_every=5, **change)
+    fast, ref = _both(cfg, starts)
+    assert np.abs(ref.x_final - starts).max() > 1e-3
+    assert_same_result(fast, ref)
 
 
 @needs_numba

@@ -143,7 +143,8 @@ def _computed_torque(cfg, starts: np.ndarray, models: dict[str, object],
         d = dist.get(adaptive, {})
         stacked = StackedModel(list(models.values()), [n] * len(models))
         both = run_variants(
-            replace(cfg, tracker="computed_torque", model_params=stacked, gains=gains),
+            _on_numpy(replace(cfg, tracker="computed_torque", model_params=stacked,
+                              gains=gains)),
             np.tile(starts, (len(models), 1)),
             [Variant("all", gains, **{k: np.tile(v, len(models)) for k, v in d.items()})])["all"]
         for i, name in enumerate(models):
@@ -151,11 +152,20 @@ def _computed_torque(cfg, starts: np.ndarray, models: dict[str, object],
     return out
 
 
-def run_baselines(method: MethodRuns, starts: np.ndarray, horizon: float) -> BaselineRuns:
-    """Nominal or paper's-disturbance baselines of ``method.system`` next to ``method``."""
+def _on_numpy(cfg):  # noqa: ANN001, ANN202 - ClosedLoopConfig
+    """The engine of the other trackers and stabilizers: the compiled one runs the
+    adaptive tracker with the chained-form stabilizer only."""
+    return replace(cfg, engine="numpy")
+
+
+def run_baselines(method: MethodRuns, starts: np.ndarray, horizon: float,
+                  engine: str = "numpy") -> BaselineRuns:
+    """Nominal or paper's-disturbance baselines of ``method.system`` next to ``method``
+    (``engine``: ``ClosedLoopConfig.engine`` of the adaptive rows; the others run on
+    numpy)."""
     system = method.system
     shipped = protocol.shipped_gains(system)
-    cfg = base_config(system, horizon, gains=shipped)
+    cfg = base_config(system, horizon, gains=shipped, engine=engine)
     results: dict[str, SimResult] = dict(method.results)
     dist: dict[str, dict[str, np.ndarray]] = {}
     if method.disturbed:
@@ -170,19 +180,23 @@ def run_baselines(method: MethodRuns, starts: np.ndarray, horizon: float) -> Bas
                                                                  params=erroneous_params(system))}
     results.update(_computed_torque(cfg, starts, models, dist))
     if not method.disturbed:
-        results[KINEMATIC] = run_variants(replace(cfg, tracker="kinematic_ideal"), starts,
+        kinematic = _on_numpy(replace(cfg, tracker="kinematic_ideal"))
+        results[KINEMATIC] = run_variants(kinematic, starts,
                                           [Variant(KINEMATIC, shipped)])[KINEMATIC]
     if system == "two_wheel":
-        results[POLAR] = run_variants(replace(cfg, stabilizer="polar"), starts, ref)[own]
+        results[POLAR] = run_variants(_on_numpy(replace(cfg, stabilizer="polar")), starts,
+                                      ref)[own]
     return BaselineRuns(system, DISTURBED if method.disturbed else NOMINAL, results)
 
 
-def run_heavy(nominal: MethodRuns, starts: np.ndarray, horizon: float) -> BaselineRuns:
-    """The heavy + bias condition (module docstring) on the starts of ``nominal``."""
+def run_heavy(nominal: MethodRuns, starts: np.ndarray, horizon: float,
+              engine: str = "numpy") -> BaselineRuns:
+    """The heavy + bias condition (module docstring) on the starts of ``nominal``
+    (``engine`` as for :func:`run_baselines`)."""
     system = nominal.system
     f_max = disturbance_scale(nominal.results[ADAPTIVE_OF[protocol.SHIPPED[system]]])
     bias = HEAVY_BIAS * f_max
-    cfg = base_config(system, horizon, plant_params=heavy_params(system))
+    cfg = base_config(system, horizon, plant_params=heavy_params(system), engine=engine)
     variants = [replace(v, disturbance_bias=bias) for v in method_variants()]
     results = run_variants(cfg, starts, variants)
     dist = {name: {"disturbance_bias": bias} for name in ADAPTIVE_OF.values()}
