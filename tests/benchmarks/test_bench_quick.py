@@ -8,8 +8,12 @@ import bench
 
 
 def test_bench_quick_writes_every_section(tmp_path) -> None:
+    """On the numpy engine: the quick batches are small, where each compiled
+    configuration would cost its compile (tests/experiments hold the engines equal; the
+    perf section still times the compiled one)."""
     lines: list[str] = []
-    bench.run(list(bench.SECTIONS), quick=True, out=tmp_path, log=lines.append)
+    bench.run(list(bench.SECTIONS), quick=True, out=tmp_path, log=lines.append,
+              engine="numpy")
     for name in bench.SECTIONS:
         data = json.loads((tmp_path / f"{name}.json").read_text())
         assert data["section"] == name and data["quick"] is True
@@ -52,3 +56,19 @@ def test_sections_can_be_selected_and_added(tmp_path) -> None:
     assert calls == [True]
     assert json.loads((tmp_path / "extra_test.json").read_text())["data"] == {"a": 1}
     assert "Extra" in (tmp_path / "bench.md").read_text()
+
+
+def test_the_bench_engine_reaches_the_method_and_baseline_runs(monkeypatch) -> None:
+    from nh_experiments import baselines, reproduction
+
+    seen: dict[str, str] = {}
+    monkeypatch.setattr(reproduction, "run_method", lambda *a, engine: seen.setdefault(
+        "method", engine))
+    monkeypatch.setattr(baselines, "run_baselines", lambda *a, engine: seen.setdefault(
+        "baselines", engine))
+    monkeypatch.setattr(baselines, "run_heavy", lambda *a, engine: seen.setdefault(
+        "heavy", engine))
+    ctx = bench.BenchContext(quick=True, out=None, engine="compiled")
+    ctx.baselines("two_wheel")
+    ctx.heavy("car")
+    assert seen == {"method": "compiled", "baselines": "compiled", "heavy": "compiled"}
