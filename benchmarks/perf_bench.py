@@ -39,7 +39,8 @@ from typing import Any
 import numpy as np
 from nh_adaptive_tracker.sampled import SampledTracker
 from nh_adaptive_tracker.tracker import AdaptiveTracker
-from nh_experiments.closed_loop import ClosedLoop, ClosedLoopConfig, simulate, simulate_batch
+from nh_experiments.batch import simulate_batch
+from nh_experiments.closed_loop import ClosedLoop, ClosedLoopConfig, simulate
 from nh_experiments.report import num, table
 from nh_experiments.runs import base_config
 from nh_experiments.starts import sample_starts
@@ -189,7 +190,7 @@ _STARTUP_SNIPPET = """
 import json, sys, time
 from dataclasses import replace
 from nh_experiments import compiled
-from nh_experiments.closed_loop import simulate_batch
+from nh_experiments.batch import simulate_batch
 from perf_bench import batch_config, batch_starts
 system = sys.argv[1]
 cfg = replace(batch_config(system, 1), engine="compiled")

@@ -11,7 +11,8 @@ import math
 import numpy as np
 import pytest
 from nh_adaptive_tracker.tracker import AdaptiveTracker, TrackerGains
-from nh_experiments.closed_loop import ClosedLoopConfig, PerStart, simulate, simulate_batch
+from nh_experiments.batch import simulate_batch
+from nh_experiments.closed_loop import ClosedLoopConfig, PerStart, simulate
 from nh_kinematics.errors import NhInputError
 from nh_plant.disturbance import KeyedGaussianDisturbance
 from nh_plant.errors import PlantSingularStateError
@@ -114,12 +115,12 @@ def test_freeze_stops_a_start_near_the_singular_set(monkeypatch) -> None:
     starts = HOPPING_PAIR
     cfg = ClosedLoopConfig(system="hopping", x0=starts[0], t_final=3.0,
                            gains=TrackerGains(k=100.0), record_every=10)
-    res = cl.simulate_batch(cfg, starts, on_singular="freeze")
+    res = simulate_batch(cfg, starts, on_singular="freeze")
     assert math.isfinite(res.failed_at[0]) and math.isinf(res.failed_at[1])
     k = int(round(res.failed_at[0] / (cfg.dt * cfg.record_every)))
     assert np.all(res.x[k + 1:, 0] == res.x[k + 1, 0])  # held
     monkeypatch.setattr(freeze_guard, "FREEZE_MARGIN", 0.05)
-    solo = cl.simulate_batch(cfg, starts[1:])
+    solo = simulate_batch(cfg, starts[1:])
     np.testing.assert_allclose(res.x[:, 1], solo.x[:, 0], atol=1e-12)
 
 
@@ -144,8 +145,8 @@ def test_freeze_survives_a_failing_plant_step(monkeypatch) -> None:
     cfg = ClosedLoopConfig(system="hopping", x0=HOPPING_PAIR[0], t_final=3.0,
                            gains=TrackerGains(k=100.0), record_every=10)
     with pytest.raises(PlantSingularStateError):
-        cl.simulate_batch(cfg, HOPPING_PAIR)
-    res = cl.simulate_batch(cfg, HOPPING_PAIR, on_singular="freeze")
+        simulate_batch(cfg, HOPPING_PAIR)
+    res = simulate_batch(cfg, HOPPING_PAIR, on_singular="freeze")
     assert math.isfinite(res.failed_at[0]) and math.isinf(res.failed_at[1])
     assert np.min(res.x[:, 0, 2]) >= 1.85
 

@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from nh_adaptive_tracker.tracker import TrackerGains
-from nh_experiments.closed_loop import ClosedLoop, simulate_batch
+from nh_experiments.batch import simulate_batch
+from nh_experiments.closed_loop import ClosedLoop
 from nh_experiments.runs import base_config
 
 from nh_experiments import compiled, specializer
@@ -160,7 +161,7 @@ _RUN = textwrap.dedent("""
     import numpy as np
     from dataclasses import replace
     from nh_experiments import compiled
-    from nh_experiments.closed_loop import simulate_batch
+    from nh_experiments.batch import simulate_batch
     from nh_experiments.runs import base_config
     cfg = replace(base_config("two_wheel", 0.2), engine="compiled")
     res = simulate_batch(cfg, np.array(json.loads(sys.argv[1])))

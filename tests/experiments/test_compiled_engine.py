@@ -16,7 +16,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from nh_adaptive_tracker.tracker import TrackerGains
-from nh_experiments.closed_loop import ClosedLoopConfig, PerStart, SimResult, simulate_batch
+from nh_experiments.batch import simulate_batch
+from nh_experiments.closed_loop import ClosedLoopConfig, PerStart, SimResult
 from nh_experiments.runs import Variant, base_config, run_variants
 from nh_experiments.starts import sample_starts
 from nh_kinematics.errors import NhInputError, SingularStateError

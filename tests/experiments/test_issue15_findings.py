@@ -12,7 +12,7 @@
 from __future__ import annotations
 
 import numpy as np
-from nh_experiments.closed_loop import simulate_batch
+from nh_experiments.batch import simulate_batch
 from nh_experiments.freeze_guard import FREEZE_MARGIN
 from nh_experiments.runs import Variant, base_config, run_variants
 from nh_experiments.starts import sample_starts

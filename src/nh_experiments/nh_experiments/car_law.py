@@ -42,7 +42,8 @@ from nh_kinematic_stabilizer.laws import RhoExponential4
 from nh_kinematics.errors import NhInputError, check_numbers
 
 from . import protocol
-from .closed_loop import SimResult, simulate_batch
+from .batch import simulate_batch
+from .closed_loop import SimResult
 from .metrics import chained_rho, settle_time
 from .runs import base_config, select
 

@@ -22,7 +22,7 @@ run, not one to simulate on.
 ``tracker="kinematic_ideal"`` replaces 3-5 by v = v_d realised instantly
 (the limit of what any tracker can do).
 
-Batches (:func:`simulate_batch`) run the same sample order on B starts at
+Batches (:func:`~nh_experiments.batch.simulate_batch`) run the same sample order on B starts at
 once, with three differences that do not exist for one start:
 
 * tracker gains and the ball radius eps may vary per start
@@ -340,31 +340,12 @@ def simulate(config: ClosedLoopConfig) -> SimResult:
     return _run(config, np.asarray(config.x0, dtype=float), batch_shape=())
 
 
-def simulate_batch(
-    config: ClosedLoopConfig,
-    x0s: np.ndarray,
-    per_start_params: PerStart | None = None,
-    on_singular: str = "raise",
-) -> SimResult:
-    """Run many initial conditions at once; x0s is (B, n).
-
-    ``per_start_params`` varies gains / eps / disturbance across the starts;
-    ``on_singular="freeze"`` stops failing starts instead of raising (module
-    docstring).  ``config.x0`` is not used.  ``config.engine`` runs it: numpy over the
-    batch axis (the reference) or the same loop compiled (:mod:`nh_experiments.compiled`).
-    """
-    x0s = np.asarray(x0s, dtype=float)
-    if x0s.ndim != 2:
-        raise NhInputError(f"simulate_batch: x0s has shape {x0s.shape}, expected (B, n)")
-    if on_singular not in ("raise", "freeze"):
-        raise NhInputError(f"on_singular={on_singular!r}: expected 'raise' or 'freeze'")
-    if config.engine == "compiled":
-        from .compiled import simulate_batch_compiled  # imports numba (optional)
-
-        return simulate_batch_compiled(config, x0s, per_start_params,
-                                       freeze=on_singular == "freeze")
+def simulate_batch_numpy(config: ClosedLoopConfig, x0s: np.ndarray,
+                         per_start_params: PerStart | None, freeze: bool) -> SimResult:
+    """:func:`~nh_experiments.batch.simulate_batch` on the numpy engine (its arguments
+    checked there): the loop of this module over the batch axis."""
     return _run(config, x0s, batch_shape=x0s.shape[:1], per_start_params=per_start_params,
-                freeze=on_singular == "freeze")
+                freeze=freeze)
 
 
 class _Stats:

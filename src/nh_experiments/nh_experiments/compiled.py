@@ -1,4 +1,4 @@
-"""The compiled engine of :func:`~nh_experiments.closed_loop.simulate_batch`
+"""The compiled engine of :func:`~nh_experiments.batch.simulate_batch`
 (``ClosedLoopConfig(engine="compiled")``): the whole batched closed loop as one numba
 loop over the starts, built from the nodes' own one-state code.
 
@@ -309,7 +309,7 @@ def compiled_sample_loop(config: ClosedLoopConfig) -> CompiledModule:
 
 def simulate_batch_compiled(config: ClosedLoopConfig, x0s: np.ndarray,
                             per_start_params: PerStart | None, freeze: bool) -> SimResult:
-    """:func:`~nh_experiments.closed_loop.simulate_batch` on the compiled engine (its
+    """:func:`~nh_experiments.batch.simulate_batch` on the compiled engine (its
     arguments checked there); the same :class:`SimResult`."""
     module = compiled_sample_loop(config)
     b = x0s.shape[0]

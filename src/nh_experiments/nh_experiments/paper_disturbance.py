@@ -13,7 +13,8 @@ from dataclasses import replace
 import numpy as np
 from nh_kinematics.errors import NhInputError
 
-from .closed_loop import ClosedLoopConfig, PerStart, SimResult, simulate, simulate_batch
+from .batch import simulate_batch
+from .closed_loop import ClosedLoopConfig, PerStart, SimResult, simulate
 
 
 def disturbance_scale(result: SimResult) -> np.ndarray:

@@ -16,7 +16,8 @@ import numpy as np
 from nh_adaptive_tracker.tracker import TrackerGains
 
 from . import protocol
-from .closed_loop import ClosedLoopConfig, PerStart, SimResult, simulate_batch
+from .batch import simulate_batch
+from .closed_loop import ClosedLoopConfig, PerStart, SimResult
 
 
 @dataclass(frozen=True)
