@@ -29,6 +29,7 @@ import os
 import resource
 import subprocess
 import sys
+import tempfile
 import time
 import tracemalloc
 from collections.abc import Callable
@@ -46,7 +47,7 @@ from nh_experiments.runs import base_config
 from nh_experiments.starts import sample_starts
 from nh_kinematic_stabilizer.sampled import SampledStabilizer
 
-from nh_experiments import protocol
+from nh_experiments import compiled, protocol
 
 SYSTEMS = ("two_wheel", "car", "hopping", "space")
 BATCH_SIZES = (1, 10, 100, 1000)
@@ -202,29 +203,27 @@ print(json.dumps({"first_call_s": time.perf_counter() - t0,
 """
 
 
-def compiled_startup(system: str) -> dict[str, float]:
+def compiled_startup(system: str, cache: str) -> dict[str, float]:
     """The compiled engine's start-up in new processes: the first call (build, then
-    compile) with an empty disk cache, then in a second process the first call that
-    loads the machine code the first left (``compiled.cache_dir``)."""
-    import tempfile
-
+    compile) with ``cache``, an empty directory, as the disk cache, then in a second
+    process the first call that loads the machine code the first left
+    (``compiled.cache_dir``)."""
     out: dict[str, float] = {}
-    with tempfile.TemporaryDirectory(prefix="nh-compiled-") as tmp:
-        env = {**os.environ, "NH_CACHE_DIR": tmp,
-               "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent),
-                                              os.environ.get("PYTHONPATH", "")])}
-        for name, expect_cached in (("compile_s", False), ("load_s", True)):
-            cmd = [sys.executable, "-c", _STARTUP_SNIPPET, system]
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
-            lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
-            if proc.returncode or not lines:
-                raise RuntimeError(f"compiled start-up of {system} failed "
-                                   f"({proc.returncode}): {proc.stderr[-800:]}")
-            got = json.loads(lines[-1])
-            if got["from_cache"] is not expect_cached:
-                raise RuntimeError(f"compiled start-up of {system}: expected "
-                                   f"from_cache={expect_cached}, got {got}")
-            out[name] = got["first_call_s"]
+    env = {**os.environ, compiled.CACHE_ENV: cache,
+           "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent),
+                                          os.environ.get("PYTHONPATH", "")])}
+    for name, expect_cached in (("compile_s", False), ("load_s", True)):
+        cmd = [sys.executable, "-c", _STARTUP_SNIPPET, system]
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
+        lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+        if proc.returncode or not lines:
+            raise RuntimeError(f"compiled start-up of {system} failed "
+                               f"({proc.returncode}): {proc.stderr[-800:]}")
+        got = json.loads(lines[-1])
+        if got["from_cache"] is not expect_cached:
+            raise RuntimeError(f"compiled start-up of {system}: expected "
+                               f"from_cache={expect_cached}, got {got}")
+        out[name] = got["first_call_s"]
     return out
 
 
@@ -239,22 +238,32 @@ def engine_comparison(system: str, batch: int, steps: int, rounds: int = 3
         import numba
     except ImportError:
         return None
-    startup = compiled_startup(system)
     starts, cfg = batch_starts(system, batch), batch_config(system, steps)
-    compiled = replace(cfg, engine="compiled")
-    fast = simulate_batch(compiled, starts)
+    compiled_cfg = replace(cfg, engine="compiled")
+    with tempfile.TemporaryDirectory(prefix="nh-compiled-") as tmp:
+        startup = compiled_startup(system, tmp)
+        # this process loads what the start-up compiled rather than compiling it again
+        before = os.environ.get(compiled.CACHE_ENV)
+        os.environ[compiled.CACHE_ENV] = tmp
+        try:
+            fast = simulate_batch(compiled_cfg, starts)
+        finally:
+            if before is None:
+                os.environ.pop(compiled.CACHE_ENV)
+            else:
+                os.environ[compiled.CACHE_ENV] = before
     ref = simulate_batch(cfg, starts)
     threads = numba.get_num_threads()
 
     def one_thread() -> None:
         numba.set_num_threads(1)
         try:
-            simulate_batch(compiled, starts)
+            simulate_batch(compiled_cfg, starts)
         finally:
             numba.set_num_threads(threads)
 
     runs = {"numpy": lambda: simulate_batch(cfg, starts), "compiled_1_thread": one_thread,
-            "compiled": lambda: simulate_batch(compiled, starts)}
+            "compiled": lambda: simulate_batch(compiled_cfg, starts)}
     best = dict.fromkeys(runs, math.inf)
     for _ in range(rounds):
         for name, fn in runs.items():

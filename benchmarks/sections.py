@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from nh_experiments.closed_loop import fastest_engine
+from nh_experiments.batch import fastest_engine
 from nh_experiments.report import machine_info, write_json
 from nh_experiments.starts import DEFAULT_SEED, sample_starts
 

@@ -44,7 +44,7 @@ class _Scaled:
 
 
 def _build(cache: Path | None, scale: float = 2.0) -> tuple[specializer.CompiledModule, str]:
-    spec = specializer.Specializer(numba)
+    spec = specializer.Specializer()
     name = spec.function(_Scaled(scale).apply)
     return spec.build("cache test", cache), name
 
@@ -132,7 +132,7 @@ def test_cache_dir_follows_the_environment(tmp_path: Path, monkeypatch) -> None:
 
 
 def _loop_text(cfg) -> str:  # noqa: ANN001 - ClosedLoopConfig
-    spec = specializer.Specializer(numba)
+    spec = specializer.Specializer()
     spec.define(compiled._sample_loop_source(ClosedLoop(cfg), spec))
     return spec.text("t")
 

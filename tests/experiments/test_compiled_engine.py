@@ -200,7 +200,7 @@ SCALE_LIMIT = 3.0
 
 @needs_numba
 def test_specializer_keeps_the_one_state_path_and_inlines_constants() -> None:
-    spec = specializer.Specializer(numba)
+    spec = specializer.Specializer()
     apply, check = spec.function(_Gain().apply), spec.function(_Gain().check, predicate=True)
     module = spec.build("test").module
     fn, check = getattr(module, apply), getattr(module, check)

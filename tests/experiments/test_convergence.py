@@ -42,7 +42,7 @@ import functools
 
 import numpy as np
 import pytest
-from nh_experiments.closed_loop import fastest_engine
+from nh_experiments.batch import fastest_engine
 from nh_experiments.runs import Variant, base_config, run_variants
 from nh_experiments.starts import sample_starts
 from nh_experiments.sweep import BETAS, theorem1_sweep

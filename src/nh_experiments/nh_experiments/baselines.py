@@ -52,7 +52,7 @@ from nh_plant.dynamics import make_plant
 from nh_plant.params import PARAM_TYPES
 
 from . import protocol
-from .closed_loop import SimResult
+from .closed_loop import ClosedLoopConfig, SimResult
 from .metrics import goal_offset, run_metrics, settle_time, summarize
 from .paper_disturbance import disturbance_scale
 from .reproduction import (
@@ -152,7 +152,7 @@ def _computed_torque(cfg, starts: np.ndarray, models: dict[str, object],
     return out
 
 
-def _on_numpy(cfg):  # noqa: ANN001, ANN202 - ClosedLoopConfig
+def _on_numpy(cfg: ClosedLoopConfig) -> ClosedLoopConfig:
     """The engine of the other trackers and stabilizers: the compiled one runs the
     adaptive tracker with the chained-form stabilizer only."""
     return replace(cfg, engine="numpy")

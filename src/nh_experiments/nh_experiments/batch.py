@@ -8,11 +8,19 @@ above both, so neither imports the other's runner.
 
 from __future__ import annotations
 
+import importlib.util
+
 import numpy as np
 from nh_kinematics.errors import NhInputError
 
 from .closed_loop import ClosedLoopConfig, PerStart, SimResult, simulate_batch_numpy
 from .compiled import simulate_batch_compiled
+
+
+def fastest_engine() -> str:
+    """``"compiled"`` where numba (an optional extra) is installed, else ``"numpy"``: the
+    engines agree to rounding, the compiled one is 4-7x faster at batch 1000."""
+    return "compiled" if importlib.util.find_spec("numba") else "numpy"
 
 
 def simulate_batch(
@@ -38,4 +46,4 @@ def simulate_batch(
     return run(config, x0s, per_start_params, freeze=on_singular == "freeze")
 
 
-__all__ = ["simulate_batch"]
+__all__ = ["fastest_engine", "simulate_batch"]

@@ -46,7 +46,6 @@ Every run also accumulates, at every sample (independent of
 from __future__ import annotations
 
 import contextlib
-import importlib.util
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
@@ -76,12 +75,6 @@ from .freeze_guard import FreezeGuard
 TRACKER_CHOICES = ("adaptive", "proportional", "computed_torque", "kinematic_ideal")
 STABILIZER_CHOICES = ("chained", "polar")
 ENGINE_CHOICES = ("numpy", "compiled")
-
-
-def fastest_engine() -> str:
-    """``"compiled"`` where numba (an optional extra) is installed, else ``"numpy"``: the
-    engines agree to rounding, the compiled one is 4-7x faster at batch 1000."""
-    return "compiled" if importlib.util.find_spec("numba") else "numpy"
 
 
 @dataclass

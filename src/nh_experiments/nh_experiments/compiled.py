@@ -300,7 +300,8 @@ def compiled_sample_loop(config: ClosedLoopConfig) -> CompiledModule:
             "engine='numpy'")
     key = _cache_key(config)
     if key not in _COMPILED:
-        spec = Specializer(_numba())
+        _numba()  # the clear error where it is missing
+        spec = Specializer()
         spec.define(_sample_loop_source(ClosedLoop(config), spec))
         spec.define(_CHUNK_SOURCE, parallel=True)
         _COMPILED[key] = spec.build(f"compiled closed loop of {config.system}", cache_dir())

@@ -69,8 +69,7 @@ class Specializer:
     docstring). ``function(f)`` returns the name of ``f``'s specialization in the module
     :meth:`build` makes of them all; every callee it reaches is specialized once."""
 
-    def __init__(self, numba: Any) -> None:
-        self.numba = numba
+    def __init__(self) -> None:
         self._constants: list[str] = []  # "name = literal" lines of the module
         self._imports: set[str] = {"math"}
         self._defs: list[str] = []  # the numba functions, decorated
@@ -163,7 +162,7 @@ class CompiledModule:
     compiling (:meth:`ready`). Without one the text runs in memory, uncached."""
 
     def __init__(self, text: str, cache_dir: Path | None) -> None:
-        self.text, self.cache_dir = text, cache_dir
+        self.text = text
         digest = hashlib.sha256(text.encode()).hexdigest()[:24]
         self.name = f"nh_specialized_{digest}"
         self.path = None if cache_dir is None else cache_dir / f"{self.name}.py"
