@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from msg_values import EXTRA_TYPES, USED_TYPES, build
 from nh_dds_runtime.interfaces import (
     InterfaceError,
+    _build_field,
     definition_text,
     import_message,
     type_hash,
@@ -153,6 +154,42 @@ def test_assignment_is_checked() -> None:
         t.nanosec = -1
     with pytest.raises(TypeError, match="no field"):
         import_message("std_msgs/msg/String")(text="x")
+
+
+@pytest.mark.parametrize("typename", ALL_TYPES)
+def test_assignment_fast_path_stores_what_the_converter_would(typename: str) -> None:
+    """Values of a field's plain type skip its converter (Message._PLAIN): for every
+    scalar field, an assignment must store (or refuse) exactly what the converter does,
+    for exact types, numpy scalars, ints, bools and strings alike."""
+    cls = import_message(typename)
+    candidates = [1.5, 2, True, np.float64(0.25), np.bool_(True), np.int32(3), "s", "x" * 300]
+    checked = 0
+    for field in cls._FIELDS:
+        if field.name not in cls._PLAIN:
+            continue
+        for value in candidates:
+            msg = cls()
+            try:
+                expected = field.convert(value)
+            except (TypeError, ValueError) as exc:
+                with pytest.raises(type(exc)):
+                    setattr(msg, field.name, value)
+                continue
+            setattr(msg, field.name, value)
+            stored = getattr(msg, field.name)
+            assert type(stored) is type(expected) and stored == expected, (field.name, value)
+            checked += 1
+    assert checked or not cls._PLAIN
+
+
+def test_assignment_fast_path_covers_only_unconverted_types() -> None:
+    diag = import_message("nh_msgs/msg/TrackerDiagnostics")
+    assert diag._PLAIN == {"law": str, "f_norm": float, "a_norm": float, "b_norm": float,
+                           "saturated": bool, "stale_input": bool}
+    # a bounded string keeps its length check, an int its range check
+    bounded = _build_field("p/msg/T", "name", (Nodetype.BASE, ("string", 10)), None)
+    assert bounded.plain is None and bounded.ros_type == "string<=10"
+    assert _build_field("p/msg/T", "n", (Nodetype.BASE, ("uint8", 0)), None).plain is None
 
 
 def test_in_place_mutation_breaking_fixed_length_is_caught_on_serialize() -> None:

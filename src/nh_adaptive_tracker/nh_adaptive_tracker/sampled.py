@@ -103,9 +103,9 @@ class SampledTracker:
         if peak > limit:  # one reduction decides; per start only then
             saturated = np.any(np.abs(T) > limit, axis=-1)
             T = np.clip(T, -limit, limit)
-        else:
-            saturated = np.zeros(T.shape[:-1], dtype=bool)
-        self.saturated = saturated if saturated.ndim else bool(saturated)
+            self.saturated = saturated if saturated.ndim else bool(saturated)
+        else:  # (one state: a plain False, no array)
+            self.saturated = False if T.ndim == 1 else np.zeros(T.shape[:-1], dtype=bool)
         norms = self.core.norms() if self.with_norms else ()
         return CommandSample(stamp_ns, T, F, v_d - v, norms, self.saturated,
                              reset=False if bad is None else bad)

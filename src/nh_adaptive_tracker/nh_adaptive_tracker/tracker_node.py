@@ -5,7 +5,8 @@ Subscribes ``/joint_states`` + ``/odom`` (the measured state) and
 runs law (12) (or the proportional ablation) and publishes
 ``/effort_controller/commands`` (std_msgs/Float64MultiArray, one entry per
 actuated joint in the layout's order) and ``~/diagnostics``
-(nh_msgs/TrackerDiagnostics). It knows the kinematics (actuator map B(x))
+(nh_msgs/TrackerDiagnostics, one per command while anything subscribes to it: a
+debug topic, skipped when nobody listens). It knows the kinematics (actuator map B(x))
 and nothing of the dynamics.
 
 Safe behaviour: efforts are always finite and within ``effort_limit``; while
@@ -125,8 +126,9 @@ class TrackerNode(Node):
         if self.check_age:
             self.create_timer(1.0 / stale_rate, self.check_stale)
         self.last_input_ns: int | None = None  # ROS time of the last computed command
+        # the adaptive norms are read from the core only for a diagnostics message
         self.sampled = SampledTracker(self.system, self.tracker, self.effort_limit,
-                                      self.anti_windup)
+                                      self.anti_windup, with_norms=False)
         self.stale = False
         self.commands = 0
         self.diagnostics_published = 0
@@ -281,17 +283,22 @@ class TrackerNode(Node):
             self.last_input_ns = self.get_clock().now().nanoseconds
         self.publish(cmd.effort)
         self.publish_diagnostics(cmd.stamp_ns, cmd.tracking_error, cmd.force, cmd.effort,
-                                 cmd.saturated, stale=False, norms=cmd.norms)
+                                 cmd.saturated, stale=False)
 
-    def publish_diagnostics(self, stamp: int, e, F, T, saturated: bool, stale: bool,
-                            norms: tuple[float, float, float] | None = None) -> None:
-        """``norms``: the adaptive norms if the caller has them (else read from the core)."""
+    def publish_diagnostics(self, stamp: int, e, F, T, saturated: bool, stale: bool) -> None:
+        """The command's diagnostics, with the core's adaptive norms after its update.
+
+        Built and published only while something subscribes (a recorder, ``ros2 topic
+        echo``, a live view), the ROS idiom for a debug topic: filling and serializing it
+        cost the composed lockstep graph ~6 % of a step that nobody read."""
+        if not self.diag_pub.get_subscription_count():
+            return
         diag = self._diag  # refilled every time, like the command message
         set_stamp(diag.header.stamp, stamp)
         diag.tracking_error = np.asarray(e, dtype=float).tolist()
         diag.reduced_force = np.asarray(F, dtype=float).tolist()
         diag.effort = np.asarray(T, dtype=float).tolist()
-        diag.f_norm, diag.a_norm, diag.b_norm = norms or self.tracker.norms()
+        diag.f_norm, diag.a_norm, diag.b_norm = self.tracker.norms()
         diag.saturated = saturated
         diag.stale_input = stale
         diag.rejected_messages = self.rejected

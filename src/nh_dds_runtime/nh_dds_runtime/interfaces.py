@@ -221,6 +221,7 @@ class _Field:
     default: Callable[[], Any]
     convert: Callable[[Any], Any]
     is_byte_array: bool  # fixed uint8/byte array: cyclonedds returns bytes, we store a list
+    plain: type | None = None  # the type ``convert`` returns unchanged (see Message._PLAIN)
 
 
 def _ros_type_string(desc: tuple) -> str:
@@ -261,10 +262,14 @@ def _build_field(owner: str, name: str, desc: tuple, default: Any) -> _Field:
         if cls is not None:
             conv = _message_converter(owner, name, cls)
         else:
-            conv = _scalar_converter(owner, name, spec[0], spec[1])
+            base, bound = spec
+            conv = _scalar_converter(owner, name, base, bound)
             if default is not None:
                 value = conv(default)
                 factory = lambda: value  # noqa: E731
+            plain = (float if base in _FLOATS else bool if base == "bool"
+                     else str if base == "string" and not bound else None)
+            return _Field(name, ros_type, ann, factory, conv, False, plain)
         return _Field(name, ros_type, ann, factory, conv, False)
     elem_desc, size = spec
     elem_ann, elem_factory, elem_cls = _element(elem_desc)
@@ -295,6 +300,9 @@ class Message:
     _TYPE_NAME = ""
     _FIELDS: tuple[_Field, ...] = ()
     _CONVERTERS: dict[str, Callable[[Any], Any]] = {}
+    #: field -> the one type its converter passes through unchanged (float, bool, str
+    #: without a bound): such a value is stored without calling the converter
+    _PLAIN: dict[str, type] = {}
 
     def __init__(self, **kwargs: Any) -> None:
         setter = object.__setattr__
@@ -310,6 +318,8 @@ class Message:
             )
 
     def __setattr__(self, name: str, value: Any) -> None:
+        if type(value) is self._PLAIN.get(name):  # the control loops' fills: no call
+            return object.__setattr__(self, name, value)
         conv = self._CONVERTERS.get(name)
         if conv is None:
             if name == "sample_info":  # cyclonedds' DataReader annotates samples
@@ -380,6 +390,7 @@ def _class_for(name: str) -> type:
         namespace["_TYPE_NAME"] = name
         namespace["_FIELDS"] = tuple(built)
         namespace["_CONVERTERS"] = {f.name: f.convert for f in built}
+        namespace["_PLAIN"] = {f.name: f.plain for f in built if f.plain is not None}
         for cname, ctype, cvalue in consts:
             namespace[cname] = float(cvalue) if ctype in _FLOATS else cvalue
         cls = IdlMeta(typ, bases, namespace)
