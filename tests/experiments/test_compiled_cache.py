@@ -13,6 +13,7 @@ import os
 import subprocess
 import sys
 import textwrap
+import time
 from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
@@ -107,6 +108,38 @@ def test_a_cache_that_cannot_be_read_is_rebuilt_with_a_warning(tmp_path: Path) -
     fourth, _ = _build(tmp_path)
     assert fourth.path.read_text() == fourth.text
     assert fourth.ready(name, (0.25,))(0.25) == math.sin(0.25) * 2.0
+
+
+@needs_numba
+def test_entries_unused_for_a_month_are_pruned_when_a_new_one_is_written(tmp_path) -> None:
+    day = 24 * 3600.0
+    cached = tmp_path / "__pycache__"
+    cached.mkdir()
+
+    def entry(name: str, age_days: float) -> list[Path]:
+        files = [tmp_path / f"{name}.py", cached / f"{name}.apply-3.py311.nbi",
+                 cached / f"{name}.apply-3.py311.1.nbc"]
+        for f in files:
+            f.write_text("x")
+            os.utime(f, (f.stat().st_atime, time.time() - age_days * day))
+        return files
+
+    stale = entry("nh_specialized_" + "a" * 24, 40)
+    recent = entry("nh_specialized_" + "b" * 24, 10)
+    unrelated = tmp_path / "notes.txt"
+    unrelated.write_text("mine")
+    os.utime(unrelated, (0, 0))
+    first, name = _build(tmp_path)  # a new entry: the stale one goes
+    assert not any(f.exists() for f in stale)
+    assert all(f.exists() for f in recent) and unrelated.exists() and first.path.exists()
+    # loading an entry renews its age; pruning never takes the entry being written
+    os.utime(first.path, (0, time.time() - 40 * day))
+    _as_a_new_process(first)
+    again, _ = _build(tmp_path)
+    assert time.time() - again.path.stat().st_mtime < day
+    assert specializer.prune_cache(tmp_path, keep=again.name, now=time.time() + 60 * day) == [
+        "nh_specialized_" + "b" * 24]
+    assert again.path.exists() and again.ready(name, (0.25,))(0.25) == math.sin(0.25) * 2.0
 
 
 @needs_numba

@@ -36,6 +36,7 @@ import os
 import sys
 import tempfile
 import textwrap
+import time
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -179,7 +180,10 @@ class CompiledModule:
             module = sys.modules[self.name]
             self.path = Path(module.__file__)  # the same text, maybe in another directory
             return module
-        _write_once(self.path, self.text)
+        if _write_once(self.path, self.text):  # a new entry: the stale ones go
+            prune_cache(self.path.parent, keep=self.name)
+        else:
+            _touch(self.path)  # its age is the time since it was last used
         spec = importlib.util.spec_from_file_location(self.name, self.path)
         assert spec is not None and spec.loader is not None
         module = importlib.util.module_from_spec(spec)
@@ -221,13 +225,14 @@ class CompiledModule:
         return fn
 
 
-def _write_once(path: Path, text: str) -> None:
-    """``path`` holding ``text``: left alone if it does, else written whole (a temporary
-    file renamed over it: a process reading it never sees half of it). numba stamps its
-    cache with a hash of the file, so a rewrite of the same text keeps the cache."""
+def _write_once(path: Path, text: str) -> bool:
+    """``path`` holding ``text``: left alone if it does (False), else written whole (a
+    temporary file renamed over it: a process reading it never sees half of it; True).
+    numba stamps its cache with a hash of the file, so a rewrite of the same text keeps
+    the cache."""
     try:
         if path.read_text() == text:
-            return
+            return False
     except (OSError, UnicodeDecodeError):
         pass
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -235,6 +240,45 @@ def _write_once(path: Path, text: str) -> None:
     with os.fdopen(fd, "w") as f:
         f.write(text)
     os.replace(tmp, path)
+    return True
+
+
+#: a cached module (and its machine code) unused for this long is removed when a new one
+#: is written: each is ~1.4 MB, and a sweep over baked constants (goals, law parameters)
+#: leaves one per configuration
+CACHE_MAX_AGE_S = 30 * 24 * 3600.0
+
+
+def _touch(path: Path) -> None:
+    try:
+        os.utime(path)
+    except OSError:  # a read-only cache is still a cache
+        pass
+
+
+def prune_cache(directory: Path, keep: str = "", max_age_s: float = CACHE_MAX_AGE_S,
+                now: float | None = None) -> list[str]:
+    """Remove the modules of ``directory`` last used more than ``max_age_s`` ago (their
+    file's modification time, renewed at each load), with numba's files for them; never
+    ``keep``. Returns the names removed. Files that vanish meanwhile (another process
+    pruning) or cannot be removed are skipped."""
+    cutoff = (time.time() if now is None else now) - max_age_s
+    removed = []
+    for module in directory.glob("nh_specialized_*.py"):
+        name = module.stem
+        try:
+            if name == keep or module.stat().st_mtime >= cutoff:
+                continue
+            module.unlink()
+        except OSError:
+            continue
+        for machine_code in (directory / "__pycache__").glob(f"{name}.*"):
+            try:
+                machine_code.unlink(missing_ok=True)
+            except OSError:
+                pass
+        removed.append(name)
+    return removed
 
 
 def _literal(value: Any) -> str:
