@@ -25,7 +25,7 @@ from nh_experiments.batch import simulate_batch
 from nh_experiments.closed_loop import ClosedLoop
 from nh_experiments.runs import base_config
 
-from nh_experiments import compiled, specializer
+from nh_experiments import compiled, module_cache, specializer
 
 try:
     import numba
@@ -44,7 +44,7 @@ class _Scaled:
         return xp.sin(a) * self.scale
 
 
-def _build(cache: Path | None, scale: float = 2.0) -> tuple[specializer.CompiledModule, str]:
+def _build(cache: Path | None, scale: float = 2.0) -> tuple[module_cache.CompiledModule, str]:
     spec = specializer.Specializer()
     name = spec.function(_Scaled(scale).apply)
     return spec.build("cache test", cache), name
@@ -60,7 +60,7 @@ def _forget_built_modules() -> Iterator[None]:
             del sys.modules[name]
 
 
-def _as_a_new_process(module: specializer.CompiledModule) -> None:
+def _as_a_new_process(module: module_cache.CompiledModule) -> None:
     """Forget the imported module: the next build imports it again, as a new process
     would (numba's in-memory dispatchers go with it)."""
     sys.modules.pop(module.name, None)
@@ -137,7 +137,7 @@ def test_entries_unused_for_a_month_are_pruned_when_a_new_one_is_written(tmp_pat
     _as_a_new_process(first)
     again, _ = _build(tmp_path)
     assert time.time() - again.path.stat().st_mtime < day
-    assert specializer.prune_cache(tmp_path, keep=again.name, now=time.time() + 60 * day) == [
+    assert module_cache.prune_cache(tmp_path, keep=again.name, now=time.time() + 60 * day) == [
         "nh_specialized_" + "b" * 24]
     assert again.path.exists() and again.ready(name, (0.25,))(0.25) == math.sin(0.25) * 2.0
 

@@ -51,7 +51,8 @@ from nh_plant.integrator import unrolled_rk4_source
 
 from . import freeze_guard
 from .closed_loop import ClosedLoop, ClosedLoopConfig, PerStart, SimResult, effort_rms
-from .specializer import CompiledModule, Specializer
+from .module_cache import CompiledModule
+from .specializer import Specializer
 
 
 def _tuple(items: list[str]) -> str:
