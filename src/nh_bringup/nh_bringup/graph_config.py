@@ -138,8 +138,11 @@ def namespaced_args(run: GraphRun, args: list[str], child: str) -> list[str]:
 def node_extra_args(run: GraphRun, name: str) -> list[str]:
     """Arguments the runner adds for one node (its bag path, the plant's start condition)."""
     if name == "plant":
-        # The plant starts once stabilizer, tracker (and recorder) subscribe.
-        return ["-p", f"plant:expected_subscribers:={3 if run.record else 2}"]
+        # The plant starts once stabilizer, tracker (and recorder) subscribe; a recording
+        # lockstep plant also waits for the recorder's /clock reader (it may match after
+        # the state readers: a CI run lost the first 51 clock messages of a busy domain).
+        return ["-p", f"plant:expected_subscribers:={3 if run.record else 2}",
+                "-p", f"plant:expected_clock_subscribers:={1 if run.record else 0}"]
     if name == RECORDER[0]:
         return ["-p", f"recorder:bag_path:={run.bag_dir}",
                 "-p", f"recorder:metadata_file:={run.run_dir / 'run_params.yaml'}"]

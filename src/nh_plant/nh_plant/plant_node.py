@@ -144,6 +144,7 @@ class PlantNode(Node):
         self.effort_limit = p["effort_limit"]
         self.clip_out_of_limit = p["command_limit_policy"] == "clip"
         self.expected_subscribers = p["expected_subscribers"]
+        self.expected_clock_subscribers = p["expected_clock_subscribers"]
         self.startup_delay = p["startup_delay"]
         self.summary_file = p["summary_file"]
         bias, std, seed = p["disturbance_bias"], p["disturbance_std"], p["seed"]
@@ -243,7 +244,10 @@ class PlantNode(Node):
             connected = (self.js_pub.get_subscription_count() >= self.expected_subscribers
                          and self.odom_pub.get_subscription_count() >= self.expected_subscribers
                          and (self.expected_subscribers == 0
-                              or self.count_publishers("effort_controller/commands") >= 1))
+                              or self.count_publishers("effort_controller/commands") >= 1)
+                         # a recorder's /clock reader may match after its state readers
+                         and (self.clock_pub is None or self.clock_pub.get_subscription_count()
+                              >= self.expected_clock_subscribers))
             if not connected:
                 self._ready_since = None
                 if not self._waiting_logged and now - self._created > 5.0:
@@ -252,7 +256,12 @@ class PlantNode(Node):
                         f"waiting for the graph: {self.js_pub.get_subscription_count()} of "
                         f"{self.expected_subscribers} state subscribers, "
                         f"{self.count_publishers('effort_controller/commands')} command "
-                        "publishers (check that all nodes use the same qos_reliability "
+                        f"publishers"
+                        + (f", {self.clock_pub.get_subscription_count()} of "
+                           f"{self.expected_clock_subscribers} /clock subscribers"
+                           if self.clock_pub is not None and self.expected_clock_subscribers
+                           else "")
+                        + " (check that all nodes use the same qos_reliability "
                         "and ROS_DOMAIN_ID)")
                 return
             if self._ready_since is None:

@@ -71,6 +71,12 @@ plant:
     description: start once this many nodes subscribe to the state topics (the graph runner sets it)
     validation:
       bounds<>: [0, 1000]
+  expected_clock_subscribers:
+    type: int
+    default_value: 0
+    description: "lockstep: also wait for this many /clock subscribers (the graph runner sets 1 when it records)"
+    validation:
+      bounds<>: [0, 1000]
   startup_delay:
     type: double
     default_value: 0.5
