@@ -36,6 +36,7 @@ from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
+from unittest import mock
 
 import numpy as np
 from nh_adaptive_tracker.sampled import SampledTracker
@@ -243,15 +244,8 @@ def engine_comparison(system: str, batch: int, steps: int, rounds: int = 3
     with tempfile.TemporaryDirectory(prefix="nh-compiled-") as tmp:
         startup = compiled_startup(system, tmp)
         # this process loads what the start-up compiled rather than compiling it again
-        before = os.environ.get(compiled.CACHE_ENV)
-        os.environ[compiled.CACHE_ENV] = tmp
-        try:
+        with mock.patch.dict(os.environ, {compiled.CACHE_ENV: tmp}):
             fast = simulate_batch(compiled_cfg, starts)
-        finally:
-            if before is None:
-                os.environ.pop(compiled.CACHE_ENV)
-            else:
-                os.environ[compiled.CACHE_ENV] = before
     ref = simulate_batch(cfg, starts)
     threads = numba.get_num_threads()
 

@@ -259,6 +259,7 @@ def _build_field(owner: str, name: str, desc: tuple, default: Any) -> _Field:
     ros_type = _ros_type_string(desc)
     if kind in (Nodetype.BASE, Nodetype.NAME):
         ann, factory, cls = _element(desc)
+        plain = None
         if cls is not None:
             conv = _message_converter(owner, name, cls)
         else:
@@ -269,8 +270,7 @@ def _build_field(owner: str, name: str, desc: tuple, default: Any) -> _Field:
                 factory = lambda: value  # noqa: E731
             plain = (float if base in _FLOATS else bool if base == "bool"
                      else str if base == "string" and not bound else None)
-            return _Field(name, ros_type, ann, factory, conv, False, plain)
-        return _Field(name, ros_type, ann, factory, conv, False)
+        return _Field(name, ros_type, ann, factory, conv, False, plain)
     elem_desc, size = spec
     elem_ann, elem_factory, elem_cls = _element(elem_desc)
     if kind == Nodetype.ARRAY:

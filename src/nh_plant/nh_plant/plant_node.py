@@ -252,17 +252,16 @@ class PlantNode(Node):
                 self._ready_since = None
                 if not self._waiting_logged and now - self._created > 5.0:
                     self._waiting_logged = True
+                    clock = (f", {self.clock_pub.get_subscription_count()} of "
+                             f"{self.expected_clock_subscribers} /clock subscribers"
+                             if self.clock_pub is not None and self.expected_clock_subscribers
+                             else "")
                     self.get_logger().warn(
                         f"waiting for the graph: {self.js_pub.get_subscription_count()} of "
                         f"{self.expected_subscribers} state subscribers, "
                         f"{self.count_publishers('effort_controller/commands')} command "
-                        f"publishers"
-                        + (f", {self.clock_pub.get_subscription_count()} of "
-                           f"{self.expected_clock_subscribers} /clock subscribers"
-                           if self.clock_pub is not None and self.expected_clock_subscribers
-                           else "")
-                        + " (check that all nodes use the same qos_reliability "
-                        "and ROS_DOMAIN_ID)")
+                        f"publishers{clock} (check that all nodes use the same "
+                        "qos_reliability and ROS_DOMAIN_ID)")
                 return
             if self._ready_since is None:
                 self._ready_since = now
