@@ -143,6 +143,29 @@ def test_entries_unused_for_a_month_are_pruned_when_a_new_one_is_written(tmp_pat
 
 
 @needs_numba
+def test_an_entry_pruned_by_another_process_while_loading_is_written_again(
+        tmp_path: Path, monkeypatch) -> None:
+    first, name = _build(tmp_path)
+    first.ready(name, (0.25,))
+    _as_a_new_process(first)
+    touched = []
+
+    def pruned_meanwhile(path: Path) -> None:  # another process's prune, just then
+        touched.append(path)
+        if len(touched) == 1:
+            path.unlink()
+            for f in (path.parent / "__pycache__").glob(f"{path.stem}.*"):
+                f.unlink()
+
+    monkeypatch.setattr(module_cache, "_touch", pruned_meanwhile)
+    second, _ = _build(tmp_path)
+    assert touched == [first.path]  # the entry was there, then gone before the import
+    assert second.path.read_text() == second.text
+    assert second.ready(name, (0.25,))(0.25) == math.sin(0.25) * 2.0
+    assert second.loaded_from_cache is False  # its machine code went with it
+
+
+@needs_numba
 def test_without_a_cache_directory_the_module_lives_in_memory() -> None:
     module, name = _build(None)
     assert module.path is None and module.name not in sys.modules

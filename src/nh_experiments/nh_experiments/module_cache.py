@@ -46,6 +46,17 @@ class CompiledModule:
             module = sys.modules[self.name]
             self.path = Path(module.__file__)  # the same text, maybe in another directory
             return module
+        try:
+            return self._import()
+        except FileNotFoundError:
+            # Another process pruned this entry (unused for a month) between our look
+            # at it and the import: write it again, now fresh, so no prune takes it
+            # twice (numba recompiles the machine code that went with it).
+            sys.modules.pop(self.name, None)
+            return self._import()
+
+    def _import(self) -> ModuleType:
+        assert self.path is not None
         if _write_once(self.path, self.text):  # a new entry: the stale ones go
             prune_cache(self.path.parent, keep=self.name)
         else:
