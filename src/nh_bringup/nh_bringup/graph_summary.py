@@ -71,7 +71,8 @@ def recording_check(nodes: dict, recorded: dict[str, int], namespace: str = "") 
     rec = nodes.get("recorder", {})
     states = plant.get("states_published")
     published = {
-        "/clock": states if plant.get("mode") == "lockstep" else 0,
+        # (a summary from before clocks_published: a clock every step)
+        "/clock": plant.get("clocks_published", states) if plant.get("mode") == "lockstep" else 0,
         "/joint_states": states,
         "/odom": states,
         "/desired_velocity": stab.get("published_total"),

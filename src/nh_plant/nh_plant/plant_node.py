@@ -2,7 +2,8 @@
 
 Publishes ``/joint_states`` (sensor_msgs/JointState) and ``/odom``
 (nav_msgs/Odometry, odom -> base_link) with the same stamp every step, and
-``/clock`` when it owns simulated time; subscribes effort commands on
+``/clock`` when it owns simulated time (to whoever subscribes: with no listener
+a step skips it); subscribes effort commands on
 ``/effort_controller/commands`` (std_msgs/Float64MultiArray, one entry per
 actuated joint in the documented order, see nh_kinematics.ros_interface) and
 holds each command over the step (zero-order hold).
@@ -188,6 +189,7 @@ class PlantNode(Node):
 
         self.k = 0  # index of the last published state
         self.states_published = 0
+        self.clocks_published = 0  # lockstep: steps with a /clock listener
         self.applied = np.zeros(self.system.p)
         self.command: np.ndarray | None = None  # latest valid command
         self.command_wall = -math.inf
@@ -469,8 +471,14 @@ class PlantNode(Node):
         js, odom = self._js, self._odom
         if self.lockstep:
             stamp = self.k * self.dt_ns
-            set_stamp(self._clock_msg.clock, stamp)
-            self.clock_pub.publish(self._clock_msg)
+            # /clock goes to whoever listens (a recorder, a sim-time node, ros2 topic):
+            # the graph's own loop reads the state stamps, and an unread clock costs
+            # each step its encode and write. A listener gets it from the next step on,
+            # as a late subscriber always did.
+            if self.clock_pub.get_subscription_count():
+                set_stamp(self._clock_msg.clock, stamp)
+                self.clock_pub.publish(self._clock_msg)
+                self.clocks_published += 1
         else:
             stamp = self.get_clock().now().nanoseconds
         state = encode_state(self.system, self.x, self.v, self.wheel_angles, self._joint_rates)
@@ -500,6 +508,7 @@ class PlantNode(Node):
             "mode": self.mode,
             "steps": self.k,
             "states_published": self.states_published,
+            "clocks_published": self.clocks_published,
             "states_dropped": self.states_dropped,
             "t_sim": self.k * self.dt,
             "x0": self.x0.tolist(),
