@@ -52,26 +52,24 @@ from nh_bringup.graph_supervisor import run_graph
 #: publishes once it holds one new sample of every topic it waits for; the first role
 #: starts the loop and counts it. ``ring``: one message per hop, three hops (the
 #: transport's limit for three hops). ``graph``: the lockstep graph's own topics, types
-#: and QoS, without the nodes' code: six deliveries and seven writes per step, as the
-#: plant (clock, joint_states, odom), the stabilizer and the tracker (command,
-#: diagnostics) make them.
+#: and QoS, without the nodes' code: six deliveries and four writes per step, as the
+#: plant (joint_states, odom), the stabilizer and the tracker (command) make them in the
+#: bench's unrecorded runs (the plant's /clock and the tracker's diagnostics go only to
+#: a listener, and there is none).
 RELAYS: dict[str, dict[str, tuple[tuple[str, ...], tuple[str, ...]]]] = {
     "ring": {"relay_a": (("/ring0",), ("/ring1",)),
              "relay_b": (("/ring1",), ("/ring2",)),
              "relay_c": (("/ring2",), ("/ring0",))},
-    "graph": {"plant": (("/effort_controller/commands",),
-                        ("/clock", "/joint_states", "/odom")),
+    "graph": {"plant": (("/effort_controller/commands",), ("/joint_states", "/odom")),
               "kinematic_stabilizer": (("/joint_states", "/odom"), ("/desired_velocity",)),
               "adaptive_tracker": (("/joint_states", "/odom", "/desired_velocity"),
-                                   ("/effort_controller/commands",
-                                    "/adaptive_tracker/diagnostics"))},
+                                   ("/effort_controller/commands",))},
 }
 _RELAY_TYPES = {"/ring0": "sensor_msgs/msg/JointState", "/ring1": "sensor_msgs/msg/JointState",
-                "/ring2": "sensor_msgs/msg/JointState", "/clock": "rosgraph_msgs/msg/Clock",
+                "/ring2": "sensor_msgs/msg/JointState",
                 "/joint_states": "sensor_msgs/msg/JointState", "/odom": "nav_msgs/msg/Odometry",
                 "/desired_velocity": "nh_msgs/msg/ReducedVelocityStamped",
-                "/effort_controller/commands": "std_msgs/msg/Float64MultiArray",
-                "/adaptive_tracker/diagnostics": "nh_msgs/msg/TrackerDiagnostics"}
+                "/effort_controller/commands": "std_msgs/msg/Float64MultiArray"}
 
 
 def _relay_topology(role: str) -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:

@@ -1,7 +1,7 @@
 # Parameters of the adaptive tracker node (tracker_node.py): the only place their
 # names, types, defaults and checks are written. Format: nh_node_tools/schema.py.
 # Every parameter is read at start-up only (read_only). Defaults are the paper's
-# gains; the shipped params files use k = 100 (README).
+# gains; the shipped car.yaml uses k = 100 (README).
 include: [graph_node, controller]
 
 adaptive_tracker:
@@ -14,7 +14,7 @@ adaptive_tracker:
   k:
     type: double
     default_value: 10.0
-    description: gain k of (12) (the paper's; params files - 100)
+    description: gain k of (12) (the paper's; car.yaml - 100)
     validation:
       bounds<>: [0.0, 1.0e6]
       gt<>: [0.0]
