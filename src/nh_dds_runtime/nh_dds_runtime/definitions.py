@@ -33,9 +33,11 @@ from rosbags.typesys.store import Typestore
 __all__ = [
     "InterfaceError",
     "defaults",
+    "definition_text",
     "fielddefs",
     "interface_dirs",
     "normalize_type_name",
+    "ros_type_string",
     "service_parts",
     "source_text",
     "typestore",
@@ -146,6 +148,44 @@ def defaults(name: str) -> dict[str, Any]:
     if text is None:
         return dict(_STANDARD_DEFAULTS.get(name, {}))
     return _parse_default_values(text)
+
+
+def ros_type_string(desc: tuple) -> str:
+    """The .msg spelling of a field type (``float64[]``, ``std_msgs/Header``, ...)."""
+    kind, spec = desc
+    if kind == Nodetype.BASE:
+        base, bound = spec
+        return f"{base}<={bound}" if bound else base
+    if kind == Nodetype.NAME:
+        return spec.replace("/msg/", "/")
+    inner = ros_type_string(spec[0])
+    if kind == Nodetype.ARRAY:
+        return f"{inner}[{spec[1]}]"
+    return f"{inner}[<={spec[1]}]" if spec[1] else f"{inner}[]"
+
+
+def definition_text(name: str | type) -> str:
+    """The .msg text of one type (a name, or a message class): its definition file
+    verbatim (one half of the .srv for a service structure), else regenerated from the
+    typestore (with the default values rosbags drops restored).
+
+    Recording assembles rosbag2's concatenated schema from these texts
+    (nh_bag.message_definition); the runtime itself needs no schema.
+    """
+    name = name._TYPE_NAME if isinstance(name, type) else normalize_type_name(str(name))
+    fielddefs(name)  # loaded (an unknown type raises here)
+    text = source_text(name)
+    if text is not None:
+        return text
+    consts, fields = typestore().fielddefs[name]  # as rosbags has it: no filler field
+    given = defaults(name)
+    lines = [f"{ctype} {cname}={cvalue}" for cname, ctype, cvalue in consts]
+    for fname, desc in fields:
+        line = f"{ros_type_string(desc)} {fname}"
+        if fname in given:
+            line += f" {given[fname]}"
+        lines.append(line)
+    return "\n".join(lines) + "\n"
 
 
 # --------------------------------------------------------------------------- loading

@@ -41,13 +41,15 @@ from .codec import build_codec
 from .definitions import (
     InterfaceError,
     defaults,
+    definition_text,
     fielddefs,
     interface_dirs,
     normalize_type_name,
+    ros_type_string,
     service_parts,
-    source_text,
     typestore,
 )
+from .type_description import type_hash as rihs01
 
 __all__ = [
     "InterfaceError",
@@ -224,20 +226,6 @@ class _Field:
     plain: type | None = None  # the type ``convert`` returns unchanged (see Message._PLAIN)
 
 
-def _ros_type_string(desc: tuple) -> str:
-    """The .msg spelling of a field type (``float64[]``, ``std_msgs/Header``, ...)."""
-    kind, spec = desc
-    if kind == Nodetype.BASE:
-        base, bound = spec
-        return f"{base}<={bound}" if bound else base
-    if kind == Nodetype.NAME:
-        return spec.replace("/msg/", "/")
-    inner = _ros_type_string(spec[0])
-    if kind == Nodetype.ARRAY:
-        return f"{inner}[{spec[1]}]"
-    return f"{inner}[<={spec[1]}]" if spec[1] else f"{inner}[]"
-
-
 def _element(desc: tuple) -> tuple[Any, Callable[[], Any], type | None]:
     """IDL annotation, default factory and message class of a non-array field type."""
     kind, spec = desc
@@ -256,7 +244,7 @@ def _element(desc: tuple) -> tuple[Any, Callable[[], Any], type | None]:
 
 def _build_field(owner: str, name: str, desc: tuple, default: Any) -> _Field:
     kind, spec = desc
-    ros_type = _ros_type_string(desc)
+    ros_type = ros_type_string(desc)
     if kind in (Nodetype.BASE, Nodetype.NAME):
         ann, factory, cls = _element(desc)
         plain = None
@@ -489,31 +477,6 @@ def service_wire_type(msg_type: type) -> type:
 def type_hash(name: str | type) -> str:
     """REP-2011 type hash ``RIHS01_<hex>`` of a message or service, as rosidl computes it
     (Jazzy puts it in endpoint USER_DATA)."""
-    from .type_description import type_hash as rihs01
-
     if isinstance(name, type):
         name = name._TYPE_NAME
     return rihs01(str(name))
-
-
-def definition_text(name: str | type) -> str:
-    """The .msg text of one type: its definition file verbatim (one half of the .srv for
-    a service structure), else regenerated from the typestore (with the default values
-    rosbags drops restored).
-
-    Recording assembles rosbag2's concatenated schema from these texts
-    (nh_bag.message_definition); the runtime itself needs no schema.
-    """
-    name = import_message(name)._TYPE_NAME
-    text = source_text(name)
-    if text is not None:
-        return text
-    consts, fields = typestore().fielddefs[name]
-    given = defaults(name)
-    lines = [f"{ctype} {cname}={cvalue}" for cname, ctype, cvalue in consts]
-    for fname, desc in fields:
-        line = f"{_ros_type_string(desc)} {fname}"
-        if fname in given:
-            line += f" {given[fname]}"
-        lines.append(line)
-    return "\n".join(lines) + "\n"

@@ -26,10 +26,16 @@ from typing import Any
 
 from rosbags.interfaces import Nodetype
 
-from .definitions import SERVICE_SUFFIXES, defaults, fielddefs, service_parts, source_text
+from .definitions import (
+    SERVICE_SUFFIXES,
+    defaults,
+    definition_text,
+    fielddefs,
+    service_parts,
+    source_text,
+)
 
-__all__ = ["FIELD_TYPE_IDS", "description_message", "type_description", "type_hash",
-           "type_sources"]
+__all__ = ["FIELD_TYPE_IDS", "type_description", "type_hash", "type_sources"]
 
 #: type_description_interfaces/msg/FieldType ids of the .msg base types.
 FIELD_TYPE_IDS = {
@@ -140,33 +146,11 @@ def _without_defaults(individual: dict[str, Any]) -> dict[str, Any]:
             "fields": [{"name": f["name"], "type": f["type"]} for f in individual["fields"]]}
 
 
-def description_message(name: str) -> Any:
-    """The description as a type_description_interfaces/msg/TypeDescription message."""
-    from .interfaces import import_message
-
-    td = import_message("type_description_interfaces/msg/TypeDescription")
-    individual = import_message("type_description_interfaces/msg/IndividualTypeDescription")
-    field = import_message("type_description_interfaces/msg/Field")
-    field_type = import_message("type_description_interfaces/msg/FieldType")
-
-    def build(d: dict[str, Any]) -> Any:
-        return individual(type_name=d["type_name"], fields=[
-            field(name=f["name"], type=field_type(**f["type"]), default_value=f["default_value"])
-            for f in d["fields"]])
-
-    description = type_description(name)
-    return td(type_description=build(description["type_description"]),
-              referenced_type_descriptions=[build(d) for d in
-                                            description["referenced_type_descriptions"]])
-
-
 def type_sources(name: str) -> list[tuple[str, str, str]]:
     """(type name, encoding, text) of the type and every type it references, as rcl
     answers ``include_type_sources``: ``msg``/``srv`` files, ``implicit`` (empty) for a
     service's structures. Standard messages are the typestore's regenerated text
     (rosbags keeps no comments), files are verbatim."""
-    from .interfaces import definition_text
-
     description = type_description(name)
     out = []
     for d in (description["type_description"], *description["referenced_type_descriptions"]):

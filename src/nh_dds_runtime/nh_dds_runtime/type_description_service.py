@@ -17,7 +17,7 @@ from .interfaces import import_message, import_service, type_hash
 from .logger import get_logger
 from .parameters import Parameter, ParameterDescriptor
 from .qos import qos_profile_services_default
-from .type_description import description_message, type_sources
+from .type_description import type_description, type_sources
 
 __all__ = ["START_PARAMETER", "TypeDescriptionService"]
 
@@ -60,3 +60,21 @@ class TypeDescriptionService:
                 for t, e, text in type_sources(name)]
         response.successful = True
         return response
+
+
+def description_message(name: str) -> Any:
+    """The description as a type_description_interfaces/msg/TypeDescription message."""
+    td = import_message("type_description_interfaces/msg/TypeDescription")
+    individual = import_message("type_description_interfaces/msg/IndividualTypeDescription")
+    field = import_message("type_description_interfaces/msg/Field")
+    field_type = import_message("type_description_interfaces/msg/FieldType")
+
+    def build(d: dict[str, Any]) -> Any:
+        return individual(type_name=d["type_name"], fields=[
+            field(name=f["name"], type=field_type(**f["type"]), default_value=f["default_value"])
+            for f in d["fields"]])
+
+    description = type_description(name)
+    return td(type_description=build(description["type_description"]),
+              referenced_type_descriptions=[build(d) for d in
+                                            description["referenced_type_descriptions"]])
