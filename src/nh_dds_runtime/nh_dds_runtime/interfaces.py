@@ -15,11 +15,6 @@ and ``bytes`` are accepted on assignment.
 
 Private cyclonedds API: ``cyclonedds.idl._main.IdlMeta`` (building an ``IdlStruct``
 class from a computed namespace) and ``cyclonedds.idl._support.Endianness``.
-
-Size: one module because it is one pipeline, definition -> fields -> converters ->
-``IdlStruct`` class -> codec, whose steps share the private cyclonedds hooks named above
-and one lock-guarded class cache; the definitions (``definitions``) and the codec
-(``codec``) are already apart.
 """
 
 from __future__ import annotations
