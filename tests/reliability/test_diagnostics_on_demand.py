@@ -4,6 +4,7 @@ something subscribes to it (the ROS idiom), while efforts go out for every pair.
 from __future__ import annotations
 
 from nh_adaptive_tracker.tracker_node import TrackerNode
+from nh_kinematics.ros_messages import stamp_ns
 from reliability_helpers import FakeRobot, InProcess
 
 X0 = [1.0, 1.0, 0.5]
@@ -35,8 +36,7 @@ def test_diagnostics_only_while_subscribed(domain_id: int) -> None:
         _send_pairs(g, fake, 20, 30)
         assert g.spin_until(lambda: len(viewer.diagnostics) >= 30, 10), len(viewer.diagnostics)
         assert trk.diagnostics_published == 30 == len(viewer.diagnostics)
-        stamps = [r.msg.header.stamp for r in viewer.diagnostics]
-        first = stamps[0].sec * 1_000_000_000 + stamps[0].nanosec
+        first = stamp_ns(viewer.diagnostics[0].msg.header.stamp)
         assert first == 1_000_000_000 + 20 * STEP_NS  # from the first pair after it joined
         assert all(not r.msg.stale_input and r.msg.law == "adaptive"
                    for r in viewer.diagnostics)

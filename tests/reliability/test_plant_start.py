@@ -7,6 +7,7 @@ And what it sends on ``/clock``: a clock per step while something listens, none 
 from __future__ import annotations
 
 from nh_dds_runtime.seam import Node, import_message
+from nh_kinematics.ros_messages import stamp_ns
 from nh_plant.plant_node import PlantNode
 from reliability_helpers import FakeRobot, InProcess
 
@@ -18,8 +19,8 @@ class ClockListener(Node):
     def __init__(self) -> None:
         super().__init__("clock_listener")
         self.stamps: list[int] = []
-        self.create_subscription(Clock, "/clock", lambda m: self.stamps.append(
-            m.clock.sec * 1_000_000_000 + m.clock.nanosec), 10)
+        self.create_subscription(Clock, "/clock",
+                                 lambda m: self.stamps.append(stamp_ns(m.clock)), 10)
 
 
 def test_a_recording_lockstep_plant_waits_for_its_clock_subscriber(domain_id: int) -> None:

@@ -11,10 +11,10 @@ holds each command over the step (zero-order hold).
 Time modes (parameter ``mode``):
 
 - ``lockstep``: step k+1 is integrated only after the command computed from
-  step k arrived; stamps are simulated time k*dt, published on /clock (to listeners). Runs
-  are deterministic and as fast as the graph allows. A command that does not
-  arrive within ``lockstep_timeout`` (wall seconds) is reported and the run
-  stops with an error instead of waiting forever.
+  step k arrived; stamps are simulated time k*dt, published on /clock (to
+  listeners). Runs are deterministic and as fast as the graph allows. A command
+  that does not arrive within ``lockstep_timeout`` (wall seconds) is reported and
+  the run stops with an error instead of waiting forever.
 - ``realtime``: steps on the wall clock at 1/dt like hardware, with the
   latest command; stamps are ROS time. A step with no new command since the
   previous state counts as a late command; a command older than
