@@ -59,7 +59,10 @@ def build_probe(workspace: Path) -> Path:
     (src / "probe").symlink_to(PROBE)
     cmd = (f"cd {workspace} && colcon build --cmake-args -DCMAKE_BUILD_TYPE=Release "
            "> build.log 2>&1 || { tail -30 build.log; exit 1; }")
-    subprocess.run([NH, "ros2", "--quiet", "bash", "-c", cmd], check=True, timeout=900)
+    built = subprocess.run([NH, "ros2", "--quiet", "bash", "-c", cmd], timeout=900)
+    if built.returncode:  # ./nh ros2 said why (no Jazzy: exit 3; a failed build: its log)
+        raise SystemExit(f"shell_probe_bench: could not build the probe in {workspace} "
+                         f"(exit {built.returncode}); it needs a ROS 2 Jazzy with rclcpp")
     return workspace / "install" / "nh_rclcpp_shell_probe" / "lib" / "nh_rclcpp_shell_probe" \
         / "shell_probe"
 
