@@ -337,10 +337,14 @@ class GraphConfig:
     # rclpy only: "stock" runs the nodes on rclpy's own SingleThreadedExecutor instead of
     # the project's lean one (nh_node_tools.rclpy_executor), the A/B of that choice
     executor: str = ""
+    # with composed: only the two controllers share a process, the plant runs alone (the
+    # README's layout for a robot: the driver separate, the controllers composed)
+    plant_apart: bool = False
 
     @property
     def label(self) -> str:
-        layout = "composed" if self.composed else "3 processes"
+        layout = ("plant + composed controllers" if self.composed and self.plant_apart
+                  else "composed" if self.composed else "3 processes")
         fifo = f", SCHED_FIFO {self.priority}" if self.priority else ""
         stock = ", rclpy's own executor" if self.executor == "stock" else ""
         return f"{self.mode}, {self.backend}, {layout}{fifo}{stock}"
@@ -357,7 +361,9 @@ def graph_benchmark(config: GraphConfig, seconds: float, domain_id: int) -> dict
                        "two_wheel.yaml", overrides=overrides, record=False, quiet=True,
                        timeout=600.0, domain_id=domain_id,
                        backends=dict.fromkeys(names, config.backend),
-                       compose=[names] if config.composed else [])
+                       compose=[[n for n in names if n != "plant"] if config.plant_apart
+                                else names]
+                       if config.composed else [])
         with mock.patch.dict(os.environ):  # the runner's children inherit it; restored after
             os.environ.pop("NH_RCLPY_EXECUTOR", None)
             if config.executor:
@@ -400,12 +406,14 @@ def rclpy_available() -> str:
 
 
 def configurations(with_rclpy: bool) -> list[GraphConfig]:
-    """The graph runs of the bench: both backends, both layouts, both modes, and the
-    composed real-time graph under SCHED_FIFO where the process may use it."""
+    """The graph runs of the bench: both backends, both layouts, both modes, the
+    composed real-time graph under SCHED_FIFO where the process may use it, and the
+    robot's layout (the plant alone, the controllers composed) in real time."""
     backends = ("dds", "rclpy") if with_rclpy else ("dds",)
     out = [GraphConfig(b, composed, mode) for mode in ("lockstep", "realtime")
            for b in backends for composed in (False, True)]
     out += [GraphConfig(b, True, "realtime", priority=FIFO_PRIORITY) for b in backends]
+    out.append(GraphConfig("dds", True, "realtime", plant_apart=True))  # the robot layout
     if with_rclpy:  # the lean executor's A/B: the same runs on rclpy's own
         out += [GraphConfig("rclpy", True, "lockstep", executor="stock"),
                 GraphConfig("rclpy", False, "realtime", executor="stock")]

@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 
 import graph_bench
+import pytest
 from scheduling_probe import can_use_fifo
 
 
@@ -37,12 +38,16 @@ def test_relay_and_timer_node_run_as_processes(domain_id: int) -> None:
     assert 0 < cpu < 1
 
 
-def test_one_composed_graph_configuration_runs(domain_id: int) -> None:
-    config = graph_bench.GraphConfig("dds", True, "realtime")
+@pytest.mark.parametrize(("plant_apart", "processes"), [
+    (False, ["container_plant+kinematic_stabilizer+adaptive_tracker"]),
+    (True, ["plant", "container_kinematic_stabilizer+adaptive_tracker"]),  # the robot layout
+])
+def test_one_composed_graph_configuration_runs(domain_id: int, plant_apart: bool,
+                                                processes: list[str]) -> None:
+    config = graph_bench.GraphConfig("dds", True, "realtime", plant_apart=plant_apart)
     run = graph_bench.graph_benchmark(config, 1.0, domain_id)
     assert run["exit_code"] == 0 and run["steps"] >= 400, run
-    assert list(run["cpu_fraction_per_process"]) == [
-        "container_plant+kinematic_stabilizer+adaptive_tracker"], run
+    assert sorted(run["cpu_fraction_per_process"]) == sorted(processes), run
     assert run["latency_ms"]["p50"] > 0
 
 
