@@ -370,7 +370,8 @@ def graph_benchmark(config: GraphConfig, seconds: float, domain_id: int) -> dict
                 os.environ["NH_RCLPY_EXECUTOR"] = config.executor
             code, summary = run_graph(run)
     plant = summary["nodes"]["plant"]
-    # Steady state: from each node's first step, without start-up (imports, discovery).
+    # Steady state: from each node's first step to its last, without start-up (imports,
+    # discovery) or the idle tail after the run.
     # Composed nodes share one process: its CPU is counted once.
     cpu: dict[str, float] = {}
     for name, node in summary["nodes"].items():

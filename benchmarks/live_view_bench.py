@@ -3,7 +3,7 @@
 The viewer is a Foxglove WebSocket client in this process (websocket-client, subprotocol
 ``foxglove.sdk.v1``, as Foxglove and Lichtblick connect) that subscribes to every
 channel and reads every frame for the whole run. The figure is the bridge process's CPU
-from its first frame on (``active_cpu_fraction``: every thread, the SDK's server
+from its first frame to its last (``active_cpu_fraction``: every thread, the SDK's server
 included), next to the frames it served. Part of ``benchmarks/graph_bench.py``.
 """
 

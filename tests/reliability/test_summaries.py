@@ -104,3 +104,25 @@ def test_start_up_objects_are_frozen_and_collections_timed() -> None:
     assert stats["frozen"] >= 50_000 and stats["gc_frozen_objects"] == stats["frozen"]
     assert stats["gc_collections"] >= 2  # the two asked for (and any automatic one)
     assert 0.0 < stats["gc_longest_pause_ms"] <= stats["gc_total_pause_ms"]
+
+
+def test_active_cpu_spans_the_first_to_the_last_mark(monkeypatch) -> None:
+    """The steady-state CPU figure: neither start-up before the first mark nor the idle
+    tail after the last (a controller outliving the plant, a container shutting down)
+    dilutes it; the tail's own CPU is counted (read at the end, not per mark)."""
+    from nh_node_tools import node_tools
+
+    clock = SimpleNamespace(cpu=2.0, wall=100.0)  # 2 s of start-up CPU before the work
+    monkeypatch.setattr(node_tools.time, "process_time", lambda: clock.cpu)
+    monkeypatch.setattr(node_tools.time, "monotonic", lambda: clock.wall)
+    active = node_tools.ActiveCpu()
+    assert active.fraction() is None
+    active.mark()
+    assert active.fraction() is None  # one mark: no window yet
+    for _ in range(10):  # 10 s of work at 0.3 cores
+        clock.cpu += 0.3
+        clock.wall += 1.0
+        active.mark()
+    clock.cpu += 0.01  # then 5 s idle, 10 ms of CPU (shutdown)
+    clock.wall += 5.0
+    assert math.isclose(active.fraction(), 3.01 / 10.0)  # not 3.01 / 15 (diluted)

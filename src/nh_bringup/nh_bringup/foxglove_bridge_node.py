@@ -105,7 +105,7 @@ class FoxgloveBridgeNode(Node):
                               message_encoding="cdr", context=self._fox)
             self.topics[channel.id()] = _Topic(name, fqn, type_name, channel)
         self._listener = _Listener()
-        self.active = ActiveCpu()  # CPU from the first frame served on (steady state)
+        self.active = ActiveCpu()  # CPU from the first frame served to the last (steady state)
         try:
             self.server = foxglove.start_server(
                 name=f"nh_stabilization {self.get_namespace()}", host=p["address"],
@@ -155,8 +155,7 @@ class FoxgloveBridgeNode(Node):
         def on_message(data: bytes) -> None:
             topic.received += 1
             log(bytes(data), log_time=time.time_ns())
-            if not topic.sent:
-                mark()
+            mark()  # the CPU window: first frame served to last
             topic.sent += 1
 
         return on_message

@@ -429,22 +429,29 @@ _PROCESS_START = time.monotonic()
 
 
 class ActiveCpu:
-    """CPU use of a node while it works: from ``mark()`` (its first step or message)
-    on, so start-up (imports, discovery) does not dilute a steady-state figure."""
+    """CPU use of a node while it works: from its first ``mark()`` (first step or
+    message) to its last, so neither start-up (imports, discovery) nor the idle tail
+    after the work (a controller outliving the plant, a container shutting down)
+    dilutes a steady-state figure."""
 
     def __init__(self) -> None:
         self._start: tuple[float, float] | None = None
+        self._last_wall = 0.0
 
     def mark(self) -> None:
-        """Start measuring (only the first call counts)."""
+        """The node worked now (call at every step or message: one clock read)."""
+        now = time.monotonic()
         if self._start is None:
-            self._start = (time.process_time(), time.monotonic())
+            self._start = (time.process_time(), now)
+        self._last_wall = now
 
     def fraction(self) -> float | None:
-        """CPU seconds per wall second since ``mark()``; None before it or at once after."""
+        """CPU seconds per wall second from the first ``mark()`` to the last; None before
+        two marks. The CPU is read now (reading it per mark would cost a system call per
+        step), so the tail's few milliseconds count: a little high, never diluted."""
         if self._start is None:
             return None
-        wall = time.monotonic() - self._start[1]
+        wall = self._last_wall - self._start[1]
         return (time.process_time() - self._start[0]) / wall if wall > 0 else None
 
 

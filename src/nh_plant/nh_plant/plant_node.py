@@ -489,6 +489,7 @@ class PlantNode(Node):
         self._answered = False
         self.states_published += 1
         self._state_wall = time.monotonic()
+        self.active_cpu.mark()  # the steady-state CPU window ends at the last state
         if self.drop_probability > 0.0:  # test-only loss injection, per message
             for pub, msg in ((self.js_pub, js), (self.odom_pub, odom)):
                 if self._drop_rng.random() < self.drop_probability:
