@@ -46,7 +46,7 @@ def _run(steps_per_s: float, cpu: dict[str, float] | None = None) -> dict:
 
 def test_report_takes_each_ratio_against_the_relay_of_its_own_repeat() -> None:
     cpu = {"kinematic_stabilizer": 0.05, "adaptive_tracker": 0.07, "plant": 0.2}
-    names = [bench.label(v) for v in bench.VARIANTS]
+    names = [v.label for v in bench.VARIANTS]
     result = {
         "repeats": 2, "seconds": 1.0,
         "relays": {"ring": [4000.0, 2000.0], "graph": [2000.0, 1000.0]},
@@ -60,6 +60,9 @@ def test_report_takes_each_ratio_against_the_relay_of_its_own_repeat() -> None:
     assert "75 / 78 / 80 % of the ring relay" in row, row
     assert "150 / 155 / 160 % of the graph relay" in row, row
     rt = next(line for line in text.splitlines() if line.startswith(f"| realtime 500 Hz, "
-                                                                   f"{names[-1]}"))
+                                                                   f"{names[2]}"))
     assert "0.32 / 0.32 / 0.32 (target < 0.5" in rt and "missed 0.10 / 0.10 / 0.10 %" in rt, rt
+    composed = next(v.label for v in bench.VARIANTS if v.composed)  # not a 3-process target
+    row = next(line for line in text.splitlines() if line.startswith(f"| lockstep, {composed}"))
+    assert "target" not in row, row
 

@@ -4,7 +4,8 @@
 //   shell_probe stabilizer --ros-args ...: subscribe /joint_states and /odom, check
 //     them, pair them by stamp, publish /desired_velocity with the state's stamp, v_d = 0;
 //   shell_probe tracker --ros-args ...: subscribe those and /desired_velocity, check
-//     and pair the three by stamp, publish /effort_controller/commands, zero effort.
+//     and pair the three by stamp, publish /effort_controller/commands, zero effort;
+//   shell_probe both --ros-args ...: the two in one process on one executor.
 // Zero stands in for the laws, whose compiled cost is ~1 us per call (results/perf.md,
 // the numba closed loop): the robot is held where it is.
 #include <chrono>
@@ -14,6 +15,7 @@
 #include <fstream>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "nav_msgs/msg/odometry.hpp"
 #include "nh_msgs/msg/reduced_velocity_stamped.hpp"
@@ -174,24 +176,23 @@ private:
   rclcpp::Subscription<Velocity>::SharedPtr vd_sub_;
 };
 
+// shell_probe stabilizer|tracker|both: "both" composes the two in one process on one
+// executor, as the controllers' container does for a robot.
 int main(int argc, char ** argv) {
   const std::string role = argc > 1 ? argv[1] : "";
-  if (role != "stabilizer" && role != "tracker") {
-    fprintf(stderr, "usage: shell_probe stabilizer|tracker --ros-args ...\n");
+  if (role != "stabilizer" && role != "tracker" && role != "both") {
+    fprintf(stderr, "usage: shell_probe stabilizer|tracker|both --ros-args ...\n");
     return 2;
   }
   rclcpp::init(argc, argv);
-  rclcpp::Node::SharedPtr node;
-  if (role == "stabilizer") {
-    node = std::make_shared<StabilizerProbe>();
-  } else {
-    node = std::make_shared<TrackerProbe>();
-  }
+  std::vector<rclcpp::Node::SharedPtr> nodes;
+  if (role != "tracker") {nodes.push_back(std::make_shared<StabilizerProbe>());}
+  if (role != "stabilizer") {nodes.push_back(std::make_shared<TrackerProbe>());}
   rclcpp::executors::SingleThreadedExecutor exec;
-  exec.add_node(node);
+  for (auto & node : nodes) {exec.add_node(node);}
   exec.spin();
-  exec.remove_node(node);
-  node.reset();
+  for (auto & node : nodes) {exec.remove_node(node);}
+  nodes.clear();  // the destructors write the summaries
   rclcpp::shutdown();
   return 0;
 }
