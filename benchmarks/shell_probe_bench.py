@@ -30,7 +30,6 @@ import contextlib
 import json
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
@@ -42,6 +41,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from graph_bench import relay_benchmark, spread  # noqa: E402
+from nh_bringup.graph_processes import Child, cpu_ticks, stop_children  # noqa: E402
 
 PROBE = ROOT / "benchmarks" / "probes" / "rclcpp_shells"
 CONFIG = ROOT / "src" / "nh_bringup" / "config" / "two_wheel.yaml"
@@ -76,7 +76,7 @@ class Variant:
 VARIANTS = (Variant("python", "python"), Variant("rclcpp", "python"),
             Variant("rclcpp", "rclcpp"), Variant("python", "python", composed=True),
             Variant("rclcpp", "rclcpp", composed=True))
-TICK = os.sysconf("SC_CLK_TCK")
+TICK = os.sysconf("SC_CLK_TCK")  # /proc CPU ticks per second
 
 
 def build_probe(workspace: Path) -> Path:
@@ -93,37 +93,6 @@ def build_probe(workspace: Path) -> Path:
                          f"(exit {built.returncode}); it needs a ROS 2 Jazzy with rclcpp")
     return workspace / "install" / "nh_rclcpp_shell_probe" / "lib" / "nh_rclcpp_shell_probe" \
         / "shell_probe"
-
-
-def _tree(pid: int) -> list[int]:
-    """pid and its descendants (the ./nh and ros2 wrappers exec, but be sure)."""
-    children: dict[int, list[int]] = {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as f:
-                    parent = int(f.read().rsplit(")", 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-            children.setdefault(parent, []).append(int(entry))
-    out, todo = [], [pid]
-    while todo:
-        p = todo.pop()
-        out.append(p)
-        todo += children.get(p, [])
-    return out
-
-
-def _cpu_s(pid: int) -> float:
-    total = 0
-    for p in _tree(pid):
-        try:
-            with open(f"/proc/{p}/stat") as f:
-                fields = f.read().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        total += int(fields[11]) + int(fields[12])
-    return total / TICK
 
 
 def graph_run(variant: Variant, mode: str, seconds: float, domain_id: int,
@@ -170,25 +139,17 @@ def graph_run(variant: Variant, mode: str, seconds: float, domain_id: int,
     try:
         if mode == "realtime":
             time.sleep(6.0)
-            before = {n: _cpu_s(p.pid) for n, p in procs.items()}
+            # (./nh and the ros2 wrapper exec: each pid is the node's process)
+            before = {n: cpu_ticks(p.pid) or 0 for n, p in procs.items()}
             t0 = time.monotonic()
             time.sleep(seconds)
             wall = time.monotonic() - t0
-            cpu = {n: (_cpu_s(p.pid) - before[n]) / wall for n, p in procs.items()}
+            cpu = {n: ((cpu_ticks(p.pid) or 0) - before[n]) / TICK / wall
+                   for n, p in procs.items()}
         procs["plant"].wait(timeout=t_final + 300)
-    finally:
-        for p in procs.values():  # the controllers outlive the plant: stop them
-            if p.poll() is None:
-                for pid in reversed(_tree(p.pid)):
-                    try:
-                        os.kill(pid, signal.SIGINT)
-                    except OSError:
-                        pass
-        for p in procs.values():
-            try:
-                p.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                p.kill()
+    finally:  # the controllers outlive the plant: stopped as the graph runner stops nodes
+        stop_children([Child(n, p, run_dir / f"{n}.log", {}) for n, p in procs.items()],
+                      grace=30.0)
         logs.close()
     if procs["plant"].returncode != 0 or not (run_dir / "plant.json").exists():
         tail = (run_dir / "plant.log").read_text().splitlines()[-5:]

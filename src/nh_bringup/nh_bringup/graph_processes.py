@@ -95,7 +95,7 @@ def stop_children(children: list[Child], grace: float = 10.0) -> None:
         c.exit_code = c.proc.poll()
 
 
-def _cpu_ticks(pid: int) -> int | None:
+def cpu_ticks(pid: int) -> int | None:
     """User + system clock ticks of a process so far (Linux /proc), None if it is gone."""
     try:
         with open(f"/proc/{pid}/stat") as f:
@@ -111,10 +111,10 @@ def wait_until_idle(pid: int, quiet_s: float = 0.5, limit_s: float = 30.0) -> No
     lag the producers by seconds). At least ``quiet_s``, at most ``limit_s``."""
     tick = 1.0 / os.sysconf("SC_CLK_TCK")
     deadline = time.monotonic() + limit_s
-    before = _cpu_ticks(pid)
+    before = cpu_ticks(pid)
     while before is not None and time.monotonic() < deadline:
         time.sleep(quiet_s)
-        now = _cpu_ticks(pid)
+        now = cpu_ticks(pid)
         if now is None or (now - before) * tick < 0.05 * quiet_s:
             return
         before = now
