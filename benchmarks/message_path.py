@@ -9,8 +9,9 @@ percent of a step), so the figures are a little above an unwrapped run's.
     python benchmarks/message_path.py [--t-final 10] [--system two_wheel]
 
 - ``encode``: ``msg.serialize()`` in ``Publisher.publish`` (the generated codec);
-- ``write``: the DDS write of those bytes (Cyclone, including its synchronous
-  delivery into the in-process readers);
+- ``write``: the DDS write of those bytes (Cyclone; no local reader takes them: the
+  container's nodes are intra-process, ``nh_dds_runtime.intra_process``) and their
+  hand-over to the subscriptions of the same process;
 - ``decode``: ``Subscription._deserialize`` of every sample the node takes;
 - ``callback``: the node's callbacks less the decode and the node's own publishes
   (the message fills, input checks, pairing and the control law);
@@ -42,7 +43,7 @@ def main(argv: list[str] | None = None) -> None:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
     from nh_dds_runtime.executor import Executor
-    from nh_dds_runtime.raw_io import write
+    from nh_dds_runtime.raw_io import pad, write
 
     from nh_bringup import container
     from nh_dds_runtime import entities
@@ -58,7 +59,10 @@ def main(argv: list[str] | None = None) -> None:
         t0 = pc()
         data = msg.serialize() if not isinstance(msg, (bytes, bytearray)) else bytes(msg)
         t1 = pc()
+        data = pad(data)
         write(self._ref, data, self.topic_name)
+        if self._intra is not None:  # as Publisher.publish
+            self._deliver_locally(data)
         t2 = pc()
         name = node_of(self)
         acc[name]["encode"] += t1 - t0

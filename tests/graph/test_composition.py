@@ -9,6 +9,7 @@ three-process graph, whichever nodes share a process.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -69,3 +70,37 @@ def test_container_refuses_unknown_nodes() -> None:
     proc = subprocess.run([sys.executable, "-m", "nh_bringup.container"],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode != 0 and "usage: container" in proc.stderr, proc.stderr
+
+
+def test_intra_process_delivery_changes_only_the_transport(tmp_path, domain_id: int) -> None:
+    """The container's nodes hand their samples over in-process (the default on the
+    runtime) or, with ``--no-intra-process``, over DDS: the same lockstep run bit for bit,
+    and every node hears every message either way."""
+    summaries = {}
+    for flag in ("", "--no-intra-process"):
+        files = {n: tmp_path / f"{n}{flag}.json" for n in
+                 ("plant", "kinematic_stabilizer", "adaptive_tracker")}
+        args = [a for n, f in files.items() for a in ("-p", f"{n}:summary_file:={f}")]
+        proc = subprocess.run(
+            [sys.executable, "-m", "nh_bringup.container", *files, *([flag] if flag else []),
+             "--ros-args", "--params-file", str(CONFIG_DIR / "car.yaml"),
+             "-p", "plant:mode:=lockstep", "-p", f"plant:t_final:={T_FINAL}", *args],
+            capture_output=True, text=True, timeout=240,
+            env={**os.environ, "ROS_DOMAIN_ID": str(domain_id), "NH_ROS_BACKEND": "dds"})
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        summaries[flag] = {n: json.loads(f.read_text()) for n, f in files.items()}
+    intra, dds = summaries[""], summaries["--no-intra-process"]
+    assert intra["plant"]["steps"] == dds["plant"]["steps"] == round(T_FINAL / 0.002)
+    assert intra["plant"]["x_final"] == dds["plant"]["x_final"]  # exact
+    assert intra["plant"]["v_final"] == dds["plant"]["v_final"]
+    counts = {"kinematic_stabilizer": ("published", "rejected_total", "unpaired", "last_rho"),
+              "adaptive_tracker": ("commands", "rejected", "unpaired", "old_pairs")}
+    for name, keys in counts.items():
+        assert {k: intra[name][k] for k in keys} == {k: dds[name][k] for k in keys}, name
+    assert intra["adaptive_tracker"]["commands"] >= intra["plant"]["steps"]  # one per state
+    # the transport: state pair to both controllers, v_d to the tracker, effort to the plant
+    steps = intra["plant"]["steps"]
+    assert intra["plant"]["samples_in_process"] >= steps
+    assert intra["kinematic_stabilizer"]["samples_in_process"] >= 2 * steps
+    assert intra["adaptive_tracker"]["samples_in_process"] >= 3 * steps
+    assert all("samples_in_process" not in s for s in dds.values()), dds

@@ -14,6 +14,12 @@ of three processes woken in turn. Parameters work as for separate processes:
 
 Use it for simulation (everything composed) and, on hardware, for the two
 controllers (``kinematic_stabilizer adaptive_tracker``) beside a separate driver.
+
+On this project's runtime the nodes' samples to each other also skip DDS
+(intra-process delivery, rclcpp's ``use_intra_process_comms``: see
+``nh_dds_runtime.intra_process``; the same bytes, so the same graph bit for bit),
+while other processes still get every sample over DDS. ``--no-intra-process`` turns
+that off (the A/B of it); real rclpy has no intra-process path and ignores it.
 """
 
 from __future__ import annotations
@@ -33,7 +39,8 @@ COMPONENTS = {
     "recorder": "nh_bringup.recorder_node:RecorderNode",
     "foxglove_bridge": "nh_bringup.foxglove_bridge_node:FoxgloveBridgeNode",
 }
-USAGE = ("usage: container NODE [NODE ...] [--ros-args ...]   (NODE: "
+NO_INTRA_PROCESS = "--no-intra-process"
+USAGE = (f"usage: container NODE [NODE ...] [{NO_INTRA_PROCESS}] [--ros-args ...]   (NODE: "
          + ", ".join(COMPONENTS) + ")")
 
 
@@ -50,12 +57,15 @@ def main(args: list[str] | None = None) -> None:
     rest = argv[1:]
     ros_at = rest.index("--ros-args") if "--ros-args" in rest else len(rest)
     names = rest[:ros_at]
+    intra_process = NO_INTRA_PROCESS not in names
+    names = [n for n in names if n != NO_INTRA_PROCESS]
     if not names:
         raise SystemExit(USAGE)
     if len(set(names)) != len(names):
         raise SystemExit(f"container: a node is named twice in {names}")
     factories = [component(n) for n in names]
-    raise SystemExit(run_nodes(factories, "container", [argv[0], *rest[ros_at:]]))
+    raise SystemExit(run_nodes(factories, "container", [argv[0], *rest[ros_at:]],
+                               intra_process=intra_process))
 
 
 if __name__ == "__main__":

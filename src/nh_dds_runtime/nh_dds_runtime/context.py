@@ -26,6 +26,7 @@ from . import logger, signals
 from .arguments import RosArgs, parse_ros_args
 from .graph_info import DISCOVERY_TOPIC, DISCOVERY_TYPE, GraphInfo, NodeEntities
 from .interfaces import import_message
+from .intra_process import IntraProcess
 from .network import (
     NetworkPlan,
     domain_id_from_env,
@@ -109,6 +110,7 @@ class DdsSession:
             self._topics: dict[str, tuple[Topic, type]] = {}
             self._lock = threading.Lock()
             self._endpoint_ids = itertools.count(1)
+            self.intra = IntraProcess()  # used when the context enables it
             pei = import_message(DISCOVERY_TYPE)
             self.graph = GraphInfo(
                 self.participant, self.publisher, self.topic(DISCOVERY_TOPIC, pei)
@@ -159,6 +161,10 @@ class Context:
         self._generation = 0  # bumped by init: a late shutdown never tears down a new session
         self._graph_hold = 0  # > 0: announcements deferred (graph_batch)
         self._graph_pending = False
+        # Samples between this context's nodes skip DDS (``intra_process``): rclcpp's
+        # use_intra_process_comms, for the whole context. Set after init, before the
+        # nodes exist (a component container does); endpoints made earlier keep DDS.
+        self.use_intra_process_comms = False
 
     def init(self, args: Sequence[str] | None = None, *, domain_id: int | None = None) -> None:
         """Parse ``args`` (``sys.argv`` if None), pick the domain and network."""
@@ -172,6 +178,7 @@ class Context:
             logger.configure(parsed.log_level, parsed.logger_levels)
             self._nodes = []
             self._generation += 1
+            self.use_intra_process_comms = False  # each init starts over, as rcl's options
             self._ok = True
         signals.register(self)
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import inspect
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from typing import Any
 
@@ -19,8 +20,9 @@ from cyclonedds.sub import DataReader
 
 from .clock import Clock, ClockType, ROSClock
 from .context import delete_entity
-from .qos import QoSProfile
-from .raw_io import ANY_STATE, take_all, write
+from .intra_process import IntraProcess, IntraSampleInfo
+from .qos import HistoryPolicy, QoSProfile
+from .raw_io import ANY_STATE, pad, take_all, write
 
 __all__ = ["GuardCondition", "MessageInfo", "Publisher", "Subscription", "Timer"]
 
@@ -44,12 +46,21 @@ class _TopicEndpoint:
 
 
 class Publisher(_TopicEndpoint):
-    """rclpy Publisher: ``publish(msg)`` or ``publish(serialized_bytes)``."""
+    """rclpy Publisher: ``publish(msg)`` or ``publish(serialized_bytes)``.
+
+    With ``intra`` (an intra-process publisher, see ``intra_process``) each sample also
+    goes straight to the subscriptions of its own context on its topic."""
 
     def __init__(self, node: Any, msg_type: type, topic_name: str, qos: QoSProfile,
-                 writer: DataWriter) -> None:
+                 writer: DataWriter, intra: IntraProcess | None = None) -> None:
         super().__init__(node, msg_type, topic_name, qos, writer)
         self._writer = writer
+        self._intra = intra
+        self._dds_topic = writer.topic.name
+        self._targets: tuple[Any, ...] = ()  # intra-process subscriptions, as of ...
+        self._targets_version = -1  # ... this version of the registry
+        if intra is not None:
+            intra.add(self._dds_topic, self, publisher=True)
 
     def publish(self, msg: Any) -> None:
         if type(msg) is self.msg_type:
@@ -65,10 +76,33 @@ class Publisher(_TopicEndpoint):
             data = msg.serialize()
         else:
             raise TypeError(f"Expected {self.msg_type._TYPE_NAME}, got {type(msg)}")
+        data = pad(data)  # the bytes a reader takes over DDS, padding included
         write(self._ref, data, self.topic_name)
+        if self._intra is not None:
+            self._deliver_locally(data)
+
+    def _local_targets(self) -> tuple[Any, ...]:
+        """The subscriptions of this context this intra-process publisher delivers to."""
+        intra = self._intra
+        version = intra.version
+        if version != self._targets_version:  # a subscription came or went
+            self._targets = intra.targets(self._dds_topic, self.qos_profile)
+            self._targets_version = version
+        return self._targets
+
+    def _deliver_locally(self, data: bytes) -> None:
+        targets = self._local_targets()
+        if targets:
+            info = IntraSampleInfo(time.time_ns(), self._gid)
+            for sub in targets:
+                sub.push_intra(data, info)
 
     def get_subscription_count(self) -> int:
-        return self._writer.get_publication_matched_status().current_count
+        """Matched subscriptions: over DDS, and (intra-process) in this context."""
+        count = self._writer.get_publication_matched_status().current_count
+        if self._intra is not None:
+            count += len(self._local_targets())
+        return count
 
     def wait_for_all_acked(self, timeout: Any = None) -> bool:
         """rclpy's: wait until every reliable subscription acknowledged everything;
@@ -85,6 +119,8 @@ class Publisher(_TopicEndpoint):
         self._node.destroy_publisher(self)
 
     def _delete(self) -> None:
+        if self._intra is not None:
+            self._intra.remove(self._dds_topic, self, publisher=True)
         delete_entity(self._writer)
         self._writer = None
 
@@ -114,10 +150,15 @@ def _wants_info(callback: Callable) -> bool:
 
 
 class Subscription(_TopicEndpoint):
-    """rclpy Subscription; ``raw=True`` delivers the serialized CDR bytes (with header)."""
+    """rclpy Subscription; ``raw=True`` delivers the serialized CDR bytes (with header).
+
+    With ``intra`` its context's intra-process publishers hand it samples directly
+    (:meth:`push_intra`): they wait in a queue of the subscription's history depth until
+    its executor runs them, one callback each, in the order they came."""
 
     def __init__(self, node: Any, msg_type: type, topic_name: str, callback: Callable,
-                 qos: QoSProfile, reader: DataReader, raw: bool) -> None:
+                 qos: QoSProfile, reader: DataReader, raw: bool,
+                 intra: IntraProcess | None = None) -> None:
         super().__init__(node, msg_type, topic_name, qos, reader)
         self.callback = callback
         self.raw = raw
@@ -134,6 +175,75 @@ class Subscription(_TopicEndpoint):
         self.decode_errors = 0
         self._decode_logged = -1e9
         self._decode_suppressed = 0
+        self._intra = intra
+        self._dds_topic = reader.topic.name
+        self._intra_queue: deque[tuple[bytes, IntraSampleInfo]] | None = None
+        self._intra_scheduled = False  # its _run_intra is in an executor's ready queue
+        self.intra_samples = 0  # taken from intra-process publishers (for the summaries)
+        self._intra_lock = threading.Lock()
+        if intra is not None:
+            # the depth its DDS reader keeps (dds_qos: KEEP_LAST 0 is 1; KEEP_ALL: all)
+            depth = (None if qos.history == HistoryPolicy.KEEP_ALL else max(qos.depth, 1))
+            self._intra_queue = deque(maxlen=depth)
+            intra.add(self._dds_topic, self, publisher=False)
+
+    # ------------------------------------------------------------------ intra-process
+    def push_intra(self, data: bytes, info: IntraSampleInfo) -> None:
+        """A sample from an intra-process publisher of this context (any thread)."""
+        if self._destroyed:
+            return
+        with self._intra_lock:
+            self._intra_queue.append((data, info))  # the oldest falls out beyond the depth
+            if self._intra_scheduled:
+                return
+        self.schedule_intra(self._node.executor)
+
+    def schedule_intra(self, executor: Any) -> None:
+        """Queue this subscription's next intra-process sample with ``executor`` (once:
+        each run queues the next), if it has one and is not queued already."""
+        if executor is None:
+            return  # not spun yet: the executor that adds the node schedules it
+        with self._intra_lock:
+            if self._intra_scheduled or not self._intra_queue:
+                return
+            self._intra_scheduled = True
+        executor._feed(self._run_intra)
+
+    def take_intra(self) -> list[tuple[bytes, IntraSampleInfo]]:
+        """Every intra-process sample waiting here, for a caller that reads the
+        subscription itself instead of an executor (``wait_for_message``)."""
+        if self._intra_queue is None:
+            return []
+        with self._intra_lock:
+            samples = list(self._intra_queue)
+            self._intra_queue.clear()
+        self.intra_samples += len(samples)
+        return samples
+
+    def unschedule_intra(self, executor: Any) -> None:
+        """Take this subscription's queued run out of ``executor`` (its node was removed
+        from it): the samples wait for the executor that adds the node next."""
+        with self._intra_lock:
+            if not self._intra_scheduled:
+                return
+            try:
+                executor._ready.remove(self._run_intra)
+            except ValueError:
+                return  # running now; it queues the next with the node's new executor
+            self._intra_scheduled = False
+
+    def _run_intra(self) -> Any:
+        with self._intra_lock:
+            queue = self._intra_queue
+            if not queue:
+                self._intra_scheduled = False
+                return None
+            data, info = queue.popleft()
+            self._intra_scheduled = False
+        self.intra_samples += 1
+        if queue:
+            self.schedule_intra(self._node.executor)  # behind what is queued already
+        return self.dispatch(data, info)
 
     def take_all(self) -> list[tuple[bytes, Any]]:
         """All valid samples currently in the reader (serialized bytes, sample info)."""
@@ -161,6 +271,8 @@ class Subscription(_TopicEndpoint):
     def _writer_gid(self, info: Any) -> bytes | None:
         """The 16-byte GUID of the writer of a sample (beyond rclpy's MessageInfo, which
         has no publisher), from its publication handle; None if it is gone already."""
+        if type(info) is IntraSampleInfo:
+            return info.publisher_gid
         handle = info.publication_handle
         gids = self._writer_gids
         gid = gids.get(handle)
@@ -189,13 +301,21 @@ class Subscription(_TopicEndpoint):
         )
 
     def get_publisher_count(self) -> int:
-        return self._reader.get_subscription_matched_status().current_count
+        """Matched publishers: over DDS, and (intra-process) in this context."""
+        count = self._reader.get_subscription_matched_status().current_count
+        if self._intra is not None:
+            count += self._intra.publisher_count(self._dds_topic, self.qos_profile)
+        return count
 
     def destroy(self) -> None:
         self._node.destroy_subscription(self)
 
     def _delete(self) -> None:
         self._destroyed = True
+        if self._intra is not None:
+            self._intra.remove(self._dds_topic, self, publisher=False)
+            with self._intra_lock:
+                self._intra_queue.clear()
         delete_entity(self.read_condition)
         delete_entity(self._reader)
         self._reader = None

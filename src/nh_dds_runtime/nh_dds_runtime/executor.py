@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import inspect
 import os
+import sys
 import threading
 import time
 import warnings
@@ -56,6 +57,17 @@ _NEVER = 2**63
 # a wait can return a little before its timeout: timers are asked from this much before
 # the soonest hint (asking early costs one call per timer, as without the skip)
 _EARLY_WAKE_NS = 200_000
+
+
+def _intra_poll_ns() -> int:
+    """Intra-process samples refill the ready queue as fast as it runs (a composed
+    lockstep loop never empties it): DDS readers, timers and guards then get a
+    zero-timeout wait this often. Not more often than every two GIL switch intervals:
+    the wait releases the GIL, which wakes a thread waiting for it, and CPython makes
+    the holder hand it over only to a thread that waited a whole interval without
+    such a wake-up -- a release every 1 ms starved every other Python thread of this
+    process (seen: a threading.Timer 2.5 s late; 10 ms: on time)."""
+    return int(max(2.0 * sys.getswitchinterval(), 0.001) * 1e9)
 
 __all__ = [
     "ConditionReachedException",
@@ -134,6 +146,9 @@ class Executor:
         self._polling: list[Task] = []  # suspended on an awaitable we cannot watch
         self._custom_groups = False
         self._gated = False
+        self._intra_fed = False  # intra-process samples come straight to the ready queue
+        self._poll_due_ns = 0  # with them: when DDS and timers are looked at next
+        self._poll_every_ns = _intra_poll_ns()
         me = weakref.ref(self)
 
         def on_shutdown() -> None:
@@ -166,6 +181,9 @@ class Executor:
                 self._nodes.remove(node)
                 node._executors.discard(self)
                 self._dirty = True
+                for sub in node._subscriptions:
+                    if sub._intra_queue is not None:
+                        sub.unschedule_intra(self)
         self.wake()
 
     def get_nodes(self) -> list[Any]:
@@ -186,6 +204,15 @@ class Executor:
                 except DDSException:
                     pass
             self._dirty = True
+
+    def _feed(self, fn: Callable[[], Any]) -> None:
+        """Queue an intra-process subscription's next sample (from any thread)."""
+        self._intra_fed = True
+        self._ready.append(fn)
+        self.wake()
+
+    def _poll_due(self) -> bool:
+        return self._intra_fed and time.monotonic_ns() >= self._poll_due_ns
 
     def wake(self, force: bool = False) -> None:
         """Make a blocked wait return (a no-op from the spinning thread itself)."""
@@ -281,6 +308,8 @@ class Executor:
             self._resume_polling()
         if not self._ready:
             self._wait_for_work(timeout_sec)
+        elif self._poll_due():
+            self._wait_for_work(0.0)
         if self._gated:
             self._run_gated(drain)
             return
@@ -299,7 +328,7 @@ class Executor:
                 if drain and self._gated:
                     self._run_gated(drain)
                     return
-            if not drain:
+            if not drain or self._poll_due():
                 return
 
     # ------------------------------------------------------------------ groups and tasks
@@ -412,6 +441,8 @@ class Executor:
             self._spin_thread = threading.get_ident()
             if self._polling:
                 self._resume_polling()
+            if self._poll_due():
+                self._wait_for_work(0.0)
             found = self._next_runnable()
             if found is not None:
                 task = self._task_for(*found)
@@ -478,6 +509,9 @@ class Executor:
                     ws.attach(cond)
                     self._attached[key] = cond
             self._subs, self._servers = subs, servers
+            for sub in subs:  # intra-process samples that came before this executor
+                if getattr(sub, "_intra_queue", None):
+                    sub.schedule_intra(self)
             self._timers, self._guards = timers, guards
             self._triggers = TriggerList(ws)
             #: id(read condition) -> (position, reader): subscriptions and clients first
@@ -512,6 +546,8 @@ class Executor:
         ctx = self._context
         if self._is_shutdown:
             return
+        if self._intra_fed:
+            self._poll_due_ns = time.monotonic_ns() + self._poll_every_ns
         if not ctx.ok():
             raise ExternalShutdownException()
         try:
@@ -613,6 +649,8 @@ class MultiThreadedExecutor(Executor):
             self._resume_polling()
         if not self._ready:
             self._wait_for_work(timeout_sec)
+        elif self._poll_due():
+            self._wait_for_work(0.0)
         while not self._is_shutdown:
             found = self._next_runnable()
             if found is None:
@@ -628,7 +666,7 @@ class MultiThreadedExecutor(Executor):
                 if found[2] is not None:
                     found[2].ending_execution(found[1])
                 return
-            if not drain:
+            if not drain or self._poll_due():
                 return
 
     def _work(self, task: Task) -> None:

@@ -34,6 +34,7 @@ from .context import Context, NotInitializedException, get_default_context
 from .entities import GuardCondition, Publisher, Subscription, Timer
 from .graph_info import NodeEntities
 from .interfaces import Message, import_message, import_service, type_hash
+from .intra_process import IntraProcess, offers_intra_process
 from .logger import RcutilsLogger, get_logger
 from .names import (
     dds_topic_name,
@@ -239,18 +240,25 @@ class Node:
 
     def _endpoint(
         self, msg_type: Any, topic: str, qos_profile: QoSProfile | int, writer: bool
-    ) -> tuple[Any, QoSProfile, str, Any, Any]:
+    ) -> tuple[Any, QoSProfile, str, Any, Any, IntraProcess | None]:
         """What a publisher or subscription needs: message class, QoS profile, resolved
-        name, DDS topic (``rt/...``) and DDS QoS with ``typehash=...;`` in USER_DATA."""
+        name, DDS topic (``rt/...``), DDS QoS with ``typehash=...;`` in USER_DATA, and the
+        context's intra-process registry if this endpoint takes part (``intra_process``:
+        every subscription, the publishers that offer it)."""
         self._check_alive()
         cls = self._msg_class(msg_type)
         profile = as_profile(qos_profile)
         fqn = self.resolve_topic_name(topic)
-        dds_topic = self._context.session.topic(
+        session = self._context.session
+        dds_topic = session.topic(
             dds_topic_name(fqn, profile.avoid_ros_namespace_conventions), cls
         )
+        intra = session.intra if self._context.use_intra_process_comms and (
+            not writer or offers_intra_process(profile)) else None
         user_data = f"typehash={type_hash(cls)};".encode()
-        return cls, profile, fqn, dds_topic, dds_qos(profile, user_data=user_data, writer=writer)
+        qos = dds_qos(profile, user_data=user_data, writer=writer,
+                      ignore_local=writer and intra is not None)
+        return cls, profile, fqn, dds_topic, qos, intra
 
     def create_publisher(
         self,
@@ -263,9 +271,10 @@ class Node:
         qos_overriding_options: Any = None,
         publisher_class: Any = None,
     ) -> Publisher:
-        cls, profile, fqn, dds_topic, qos = self._endpoint(msg_type, topic, qos_profile, True)
+        cls, profile, fqn, dds_topic, qos, intra = self._endpoint(
+            msg_type, topic, qos_profile, True)
         writer = DataWriter(self._context.session.publisher, dds_topic, qos=qos)
-        pub = Publisher(self, cls, fqn, profile, writer)
+        pub = Publisher(self, cls, fqn, profile, writer, intra)
         with self._lock:
             self._publishers.append(pub)
         self._context.graph_changed()
@@ -283,10 +292,12 @@ class Node:
         qos_overriding_options: Any = None,
         raw: bool = False,
     ) -> Subscription:
-        cls, profile, fqn, dds_topic, qos = self._endpoint(msg_type, topic, qos_profile, False)
+        cls, profile, fqn, dds_topic, qos, intra = self._endpoint(
+            msg_type, topic, qos_profile, False)
         reader = DataReader(self._context.session.subscriber, dds_topic, qos=qos)
-        sub = self._join_group(Subscription(self, cls, fqn, callback, profile, reader, raw),
-                               callback_group)
+        sub = self._join_group(
+            Subscription(self, cls, fqn, callback, profile, reader, raw, intra),
+            callback_group)
         with self._lock:
             self._subscriptions.append(sub)
         self._entities_changed()

@@ -233,11 +233,14 @@ def profile_from_dds(qos: Qos) -> QoSProfile:
     return QoSProfile(**kwargs)
 
 
-def dds_qos(profile: QoSProfile, *, user_data: bytes, writer: bool) -> Qos:
+def dds_qos(profile: QoSProfile, *, user_data: bytes, writer: bool,
+            ignore_local: bool = False) -> Qos:
     """Cyclone DDS QoS for a ROS endpoint, following rmw_cyclonedds' create_readwrite_qos.
 
     BEST_AVAILABLE is resolved statically: a writer offers the strongest policies
     (reliable, transient-local), a reader requests the weakest so it matches anything.
+    ``ignore_local``: the endpoint matches nothing in its own participant (an
+    intra-process writer, which delivers there itself: ``intra_process``).
     """
     if profile.history == HistoryPolicy.KEEP_ALL:
         history = Policy.History.KeepAll
@@ -286,4 +289,6 @@ def dds_qos(profile: QoSProfile, *, user_data: bytes, writer: bool) -> Qos:
         policies.append(Policy.Deadline(deadline=profile.deadline.nanoseconds))
     if _ns(profile.lifespan) is not None and writer:
         policies.append(Policy.Lifespan(lifespan=profile.lifespan.nanoseconds))
+    if ignore_local:
+        policies.append(Policy.IgnoreLocal.Participant)
     return Qos(*policies)

@@ -28,8 +28,8 @@ from .signals import deferred as _deferred_handlers
 from .signals import inside_binding as _inside
 from .signals import run_deferred
 
-__all__ = ["ANY_STATE", "TriggerList", "matched_handles", "take_all", "wait_triggered",
-           "write"]
+__all__ = ["ANY_STATE", "TriggerList", "matched_handles", "pad", "take_all",
+           "wait_triggered", "write"]
 
 ANY_STATE = SampleState.Any | ViewState.Any | InstanceState.Any
 TAKE_BATCH = 256
@@ -37,9 +37,14 @@ TAKE_BATCH = 256
 _PAD = (b"", b"\0\0\0", b"\0\0", b"\0")
 
 
+def pad(data: bytes) -> bytes:
+    """``data`` padded to a multiple of 4 bytes (itself if it is one already)."""
+    return data + _PAD[len(data) & 3]
+
+
 def write(writer_ref: int, data: bytes, what: str) -> None:
     """Write one serialized sample (padded to 4 bytes); ``what`` names it in errors."""
-    ret = ddspy_write(writer_ref, data + _PAD[len(data) & 3])
+    ret = ddspy_write(writer_ref, pad(data))
     if ret < 0:
         raise DDSException(ret, f"Occurred while writing {what}")
 

@@ -64,7 +64,8 @@ def wait_for_message(
             # dispatch sets ``arrived``)
             slice_ns = int(min(0.05 if left is None else left, 0.05) * 1e9)
             waitset.wait(max(slice_ns, 0))
-            for data, info in sub.take_all():
+            # (a publisher of this process may have handed it over without DDS)
+            for data, info in (*sub.take_all(), *sub.take_intra()):
                 sub.dispatch(data, info)
                 if got:
                     break

@@ -44,6 +44,7 @@ from nh_dds_runtime.seam import (
 from nh_dds_runtime.signals import deferrable
 
 from nh_node_tools import dds_log, files
+from nh_node_tools.endpoints import publisher_gids, samples_in_process
 from nh_node_tools.schema import ParamSpec, load_schema, override_warnings
 
 EXIT_BAD_PARAMETER = 2
@@ -228,11 +229,14 @@ def run_node(factory: Callable[[], Any], name: str, args: list[str] | None = Non
 
 
 def run_nodes(factories: Sequence[Callable[[], Any]], name: str,
-              args: list[str] | None = None) -> int:
+              args: list[str] | None = None, intra_process: bool = False) -> int:
     """Run several nodes in this process on one executor (composition) until one is done.
 
     As in a ROS 2 component container the nodes share one context and one
     single-threaded executor, and still talk to each other over their topics.
+    ``intra_process`` (this runtime only; rclpy has no such path): their samples to
+    each other skip DDS, as rclcpp's ``use_intra_process_comms`` (nh_dds_runtime's
+    ``intra_process``); other processes still get every sample over DDS.
     The first node whose ``done`` turns true ends the process (the plant, when it
     reaches ``t_final``); the exit code is the largest of the nodes' ``exit_code``.
     """
@@ -253,6 +257,9 @@ def run_nodes(factories: Sequence[Callable[[], Any]], name: str,
         print(f"[{name}] invalid arguments or parameters file: {_one_line(exc)}",
               file=sys.stderr, flush=True)
         return EXIT_BAD_PARAMETER
+    if intra_process and BACKEND == "dds":
+        from nh_dds_runtime.context import get_default_context
+        get_default_context().use_intra_process_comms = True
     # SIGTERM (the graph runner's stop signal) behaves like Ctrl-C -- once the node is out
     # of a DDS call that calls Python back (nh_dds_runtime.signals: raising there crashed
     # the binding).
@@ -482,16 +489,7 @@ def write_node_summary(node: Any, path: str, summary: Mapping[str, Any]) -> bool
     gids = publisher_gids(node)
     if gids and "publisher_gids" not in summary:
         summary = {**summary, "publisher_gids": gids}
+    in_process = samples_in_process(node)
+    if in_process is not None:
+        summary = {**summary, "samples_in_process": in_process}
     return files.write_summary(path, summary, node.get_logger().error) is None
-
-
-def publisher_gids(node: Any) -> dict[str, list[str]]:
-    """Topic -> the GUIDs (hex) of the node's publishers, for the graph runner's
-    per-publisher recording check. The project's runtime knows them; rclpy's Publisher
-    exposes none (then {})."""
-    out: dict[str, list[str]] = {}
-    for pub in getattr(node, "publishers", []):
-        gid = getattr(pub, "_gid", None)
-        if isinstance(gid, bytes):
-            out.setdefault(pub.topic_name, []).append(gid.hex())
-    return out
