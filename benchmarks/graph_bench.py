@@ -340,6 +340,9 @@ class GraphConfig:
     # with composed: only the two controllers share a process, the plant runs alone (the
     # README's layout for a robot: the driver separate, the controllers composed)
     plant_apart: bool = False
+    # with composed on the runtime: False sends the container's samples over DDS (the A/B
+    # of intra-process delivery, nh_dds_runtime.intra_process)
+    intra_process: bool = True
 
     @property
     def label(self) -> str:
@@ -347,7 +350,8 @@ class GraphConfig:
                   else "composed" if self.composed else "3 processes")
         fifo = f", SCHED_FIFO {self.priority}" if self.priority else ""
         stock = ", rclpy's own executor" if self.executor == "stock" else ""
-        return f"{self.mode}, {self.backend}, {layout}{fifo}{stock}"
+        dds = ", over DDS (no intra-process)" if not self.intra_process else ""
+        return f"{self.mode}, {self.backend}, {layout}{fifo}{stock}{dds}"
 
 
 def graph_benchmark(config: GraphConfig, seconds: float, domain_id: int) -> dict:
@@ -363,7 +367,7 @@ def graph_benchmark(config: GraphConfig, seconds: float, domain_id: int) -> dict
                        backends=dict.fromkeys(names, config.backend),
                        compose=[[n for n in names if n != "plant"] if config.plant_apart
                                 else names]
-                       if config.composed else [])
+                       if config.composed else [], intra_process=config.intra_process)
         with mock.patch.dict(os.environ):  # the runner's children inherit it; restored after
             os.environ.pop("NH_RCLPY_EXECUTOR", None)
             if config.executor:
@@ -381,7 +385,9 @@ def graph_benchmark(config: GraphConfig, seconds: float, domain_id: int) -> dict
     out = {"config": config.label, "exit_code": code, "steps": plant.get("steps"),
            "wall_s": plant.get("wall_time_s"), "steps_per_s": plant.get("steps_per_s"),
            "real_time_factor": plant.get("real_time_factor"),
-           "cpu_fraction_per_process": cpu, "cpu_fraction_total": round(sum(cpu.values()), 4)}
+           "cpu_fraction_per_process": cpu, "cpu_fraction_total": round(sum(cpu.values()), 4),
+           "samples_in_process": {name: node.get("samples_in_process")
+                                  for name, node in summary["nodes"].items()}}
     if config.mode == "realtime":
         out.update({
             "latency_ms": plant.get("latency_ms"),
@@ -408,13 +414,17 @@ def rclpy_available() -> str:
 
 def configurations(with_rclpy: bool) -> list[GraphConfig]:
     """The graph runs of the bench: both backends, both layouts, both modes, the
-    composed real-time graph under SCHED_FIFO where the process may use it, and the
-    robot's layout (the plant alone, the controllers composed) in real time."""
+    composed real-time graph under SCHED_FIFO where the process may use it, the
+    robot's layout (the plant alone, the controllers composed) in real time, and the
+    composed lockstep and SCHED_FIFO runs again without intra-process delivery."""
     backends = ("dds", "rclpy") if with_rclpy else ("dds",)
     out = [GraphConfig(b, composed, mode) for mode in ("lockstep", "realtime")
            for b in backends for composed in (False, True)]
     out += [GraphConfig(b, True, "realtime", priority=FIFO_PRIORITY) for b in backends]
     out.append(GraphConfig("dds", True, "realtime", plant_apart=True))  # the robot layout
+    # intra-process delivery's A/B: the composed runs of the two targets over DDS
+    out += [GraphConfig("dds", True, "lockstep", intra_process=False),
+            GraphConfig("dds", True, "realtime", priority=FIFO_PRIORITY, intra_process=False)]
     if with_rclpy:  # the lean executor's A/B: the same runs on rclpy's own
         out += [GraphConfig("rclpy", True, "lockstep", executor="stock"),
                 GraphConfig("rclpy", False, "realtime", executor="stock")]

@@ -38,22 +38,29 @@ def test_relay_and_timer_node_run_as_processes(domain_id: int) -> None:
     assert 0 < cpu < 1
 
 
-@pytest.mark.parametrize(("plant_apart", "processes"), [
-    (False, ["container_plant+kinematic_stabilizer+adaptive_tracker"]),
-    (True, ["plant", "container_kinematic_stabilizer+adaptive_tracker"]),  # the robot layout
+@pytest.mark.parametrize(("plant_apart", "intra_process", "processes"), [
+    (False, True, ["container_plant+kinematic_stabilizer+adaptive_tracker"]),
+    (True, True, ["plant", "container_kinematic_stabilizer+adaptive_tracker"]),  # robot layout
+    (False, False, ["container_plant+kinematic_stabilizer+adaptive_tracker"]),  # over DDS
 ])
 def test_one_composed_graph_configuration_runs(domain_id: int, plant_apart: bool,
+                                                intra_process: bool,
                                                 processes: list[str]) -> None:
-    config = graph_bench.GraphConfig("dds", True, "realtime", plant_apart=plant_apart)
+    config = graph_bench.GraphConfig("dds", True, "realtime", plant_apart=plant_apart,
+                                     intra_process=intra_process)
+    assert ("over DDS" in config.label) is not intra_process
     run = graph_bench.graph_benchmark(config, 1.0, domain_id)
     assert run["exit_code"] == 0 and run["steps"] >= 400, run
     assert sorted(run["cpu_fraction_per_process"]) == sorted(processes), run
+    handed_over = run["samples_in_process"]["adaptive_tracker"]  # v_d, in-process or not
+    assert (handed_over is not None and handed_over > 0) is intra_process, run
     assert run["latency_ms"]["p50"] > 0
 
 
 def test_report_lists_every_configuration_with_its_targets() -> None:
     configs = graph_bench.configurations(with_rclpy=False)
     assert {c.label for c in configs} >= {label for label, _ in graph_bench.TARGETS}
+    assert len({c.label for c in configs}) == len(configs)  # each its own row
     figures = {"steps_per_s": 800.0, "cpu_total": 0.3, "latency_p50_ms": 1.0,
                "latency_p99_ms": 1.5, "missed_fraction": 0.001, "late_fraction": 0.002}
     table = {c.label: {k: graph_bench.spread([v, 2 * v, 3 * v]) for k, v in figures.items()}

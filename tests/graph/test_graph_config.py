@@ -30,3 +30,12 @@ def test_the_cli_refuses_the_same_domain_ids() -> None:
     for text, needle in ((str(MAX_DOMAIN_ID + 1), "out of range"), ("x1", "not an integer")):
         with pytest.raises(argparse.ArgumentTypeError, match=needle):
             _domain_id(text)
+
+
+def test_the_cli_composes_in_process_unless_asked_not_to(tmp_path) -> None:
+    from nh_bringup.graph import graph_run_from_args, parse_args
+
+    for flags, expected in (([], True), (["--no-intra-process"], False)):
+        run = graph_run_from_args(parse_args(["--compose", "--run-dir", str(tmp_path),
+                                              *flags]))
+        assert run.compose and run.intra_process is expected

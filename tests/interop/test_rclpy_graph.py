@@ -95,3 +95,25 @@ def test_composed_lockstep_on_rclpy_equals_in_process(ros2, tmp_path) -> None:
     summary = ros2.run_graph(run)
     assert len({n["process"] for n in summary["nodes"].values()}) == 1
     _assert_equals_simulator(summary, "space", overrides)
+
+
+def test_runtime_container_beside_an_rclpy_plant(ros2, tmp_path) -> None:
+    """The robot layout across backends: the runtime's container of the two controllers
+    (v_d handed over in-process, its writers ignoring their own participant) and the
+    plant on real rclpy (rmw_cyclonedds): the state and the effort cross over DDS."""
+    controllers = ["kinematic_stabilizer", "adaptive_tracker"]
+    backends = {name: ("dds" if name in controllers else "rclpy") for name in NODE_NAMES}
+    overrides = [f"t_final:={T_FINAL}"]
+    params = CONFIG_DIR / "car.yaml"
+    run = GraphRun(system="car", run_dir=tmp_path, params_file=params,
+                   overrides=["system:=car", *overrides], record=True, quiet=True,
+                   timeout=300.0, domain_id=ros2.domain, backends=backends,
+                   compose=[controllers])
+    summary = ros2.run_graph(run)
+    nodes = summary["nodes"]
+    assert nodes["plant"]["backend"] == "rclpy"
+    assert nodes["kinematic_stabilizer"]["process"] == nodes["adaptive_tracker"]["process"]
+    steps = nodes["plant"]["steps"]
+    assert nodes["adaptive_tracker"]["samples_in_process"] >= steps  # v_d, not over DDS
+    assert summary["recording"]["dropped"] == 0, summary["recording"]  # a recorder apart
+    _assert_equals_simulator(summary, "car", overrides)

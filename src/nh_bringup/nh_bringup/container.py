@@ -31,6 +31,8 @@ from typing import Any
 
 from nh_node_tools.node_tools import run_nodes
 
+from nh_bringup.graph_config import NO_INTRA_PROCESS
+
 #: Node name -> ``module:Class`` of every node the container can load.
 COMPONENTS = {
     "plant": "nh_plant.plant_node:PlantNode",
@@ -39,7 +41,6 @@ COMPONENTS = {
     "recorder": "nh_bringup.recorder_node:RecorderNode",
     "foxglove_bridge": "nh_bringup.foxglove_bridge_node:FoxgloveBridgeNode",
 }
-NO_INTRA_PROCESS = "--no-intra-process"
 USAGE = (f"usage: container NODE [NODE ...] [{NO_INTRA_PROCESS}] [--ros-args ...]   (NODE: "
          + ", ".join(COMPONENTS) + ")")
 

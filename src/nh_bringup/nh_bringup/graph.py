@@ -167,6 +167,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                     default=[], metavar="NODE,NODE,...",
                     help="run these nodes in one process on one executor (repeatable; "
                          f"alone: {DEFAULT_COMPOSE})")
+    ap.add_argument("--no-intra-process", action="store_true",
+                    help="composed nodes talk over DDS, not in-process (the A/B of it)")
     ap.add_argument("--backend", action="append", default=[], metavar="[NODE=]BACKEND",
                     help="rclpy or dds, for every node or for NODE only (repeatable); "
                          "default: NH_ROS_BACKEND, else rclpy if it imports")
@@ -230,7 +232,8 @@ def graph_run_from_args(ns: argparse.Namespace) -> GraphRun:
     return GraphRun(system=ns.system, run_dir=run_dir, params_file=params, overrides=overrides,
                     record=not ns.no_record, domain_id=ns.domain_id, quiet=ns.quiet,
                     timeout=ns.timeout, backends=parse_backends(ns.backend),
-                    compose=parse_compose(ns.compose), namespace=_namespace(ns.namespace),
+                    compose=parse_compose(ns.compose), intra_process=not ns.no_intra_process,
+                    namespace=_namespace(ns.namespace),
                     live=ns.live, live_port=ns.live_port)
 
 

@@ -18,7 +18,13 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from nh_bringup.graph_config import MODULES, GraphRun, namespaced_args, node_extra_args
+from nh_bringup.graph_config import (
+    MODULES,
+    NO_INTRA_PROCESS,
+    GraphRun,
+    namespaced_args,
+    node_extra_args,
+)
 
 
 def _die_with_parent() -> None:
@@ -60,7 +66,8 @@ def start_child(run: GraphRun, nodes: list[str], env: dict[str, str]) -> Child:
     if len(nodes) == 1:
         cmd = [sys.executable, "-u", "-m", MODULES[name], *args]
     else:
-        cmd = [sys.executable, "-u", "-m", "nh_bringup.container", *nodes, *args]
+        flags = [] if run.intra_process else [NO_INTRA_PROCESS]
+        cmd = [sys.executable, "-u", "-m", "nh_bringup.container", *nodes, *flags, *args]
     backends = {run.backends[n] for n in nodes if n in run.backends}
     if len(backends) > 1:
         raise SystemExit(f"graph: nodes {nodes} share a process but not a backend "

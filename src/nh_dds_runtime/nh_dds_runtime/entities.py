@@ -196,7 +196,16 @@ class Subscription(_TopicEndpoint):
             self._intra_queue.append((data, info))  # the oldest falls out beyond the depth
             if self._intra_scheduled:
                 return
-        self.schedule_intra(self._node.executor)
+            executor = self._executor()
+            if executor is None:
+                return  # not spun yet: the executor that adds the node schedules it
+            self._intra_scheduled = True
+        executor._feed(self._run_intra)
+
+    def _executor(self) -> Any:
+        """The executor spinning this subscription's node (None if none: not spun yet)."""
+        executors = self._node._executors
+        return next(iter(executors)) if executors else None
 
     def schedule_intra(self, executor: Any) -> None:
         """Queue this subscription's next intra-process sample with ``executor`` (once:
@@ -239,10 +248,11 @@ class Subscription(_TopicEndpoint):
                 self._intra_scheduled = False
                 return None
             data, info = queue.popleft()
-            self._intra_scheduled = False
+            executor = self._executor() if queue else None  # the next, behind the others
+            self._intra_scheduled = executor is not None
         self.intra_samples += 1
-        if queue:
-            self.schedule_intra(self._node.executor)  # behind what is queued already
+        if executor is not None:
+            executor._feed(self._run_intra)
         return self.dispatch(data, info)
 
     def take_all(self) -> list[tuple[bytes, Any]]:
