@@ -20,11 +20,12 @@ NODE_NAMES = [name for name, _ in NODES]
 
 
 def _run(ros2, tmp_path, system: str, backends: dict[str, str], overrides: list[str],
-         record: bool = False) -> dict:
+         record: bool = False, compose: list[list[str]] | None = None) -> dict:
     params = CONFIG_DIR / f"{system}.yaml"
     run = GraphRun(system=system, run_dir=tmp_path, params_file=params,
                    overrides=[f"system:={system}", *overrides], record=record, quiet=True,
-                   timeout=300.0, domain_id=ros2.domain, backends=backends)
+                   timeout=300.0, domain_id=ros2.domain, backends=backends,
+                   compose=compose or [])
     return ros2.run_graph(run)
 
 
@@ -87,12 +88,7 @@ def test_composed_lockstep_on_rclpy_equals_in_process(ros2, tmp_path) -> None:
     """The container on real rclpy: three nodes, one process, one rclpy executor."""
     backends = dict.fromkeys(NODE_NAMES, "rclpy")
     overrides = [f"t_final:={T_FINAL}"]
-    params = CONFIG_DIR / "space.yaml"
-    run = GraphRun(system="space", run_dir=tmp_path, params_file=params,
-                   overrides=["system:=space", *overrides], record=False, quiet=True,
-                   timeout=300.0, domain_id=ros2.domain, backends=backends,
-                   compose=[NODE_NAMES])
-    summary = ros2.run_graph(run)
+    summary = _run(ros2, tmp_path, "space", backends, overrides, compose=[NODE_NAMES])
     assert len({n["process"] for n in summary["nodes"].values()}) == 1
     _assert_equals_simulator(summary, "space", overrides)
 
@@ -104,12 +100,8 @@ def test_runtime_container_beside_an_rclpy_plant(ros2, tmp_path) -> None:
     controllers = ["kinematic_stabilizer", "adaptive_tracker"]
     backends = {name: ("dds" if name in controllers else "rclpy") for name in NODE_NAMES}
     overrides = [f"t_final:={T_FINAL}"]
-    params = CONFIG_DIR / "car.yaml"
-    run = GraphRun(system="car", run_dir=tmp_path, params_file=params,
-                   overrides=["system:=car", *overrides], record=True, quiet=True,
-                   timeout=300.0, domain_id=ros2.domain, backends=backends,
+    summary = _run(ros2, tmp_path, "car", backends, overrides, record=True,
                    compose=[controllers])
-    summary = ros2.run_graph(run)
     nodes = summary["nodes"]
     assert nodes["plant"]["backend"] == "rclpy"
     assert nodes["kinematic_stabilizer"]["process"] == nodes["adaptive_tracker"]["process"]

@@ -29,10 +29,6 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
-from nh_node_tools.node_tools import run_nodes
-
-from nh_bringup.graph_config import NO_INTRA_PROCESS
-
 #: Node name -> ``module:Class`` of every node the container can load.
 COMPONENTS = {
     "plant": "nh_plant.plant_node:PlantNode",
@@ -41,6 +37,9 @@ COMPONENTS = {
     "recorder": "nh_bringup.recorder_node:RecorderNode",
     "foxglove_bridge": "nh_bringup.foxglove_bridge_node:FoxgloveBridgeNode",
 }
+#: the flag that sends the container's samples to each other over DDS (the graph runner
+#: passes it too: so this module imports nothing heavy until main runs)
+NO_INTRA_PROCESS = "--no-intra-process"
 USAGE = (f"usage: container NODE [NODE ...] [{NO_INTRA_PROCESS}] [--ros-args ...]   (NODE: "
          + ", ".join(COMPONENTS) + ")")
 
@@ -54,6 +53,8 @@ def component(name: str) -> Callable[[], Any]:
 
 
 def main(args: list[str] | None = None) -> None:
+    from nh_node_tools.node_tools import run_nodes
+
     argv = list(sys.argv if args is None else args)
     rest = argv[1:]
     ros_at = rest.index("--ros-args") if "--ros-args" in rest else len(rest)

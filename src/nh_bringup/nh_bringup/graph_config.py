@@ -29,8 +29,6 @@ BAG_DIR = "bag"  # the run's rosbag2 bag directory: <run>/bag/{metadata.yaml,bag
 SYSTEMS = tuple(load_schema("plant")["system"].choices or ())  # plant_parameters.yaml
 BACKENDS = ("rclpy", "dds")
 DEFAULT_COMPOSE = "plant,kinematic_stabilizer,adaptive_tracker"
-#: the container's flag that sends its nodes' samples to each other over DDS
-NO_INTRA_PROCESS = "--no-intra-process"
 MODULES = dict((*NODES, RECORDER, LIVE))
 
 
@@ -52,7 +50,7 @@ class GraphRun:
     #: groups of nodes that share one process (a container); others run alone.
     compose: list[list[str]] = field(default_factory=list)
     #: a container's nodes hand samples to each other without DDS (the runtime only;
-    #: False: the container's NO_INTRA_PROCESS, everything over DDS)
+    #: False: the container's --no-intra-process, everything over DDS)
     intra_process: bool = True
     #: the robot's namespace ("" = none): every node runs under it (``__ns``), topics are
     #: relative, and a lockstep plant's /clock becomes <namespace>/clock.

@@ -18,13 +18,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from nh_bringup.graph_config import (
-    MODULES,
-    NO_INTRA_PROCESS,
-    GraphRun,
-    namespaced_args,
-    node_extra_args,
-)
+from nh_bringup.container import NO_INTRA_PROCESS
+from nh_bringup.graph_config import MODULES, GraphRun, namespaced_args, node_extra_args
 
 
 def _die_with_parent() -> None:

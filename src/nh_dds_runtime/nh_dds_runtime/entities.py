@@ -56,7 +56,7 @@ class Publisher(_TopicEndpoint):
         super().__init__(node, msg_type, topic_name, qos, writer)
         self._writer = writer
         self._intra = intra
-        self._dds_topic = writer.topic.name
+        self._dds_topic = writer.topic.name if intra is not None else ""
         self._targets: tuple[Any, ...] = ()  # intra-process subscriptions, as of ...
         self._targets_version = -1  # ... this version of the registry
         if intra is not None:
@@ -176,7 +176,7 @@ class Subscription(_TopicEndpoint):
         self._decode_logged = -1e9
         self._decode_suppressed = 0
         self._intra = intra
-        self._dds_topic = reader.topic.name
+        self._dds_topic = reader.topic.name if intra is not None else ""
         self._intra_queue: deque[tuple[bytes, IntraSampleInfo]] | None = None
         self._intra_scheduled = False  # its _run_intra is in an executor's ready queue
         self.intra_samples = 0  # taken from intra-process publishers (for the summaries)
@@ -196,16 +196,7 @@ class Subscription(_TopicEndpoint):
             self._intra_queue.append((data, info))  # the oldest falls out beyond the depth
             if self._intra_scheduled:
                 return
-            executor = self._executor()
-            if executor is None:
-                return  # not spun yet: the executor that adds the node schedules it
-            self._intra_scheduled = True
-        executor._feed(self._run_intra)
-
-    def _executor(self) -> Any:
-        """The executor spinning this subscription's node (None if none: not spun yet)."""
-        executors = self._node._executors
-        return next(iter(executors)) if executors else None
+        self.schedule_intra(self._node.executor)
 
     def schedule_intra(self, executor: Any) -> None:
         """Queue this subscription's next intra-process sample with ``executor`` (once:
@@ -248,11 +239,10 @@ class Subscription(_TopicEndpoint):
                 self._intra_scheduled = False
                 return None
             data, info = queue.popleft()
-            executor = self._executor() if queue else None  # the next, behind the others
-            self._intra_scheduled = executor is not None
+            self._intra_scheduled = False
         self.intra_samples += 1
-        if executor is not None:
-            executor._feed(self._run_intra)
+        if queue:
+            self.schedule_intra(self._node.executor)  # the next, behind what is queued
         return self.dispatch(data, info)
 
     def take_all(self) -> list[tuple[bytes, Any]]:
