@@ -2,13 +2,15 @@
 body (fill + the node's logic), and the executor around them.
 
 Runs the shipped container (plant, stabilizer, tracker in one process on the
-runtime's executor) in this process, with timers wrapped around four runtime
-functions; prints one JSON object.  The wrappers add ~0.3 us per call (a few
+runtime's executor) in this process, with timers wrapped around six runtime
+functions (none copied: a change to the runtime is measured as it is); prints one
+JSON object.  The wrappers add ~0.3 us per call (a few
 percent of a step), so the figures are a little above an unwrapped run's.
 
     python benchmarks/message_path.py [--t-final 10] [--system two_wheel]
 
-- ``encode``: ``msg.serialize()`` in ``Publisher.publish`` (the generated codec);
+- ``encode``: ``Publisher.publish`` less its write and hand-over (the generated
+  codec's ``serialize``, the type check, the padding);
 - ``write``: the DDS write of those bytes (Cyclone; no local reader takes them: the
   container's nodes are intra-process, ``nh_dds_runtime.intra_process``) and their
   hand-over to the subscriptions of the same process;
@@ -43,7 +45,6 @@ def main(argv: list[str] | None = None) -> None:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
     from nh_dds_runtime.executor import Executor
-    from nh_dds_runtime.raw_io import pad, write
 
     from nh_bringup import container
     from nh_dds_runtime import entities
@@ -55,20 +56,37 @@ def main(argv: list[str] | None = None) -> None:
     def node_of(endpoint: object) -> str:
         return endpoint._node.get_name()  # type: ignore[attr-defined]
 
-    def publish(self, msg):  # noqa: ANN001, ANN202
+    publish = entities.Publisher.publish
+    write = entities.write
+    deliver = entities.Publisher._deliver_locally
+    io = [0]  # write + hand-over time of the publish running now (publishes never nest)
+
+    def timed_write(ref, data, what):  # noqa: ANN001, ANN202
         t0 = pc()
-        data = msg.serialize() if not isinstance(msg, (bytes, bytearray)) else bytes(msg)
-        t1 = pc()
-        data = pad(data)
-        write(self._ref, data, self.topic_name)
-        if self._intra is not None:  # as Publisher.publish
-            self._deliver_locally(data)
-        t2 = pc()
-        name = node_of(self)
-        acc[name]["encode"] += t1 - t0
-        acc[name]["write"] += t2 - t1
-        if stack:
-            stack[-1][0] += t2 - t0
+        try:
+            return write(ref, data, what)
+        finally:
+            io[0] += pc() - t0
+
+    def timed_deliver(self, data):  # noqa: ANN001, ANN202
+        t0 = pc()
+        try:
+            return deliver(self, data)
+        finally:
+            io[0] += pc() - t0
+
+    def timed_publish(self, msg):  # noqa: ANN001, ANN202
+        io[0] = 0
+        t0 = pc()
+        try:
+            return publish(self, msg)
+        finally:
+            total = pc() - t0
+            name = node_of(self)
+            acc[name]["encode"] += total - io[0]
+            acc[name]["write"] += io[0]
+            if stack:
+                stack[-1][0] += total
 
     def timed_decoder(sub, decode):  # noqa: ANN001, ANN202
         name = node_of(sub)
@@ -117,7 +135,9 @@ def main(argv: list[str] | None = None) -> None:
             acc["*"]["spin"] += cpu() - t0
             acc["*"]["spin_callbacks"] += acc["*"]["callbacks"] - before
 
-    entities.Publisher.publish = publish
+    entities.Publisher.publish = timed_publish
+    entities.Publisher._deliver_locally = timed_deliver
+    entities.write = timed_write  # the name Publisher.publish calls
     entities.Subscription.dispatch = timed_dispatch
     Executor._spin_once_impl = timed_spin_once
 

@@ -306,7 +306,8 @@ def _encode_value(gen: _Encoder, desc: tuple, expr: str, where: str, fielddefs: 
 
 def _decode_struct(gen: _Decoder, typename: str, var: str, fielddefs: Callable,
                    classes: Callable[[str], type]) -> None:
-    cls = gen.const(classes(typename), "_C")
+    klass = classes(typename)
+    cls = gen.const(klass, "_C")
     names = []
     for name, desc in _fields(typename, fielddefs):
         v = gen.tmp("_v")
@@ -315,7 +316,10 @@ def _decode_struct(gen: _Decoder, typename: str, var: str, fielddefs: Callable,
     # Built after the pending unpack, so a run of fixed fields spanning nested
     # messages (Header.stamp, a Pose) stays one struct call.
     gen.builds.append(f"{var} = _new({cls})")
-    gen.builds.extend(f"_set({var}, {name!r}, {v})" for name, v in names)
+    # Each field through its slot's own setter: the message classes' __setattr__
+    # converts and checks (user code), decoded values are already well typed.
+    gen.builds.extend(f"{gen.const(klass.__dict__[name].__set__, '_s')}({var}, {v})"
+                      for name, v in names)
 
 
 def _decode_value(gen: _Decoder, desc: tuple, var: str, fielddefs: Callable,
