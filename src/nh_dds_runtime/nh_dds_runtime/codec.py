@@ -7,19 +7,35 @@ a 36-double covariance) become one precompiled ``struct`` call, and primitive
 sequences go through ``array``. The wire format is the one cyclonedds and rosbags
 produce (the tests compare all three); anything unusual -- big-endian input, XCDR2,
 an explicit buffer -- falls back to cyclonedds' own machinery.
+
+Decoding has a compiled fast path, ``_cdr.c`` (why: its header), which runs an op
+program built here (:func:`decode_program`) from the same field definitions; the
+generated decoder is the fallback where it is not built or ``NH_CDR=python``.
 """
 
 from __future__ import annotations
 
+import os
 import struct
 import sys
 from array import array
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 from rosbags.interfaces import Nodetype
 
-__all__ = ["build_codec"]
+try:  # the compiled decoder (_cdr.c), built by ./nh's bootstrap where a C compiler is
+    from . import _cdr
+except ImportError:
+    _cdr = None
+if getattr(_cdr, "PROGRAM_VERSION", None) != 1:  # a build of older op codes: not used
+    _cdr = None
+
+__all__ = ["build_codec", "compiled_decoder", "decode_program"]
+
+#: decode with _cdr.c where it is built, unless NH_CDR=python (the A/B, the fallback)
+COMPILED = _cdr is not None and os.environ.get("NH_CDR", "") != "python"
 
 _CODE = {
     "bool": "?", "byte": "B", "char": "B", "uint8": "B", "int8": "b", "int16": "h",
@@ -397,3 +413,56 @@ def build_codec(
     namespace = dict(consts)
     exec(compile(source, f"<nh_dds_runtime codec {typename}>", "exec"), namespace)  # noqa: S102
     return namespace["encode"], namespace["decode"], source
+
+
+# ---------------------------------------------------------------- compiled decoder
+# The op program _cdr.c runs (its header says what each op does), from the same field
+# definitions the generated decoder walks; the tests decode every type both ways.
+_OP_NEW, _OP_POP, _OP_SCALAR, _OP_STRING, _OP_PRIM_SEQ, _OP_PRIM_ARR, _OP_SEQ, _OP_ARR = range(8)
+_KIND = {"bool": 0, "int8": 1, "uint8": 2, "byte": 2, "char": 2, "int16": 3, "uint16": 4,
+         "int32": 5, "uint32": 6, "int64": 7, "uint64": 8, "float32": 9, "float64": 10}
+
+
+def decode_program(typename: str, fielddefs: Callable[[str], tuple],
+                   classes: Callable[[str], type]) -> tuple | None:
+    """The compiled decoder's op program for the type; None where a field is of a kind
+    it does not read (wstring): that type keeps the generated decoder."""
+    try:
+        return _struct_ops(typename, fielddefs, classes)
+    except KeyError:
+        return None
+
+
+def _struct_ops(typename: str, fielddefs: Callable, classes: Callable) -> tuple:
+    ops: list[tuple] = [(_OP_NEW, None, classes(typename), 0)]
+    for name, (kind, spec) in _fields(typename, fielddefs):
+        if kind == Nodetype.NAME:
+            ops += [*_struct_ops(spec, fielddefs, classes), (_OP_POP, name, None, 0)]
+        elif kind == Nodetype.BASE:
+            ops.append((_OP_STRING, name, None, 0) if spec[0] == "string"
+                       else (_OP_SCALAR, name, _KIND[spec[0]], 0))
+        else:
+            (ekind, espec), size = spec
+            fixed = kind == Nodetype.ARRAY
+            if ekind == Nodetype.BASE and espec[0] != "string":
+                ops.append((_OP_PRIM_ARR, name, _KIND[espec[0]], size) if fixed
+                           else (_OP_PRIM_SEQ, name, _KIND[espec[0]], 0))
+                continue
+            if ekind == Nodetype.NAME:
+                element = _struct_ops(espec, fielddefs, classes)
+            elif ekind == Nodetype.BASE:  # a string: each run leaves one str
+                element = ((_OP_STRING, None, None, 0),)
+            else:
+                raise KeyError(ekind)
+            ops.append((_OP_ARR, name, element, size) if fixed else (_OP_SEQ, name, element, 0))
+    return tuple(ops)
+
+
+def compiled_decoder(typename: str, fielddefs: Callable[[str], tuple],
+                     classes: Callable[[str], type]) -> Callable[[Any], Any] | None:
+    """decode(data) -> msg by _cdr.c, or None (not built, NH_CDR=python, a field kind
+    it does not read)."""
+    if not COMPILED:
+        return None
+    program = decode_program(typename, fielddefs, classes)
+    return None if program is None else partial(_cdr.decode, program)
