@@ -8,9 +8,9 @@ sequences go through ``array``. The wire format is the one cyclonedds and rosbag
 produce (the tests compare all three); anything unusual -- big-endian input, XCDR2,
 an explicit buffer -- falls back to cyclonedds' own machinery.
 
-Decoding has a compiled fast path, ``_cdr.c`` (why: its header), which runs an op
-program built here (:func:`decode_program`) from the same field definitions; the
-generated decoder is the fallback where it is not built or ``NH_CDR=python``.
+Both directions have a compiled fast path, ``_cdr.c`` (why: its header), which runs a
+program built here (:func:`program`) from the same field definitions; the generated
+code is the fallback where it is not built or ``NH_CDR=python``.
 """
 
 from __future__ import annotations
@@ -25,16 +25,16 @@ from typing import Any
 
 from rosbags.interfaces import Nodetype
 
-try:  # the compiled decoder (_cdr.c), built by ./nh's bootstrap where a C compiler is
+try:  # the compiled codec (_cdr.c), built by ./nh's bootstrap where a C compiler is
     from . import _cdr
 except ImportError:
     _cdr = None
-if getattr(_cdr, "PROGRAM_VERSION", None) != 1:  # a build of older op codes: not used
+if getattr(_cdr, "PROGRAM_VERSION", None) != 2:  # a build of another layout: not used
     _cdr = None
 
-__all__ = ["build_codec", "compiled_decoder", "decode_program"]
+__all__ = ["build_codec", "compiled_codec", "program"]
 
-#: decode with _cdr.c where it is built, unless NH_CDR=python (the A/B, the fallback)
+#: encode and decode with _cdr.c where it is built, unless NH_CDR=python (the A/B)
 COMPILED = _cdr is not None and os.environ.get("NH_CDR", "") != "python"
 
 _CODE = {
@@ -415,54 +415,55 @@ def build_codec(
     return namespace["encode"], namespace["decode"], source
 
 
-# ---------------------------------------------------------------- compiled decoder
-# The op program _cdr.c runs (its header says what each op does), from the same field
-# definitions the generated decoder walks; the tests decode every type both ways.
-_OP_NEW, _OP_POP, _OP_SCALAR, _OP_STRING, _OP_PRIM_SEQ, _OP_PRIM_ARR, _OP_SEQ, _OP_ARR = range(8)
+# ---------------------------------------------------------------- compiled codec
+# The program _cdr.c runs (its header says what each op means), from the same field
+# definitions the generated codec walks; the tests run every type through both.
+_OP_STRUCT, _OP_SCALAR, _OP_STRING, _OP_PRIM_SEQ, _OP_PRIM_ARR, _OP_SEQ, _OP_ARR = range(7)
 _KIND = {"bool": 0, "int8": 1, "uint8": 2, "byte": 2, "char": 2, "int16": 3, "uint16": 4,
          "int32": 5, "uint32": 6, "int64": 7, "uint64": 8, "float32": 9, "float64": 10}
 
 
-def decode_program(typename: str, fielddefs: Callable[[str], tuple],
-                   classes: Callable[[str], type]) -> tuple | None:
-    """The compiled decoder's op program for the type; None where a field is of a kind
-    it does not read (wstring): that type keeps the generated decoder."""
+def program(typename: str, fielddefs: Callable[[str], tuple],
+            classes: Callable[[str], type]) -> tuple | None:
+    """The compiled codec's program for the type, ``(class, ops)``; None where a field
+    is of a kind it does not handle (wstring): that type keeps the generated codec."""
     try:
-        return _struct_ops(typename, fielddefs, classes)
+        return _program(typename, fielddefs, classes)
     except KeyError:
         return None
 
 
-def _struct_ops(typename: str, fielddefs: Callable, classes: Callable) -> tuple:
-    ops: list[tuple] = [(_OP_NEW, None, classes(typename), 0)]
-    for name, (kind, spec) in _fields(typename, fielddefs):
-        if kind == Nodetype.NAME:
-            ops += [*_struct_ops(spec, fielddefs, classes), (_OP_POP, name, None, 0)]
-        elif kind == Nodetype.BASE:
-            ops.append((_OP_STRING, name, None, 0) if spec[0] == "string"
-                       else (_OP_SCALAR, name, _KIND[spec[0]], 0))
-        else:
-            (ekind, espec), size = spec
-            fixed = kind == Nodetype.ARRAY
-            if ekind == Nodetype.BASE and espec[0] != "string":
-                ops.append((_OP_PRIM_ARR, name, _KIND[espec[0]], size) if fixed
-                           else (_OP_PRIM_SEQ, name, _KIND[espec[0]], 0))
-                continue
-            if ekind == Nodetype.NAME:
-                element = _struct_ops(espec, fielddefs, classes)
-            elif ekind == Nodetype.BASE:  # a string: each run leaves one str
-                element = ((_OP_STRING, None, None, 0),)
-            else:
-                raise KeyError(ekind)
-            ops.append((_OP_ARR, name, element, size) if fixed else (_OP_SEQ, name, element, 0))
-    return tuple(ops)
+def _program(typename: str, fielddefs: Callable, classes: Callable) -> tuple:
+    return (classes(typename),
+            tuple(_op(name, desc, fielddefs, classes)
+                  for name, desc in _fields(typename, fielddefs)))
 
 
-def compiled_decoder(typename: str, fielddefs: Callable[[str], tuple],
-                     classes: Callable[[str], type]) -> Callable[[Any], Any] | None:
-    """decode(data) -> msg by _cdr.c, or None (not built, NH_CDR=python, a field kind
-    it does not read)."""
+def _op(name: str | None, desc: tuple, fielddefs: Callable, classes: Callable) -> tuple:
+    kind, spec = desc
+    if kind == Nodetype.NAME:
+        return (_OP_STRUCT, name, _program(spec, fielddefs, classes), 0)
+    if kind == Nodetype.BASE:
+        if spec[0] == "string":
+            return (_OP_STRING, name, None, spec[1])
+        return (_OP_SCALAR, name, _KIND[spec[0]], 0)  # KeyError: wstring
+    elem, size = spec
+    fixed = kind == Nodetype.ARRAY
+    if elem[0] == Nodetype.BASE and elem[1][0] != "string":
+        return (_OP_PRIM_ARR if fixed else _OP_PRIM_SEQ, name, _KIND[elem[1][0]], size)
+    if elem[0] not in (Nodetype.BASE, Nodetype.NAME):
+        raise KeyError(elem[0])
+    return (_OP_ARR if fixed else _OP_SEQ, name, _op(None, elem, fielddefs, classes), size)
+
+
+def compiled_codec(typename: str, fielddefs: Callable[[str], tuple],
+                   classes: Callable[[str], type]
+                   ) -> tuple[Callable[[Any], bytes], Callable[[Any], Any]] | None:
+    """(encode(msg) -> bytes, decode(data) -> msg) by _cdr.c, or None (not built,
+    NH_CDR=python, a field kind it does not handle)."""
     if not COMPILED:
         return None
-    program = decode_program(typename, fielddefs, classes)
-    return None if program is None else partial(_cdr.decode, program)
+    prog = program(typename, fielddefs, classes)
+    if prog is None:
+        return None
+    return partial(_cdr.encode, prog), partial(_cdr.decode, prog)

@@ -32,7 +32,7 @@ from cyclonedds.idl._main import IdlMeta
 from cyclonedds.idl._support import Endianness
 from rosbags.interfaces import Nodetype
 
-from .codec import build_codec, compiled_decoder
+from .codec import build_codec, compiled_codec
 from .definitions import (
     InterfaceError,
     defaults,
@@ -392,10 +392,10 @@ def _class_for(name: str) -> type:
 
 
 def _install_codec(cls: type, name: str) -> None:
-    """Generated XCDR1 encode/decode as serialize/deserialize (decode compiled where
-    ``_cdr`` is built); cyclonedds' as fallback."""
+    """Generated XCDR1 encode/decode as serialize/deserialize (compiled where ``_cdr``
+    is built); cyclonedds' as fallback."""
     encode, decode, _ = build_codec(name, fielddefs, _class_for)
-    decode = compiled_decoder(name, fielddefs, _class_for) or decode
+    encode, decode = compiled_codec(name, fielddefs, _class_for) or (encode, decode)
     machine_serialize = IdlStruct.serialize
     machine_deserialize = IdlStruct.deserialize.__func__
 

@@ -1,15 +1,15 @@
-"""The compiled decoder against the generated one: per sample, and in the composed graph.
+"""The compiled codec against the generated one: per sample, and in the composed graph.
 
-``nh_dds_runtime/_cdr.c`` decodes where it is built (``./nh``'s bootstrap), the
-generated Python decoder where not or with ``NH_CDR=python``. This prints
+``nh_dds_runtime/_cdr.c`` encodes and decodes where it is built (``./nh``'s
+bootstrap), the generated Python codec where not or with ``NH_CDR=python``. This prints
 
-- per type, one sample decoded by each (best of 7 x 20000 calls, microseconds), after
-  checking that both give the same message;
+- per type, one sample encoded and decoded by each (best of 7 x 20000 calls,
+  microseconds), after checking that both give the same bytes and message;
 - with ``--pairs N``, N interleaved pairs of composed runs of the shipped container
   (two-wheel robot, 20 s) with ``NH_CDR=python`` and without: lockstep steps/s and the
   final states (which must be equal), or with ``--mode realtime`` the whole graph's CPU.
 
-    python benchmarks/decoder_bench.py [--pairs 5] [--mode lockstep|realtime]
+    python benchmarks/codec_bench.py [--pairs 5] [--mode lockstep|realtime]
 """
 
 from __future__ import annotations
@@ -52,28 +52,33 @@ def sample(typename: str) -> Any:
     return msg
 
 
-def decode_times() -> list[dict[str, Any]]:
+def codec_times() -> list[dict[str, Any]]:
     from nh_dds_runtime.definitions import fielddefs
     from nh_dds_runtime.interfaces import _class_for
 
     from nh_dds_runtime import codec
 
     if codec._cdr is None:
-        raise SystemExit("the compiled decoder is not built (./nh builds it with cc)")
+        raise SystemExit("the compiled codec is not built (./nh builds it with cc)")
     rows = []
     for typename in HOT_TYPES:
         msg = sample(typename)
-        data = msg.serialize()
-        generated = codec.build_codec(typename, fielddefs, _class_for)[1]
-        compiled = partial(codec._cdr.decode, codec.decode_program(typename, fielddefs,
-                                                                   _class_for))
-        if not generated(data) == compiled(data) == msg:
-            raise AssertionError(f"{typename}: the decoders disagree")
+        encode, decode, _ = codec.build_codec(typename, fielddefs, _class_for)
+        prog = codec.program(typename, fielddefs, _class_for)
+        c_encode, c_decode = partial(codec._cdr.encode, prog), partial(codec._cdr.decode, prog)
+        data = encode(msg)
+        if c_encode(msg) != data or not decode(data) == c_decode(data) == msg:
+            raise AssertionError(f"{typename}: the codecs disagree")
+        row: dict[str, Any] = {"type": typename, "bytes": len(data)}
         n = 20000
-        py = min(timeit.repeat(partial(generated, data), number=n, repeat=7)) / n
-        c = min(timeit.repeat(partial(compiled, data), number=n, repeat=7)) / n
-        rows.append({"type": typename, "bytes": len(data), "python_us": round(py * 1e6, 2),
-                     "compiled_us": round(c * 1e6, 2), "ratio": round(py / c, 1)})
+        for what, generated, compiled in (("encode", partial(encode, msg), partial(c_encode, msg)),
+                                          ("decode", partial(decode, data),
+                                           partial(c_decode, data))):
+            py = min(timeit.repeat(generated, number=n, repeat=7)) / n
+            c = min(timeit.repeat(compiled, number=n, repeat=7)) / n
+            row[what] = {"python_us": round(py * 1e6, 2), "compiled_us": round(c * 1e6, 2),
+                         "ratio": round(py / c, 1)}
+        rows.append(row)
     return rows
 
 
@@ -106,10 +111,11 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per run")
     ap.add_argument("--domain-id", type=int, default=196)
     a = ap.parse_args(argv)
-    out: dict[str, Any] = {"decode": decode_times()}
-    for row in out["decode"]:
-        print(f"{row['type']:38s} {row['bytes']:4d} B  python {row['python_us']:5.2f} us  "
-              f"compiled {row['compiled_us']:5.2f} us  ({row['ratio']}x)", file=sys.stderr)
+    out: dict[str, Any] = {"per_sample": codec_times()}
+    for row in out["per_sample"]:
+        print(f"{row['type']:38s} {row['bytes']:4d} B  " + "  ".join(
+            f"{what} {row[what]['python_us']:5.2f} -> {row[what]['compiled_us']:5.2f} us "
+            f"({row[what]['ratio']}x)" for what in ("encode", "decode")), file=sys.stderr)
     pairs = []
     for _ in range(a.pairs):
         pair = [graph_run(c, a.mode, a.seconds, a.domain_id) for c in (False, True)]
@@ -120,7 +126,7 @@ def main(argv: list[str] | None = None) -> None:
         if a.mode == "lockstep":  # realtime runs differ by their timing anyway
             pairs[-1]["same_final_state"] = pair[0]["x_final"] == pair[1]["x_final"]
             same = f", same final state: {pairs[-1]['same_final_state']}"
-        print(f"pair: {key} {pair[0][key]} python, {pair[1][key]} compiled decode "
+        print(f"pair: {key} {pair[0][key]} python, {pair[1][key]} compiled codec "
               f"({pairs[-1]['ratio']}x){same}", file=sys.stderr)
     out["pairs"], out["mode"] = pairs, a.mode
     json.dump(out, sys.stdout)
