@@ -268,3 +268,35 @@ def test_it_is_built_where_a_compiler_is() -> None:
                                                "Python.h").exists():
         pytest.skip("no C compiler or Python headers here")
     assert codec._cdr is not None and codec.COMPILED
+
+
+@needs_cdr
+def test_a_value_whose_conversion_mutates_the_message_does_not_crash_it() -> None:
+    """__float__ / __getattr__ run Python code in the middle of an encode: one that
+    empties the very list being encoded must not leave the encoder reading freed items."""
+    _, _, compiled_encode, _ = _codecs("geometry_msgs/msg/PolygonStamped")
+    msg = import_message("geometry_msgs/msg/PolygonStamped")()
+    points: list[Any] = []
+
+    class Evil:
+        def __getattr__(self, name: str) -> float:
+            points.clear()  # drops every other item's last reference
+            return 1.0
+
+    Point32 = import_message("geometry_msgs/msg/Point32")
+    points.extend([Point32(), Evil(), Point32(x=2.0)])
+    object.__setattr__(msg.polygon, "points", points)
+    data = compiled_encode(msg)  # the items as they were when the encode began
+    back = type(msg).deserialize(data)
+    assert [p.x for p in back.polygon.points] == [0.0, 1.0, 2.0]
+
+    class EvilFloat:
+        def __float__(self) -> float:
+            values.clear()
+            return 3.0
+
+    _, _, compiled_encode, _ = _codecs("sensor_msgs/msg/JointState")
+    js = import_message("sensor_msgs/msg/JointState")()
+    values: list[Any] = [1.0, EvilFloat(), 2.5]
+    object.__setattr__(js, "position", values)
+    assert type(js).deserialize(compiled_encode(js)).position == [1.0, 3.0, 2.5]

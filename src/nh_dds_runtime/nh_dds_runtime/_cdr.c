@@ -355,10 +355,10 @@ static int put_primitive(PyObject *v, long kind, unsigned char *p, int packed) {
 
 /* bytes(seq): the generated encoder's uint8 arrays and bool / uint8 sequences */
 static int put_bytes(Out *o, PyObject *items) {
-    Py_ssize_t n = PySequence_Fast_GET_SIZE(items);
+    Py_ssize_t n = PyTuple_GET_SIZE(items);
     if (reserve(o, n)) return -1;
     for (Py_ssize_t i = 0; i < n; i++) {
-        Py_ssize_t x = PyNumber_AsSsize_t(PySequence_Fast_GET_ITEM(items, i), NULL);
+        Py_ssize_t x = PyNumber_AsSsize_t(PyTuple_GET_ITEM(items, i), NULL);
         if (x == -1 && PyErr_Occurred()) return -1;
         if (x < 0 || x > 255) {
             PyErr_SetString(PyExc_ValueError, "bytes must be in range(0, 256)");
@@ -398,10 +398,11 @@ static int write_value(PyObject *op_tuple, PyObject *v, Out *o, Where *w, int de
     }
     default: break;
     }
-    /* sequences and arrays */
-    PyObject *items = PySequence_Fast(v, "a sequence field holds a non-sequence");
+    /* sequences and arrays: a tuple of their items, which owns them while __float__,
+       __index__ or a nested getattr of an odd value runs Python code */
+    PyObject *items = PySequence_Tuple(v);
     if (!items) return -1;
-    Py_ssize_t n = PySequence_Fast_GET_SIZE(items);
+    Py_ssize_t n = PyTuple_GET_SIZE(items);
     int fixed = op.code == OP_PRIM_ARR || op.code == OP_ARR;
     int failed = 0;
     if (fixed && n != op.n) {
@@ -420,7 +421,7 @@ static int write_value(PyObject *op_tuple, PyObject *v, Out *o, Where *w, int de
         else if (reserve(o, n * size)) failed = -1;
         else {
             for (Py_ssize_t i = 0; i < n && !failed; i++) {
-                failed = put_primitive(PySequence_Fast_GET_ITEM(items, i), op.kind,
+                failed = put_primitive(PyTuple_GET_ITEM(items, i), op.kind,
                                        (unsigned char *)o->buf + o->len, fixed);
                 o->len += size;
             }
@@ -428,7 +429,7 @@ static int write_value(PyObject *op_tuple, PyObject *v, Out *o, Where *w, int de
     } else {
         Where inner = {w->cls, w->field, w->elements + 1};
         for (Py_ssize_t i = 0; i < n && !failed; i++)
-            failed = write_value(op.arg, PySequence_Fast_GET_ITEM(items, i), o, &inner, depth + 1);
+            failed = write_value(op.arg, PyTuple_GET_ITEM(items, i), o, &inner, depth + 1);
     }
     Py_DECREF(items);
     return failed ? -1 : 0;
