@@ -267,7 +267,9 @@ def test_it_is_built_where_a_compiler_is() -> None:
     if shutil.which("cc") is None or not Path(sysconfig.get_paths()["include"],
                                                "Python.h").exists():
         pytest.skip("no C compiler or Python headers here")
-    assert codec._cdr is not None and codec.COMPILED
+    assert codec._cdr is not None
+    if os.environ.get("NH_CDR") != "python":  # the suite run on the fallback on purpose
+        assert codec.COMPILED
 
 
 @needs_cdr

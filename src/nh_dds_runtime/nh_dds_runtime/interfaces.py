@@ -392,10 +392,11 @@ def _class_for(name: str) -> type:
 
 
 def _install_codec(cls: type, name: str) -> None:
-    """Generated XCDR1 encode/decode as serialize/deserialize (compiled where ``_cdr``
-    is built); cyclonedds' as fallback."""
-    encode, decode, _ = build_codec(name, fielddefs, _class_for)
-    encode, decode = compiled_codec(name, fielddefs, _class_for) or (encode, decode)
+    """XCDR1 encode/decode as serialize/deserialize: compiled where ``_cdr`` is built,
+    else generated (only then: generating costs ~1.7 ms a type at start-up);
+    cyclonedds' as fallback."""
+    encode, decode = (compiled_codec(name, fielddefs, _class_for)
+                      or build_codec(name, fielddefs, _class_for)[:2])
     machine_serialize = IdlStruct.serialize
     machine_deserialize = IdlStruct.deserialize.__func__
 
