@@ -183,7 +183,7 @@ def test_values_a_field_cannot_hold_fail_alike(typename: str, field: str, value:
     target = msg
     for part in path:
         target = getattr(target, part)
-    object.__setattr__(target, last, value)  # past the checks, as an in-place edit is
+    codec.store_field(target, last, value)  # past the checks, as an in-place edit is
     expected, got = _failure(lambda: encode(msg)), _failure(lambda: compiled_encode(msg))
     if expected is None:
         assert got is None and compiled_encode(msg) == encode(msg)
@@ -223,8 +223,8 @@ def test_bounds_and_bool_sequences_encode_as_the_generated_code_does() -> None:
     encode, _, compiled_encode, _ = _codecs("rmw_dds_common/msg/ParticipantEntitiesInfo")
     msg = build("rmw_dds_common/msg/ParticipantEntitiesInfo", np.random.default_rng(0))[0]
     node = import_message("rmw_dds_common/msg/NodeEntitiesInfo")()
-    object.__setattr__(node, "node_name", "n" * 257)  # string<=256
-    object.__setattr__(msg, "node_entities_info_seq", [node])
+    codec.store_field(node, "node_name", "n" * 257)  # string<=256
+    codec.store_field(msg, "node_entities_info_seq", [node])
     expected = _failure(lambda: encode(msg))
     assert expected is not None and expected[0] is ValueError
     assert _failure(lambda: compiled_encode(msg)) == expected
@@ -232,7 +232,7 @@ def test_bounds_and_bool_sequences_encode_as_the_generated_code_does() -> None:
     msg = build("nh_msgs/msg/TrackerDiagnostics", np.random.default_rng(0))[0]
     for field, desc in fielddefs("nh_msgs/msg/TrackerDiagnostics")[1]:
         if desc[0] == codec.Nodetype.BASE and desc[1][0] == "bool":
-            object.__setattr__(msg, field, 2)  # struct "?": by truth, one byte 01
+            codec.store_field(msg, field, 2)  # struct "?": by truth, one byte 01
     assert compiled_encode(msg) == encode(msg)
 
 
@@ -287,7 +287,7 @@ def test_a_value_whose_conversion_mutates_the_message_does_not_crash_it() -> Non
 
     Point32 = import_message("geometry_msgs/msg/Point32")
     points.extend([Point32(), Evil(), Point32(x=2.0)])
-    object.__setattr__(msg.polygon, "points", points)
+    codec.store_field(msg.polygon, "points", points)
     data = compiled_encode(msg)  # the items as they were when the encode began
     back = type(msg).deserialize(data)
     assert [p.x for p in back.polygon.points] == [0.0, 1.0, 2.0]
@@ -300,5 +300,5 @@ def test_a_value_whose_conversion_mutates_the_message_does_not_crash_it() -> Non
     _, _, compiled_encode, _ = _codecs("sensor_msgs/msg/JointState")
     js = import_message("sensor_msgs/msg/JointState")()
     values: list[Any] = [1.0, EvilFloat(), 2.5]
-    object.__setattr__(js, "position", values)
+    codec.store_field(js, "position", values)
     assert type(js).deserialize(compiled_encode(js)).position == [1.0, 3.0, 2.5]

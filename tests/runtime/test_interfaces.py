@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pickle
+from typing import Any
 
 import numpy as np
 import pytest
@@ -156,18 +157,34 @@ def test_assignment_is_checked() -> None:
         import_message("std_msgs/msg/String")(text="x")
 
 
+def _assignment_candidates(field: Any) -> list[Any]:
+    """Values to assign to a field: of its fast kinds and just beside them."""
+    values: list[Any] = [1.5, 2, True, np.float64(0.25), np.bool_(True), np.int32(3), "s",
+                         "x" * 300, -1, 2**31, 2**32, 2**63, -(2**63) - 1, 255, 256, -129,
+                         None, (1.0, 2.0), np.zeros(3)]
+    fast = field.fast
+    if isinstance(fast, tuple) and fast[0] == 1:  # a list field: right and wrong lengths
+        length, bound = fast[1], fast[2]
+        for n in {0, 1, 3, max(length, 0), length + 1, bound, bound + 1} - {-1}:
+            values += [[0.5] * n, [1] * n, ["a"] * n]
+    if isinstance(fast, type) and hasattr(fast, "_FIELDS"):  # a message field
+        values += [fast(), import_message("std_msgs/msg/Empty")()]
+    return values
+
+
 @pytest.mark.parametrize("typename", ALL_TYPES)
 def test_assignment_fast_path_stores_what_the_converter_would(typename: str) -> None:
-    """Values of a field's plain type skip its converter (Message._PLAIN): for every
-    scalar field, an assignment must store (or refuse) exactly what the converter does,
-    for exact types, numpy scalars, ints, bools and strings alike."""
+    """What a field's converter keeps or merely copies is stored without it
+    (Message._FAST: in C where _cdr is built, the plain types in Python otherwise): for
+    every field, an assignment must store (or refuse) exactly what the converter does --
+    exact types, numpy scalars, ints in and beyond range, bools, strings, lists of the
+    right and wrong lengths -- and a list is stored as a copy, as the converter does."""
     cls = import_message(typename)
-    candidates = [1.5, 2, True, np.float64(0.25), np.bool_(True), np.int32(3), "s", "x" * 300]
     checked = 0
     for field in cls._FIELDS:
-        if field.name not in cls._PLAIN:
+        if field.name not in cls._FAST:
             continue
-        for value in candidates:
+        for value in _assignment_candidates(field):
             msg = cls()
             try:
                 expected = field.convert(value)
@@ -177,19 +194,88 @@ def test_assignment_fast_path_stores_what_the_converter_would(typename: str) -> 
                 continue
             setattr(msg, field.name, value)
             stored = getattr(msg, field.name)
-            assert type(stored) is type(expected) and stored == expected, (field.name, value)
+            assert type(stored) is type(expected), (field.name, value)
+            if isinstance(expected, list):
+                assert stored == expected and stored is not value, (field.name, value)
+            elif hasattr(expected, "_FIELDS"):
+                assert stored is value, (field.name, value)
+            else:
+                assert stored == expected or stored != stored, (field.name, value)
             checked += 1
-    assert checked or not cls._PLAIN
+    assert checked or not cls._FAST
 
 
-def test_assignment_fast_path_covers_only_unconverted_types() -> None:
+def test_assignment_fast_path_covers_only_what_converters_keep() -> None:
     diag = import_message("nh_msgs/msg/TrackerDiagnostics")
-    assert diag._PLAIN == {"law": str, "f_norm": float, "a_norm": float, "b_norm": float,
-                           "saturated": bool, "stale_input": bool}
-    # a bounded string keeps its length check, an int its range check
+    fast = diag._FAST
+    assert {k: v for k, v in fast.items() if isinstance(v, type)} == {
+        "header": import_message("std_msgs/msg/Header"), "law": str, "f_norm": float,
+        "a_norm": float, "b_norm": float, "saturated": bool, "stale_input": bool}
+    # a bounded string keeps its length check; an int is fast only in its range
     bounded = _build_field("p/msg/T", "name", (Nodetype.BASE, ("string", 10)), None)
-    assert bounded.plain is None and bounded.ros_type == "string<=10"
-    assert _build_field("p/msg/T", "n", (Nodetype.BASE, ("uint8", 0)), None).plain is None
+    assert bounded.fast is None and bounded.ros_type == "string<=10"
+    assert _build_field("p/msg/T", "n", (Nodetype.BASE, ("uint8", 0)), None).fast == (0, 0, 255)
+    assert _build_field("p/msg/T", "n", (Nodetype.BASE, ("uint64", 0)), None).fast == (
+        0, 0, 2**63 - 1)  # beyond int64: the converter checks
+    seq = (Nodetype.SEQUENCE, ((Nodetype.BASE, ("float64", 0)), 4))
+    assert _build_field("p/msg/T", "v", seq, None).fast == (1, -1, 4)
+    arr = (Nodetype.ARRAY, ((Nodetype.BASE, ("float64", 0)), 9))
+    assert _build_field("p/msg/T", "m", arr, None).fast == (1, 9, 0)
+    assert "points" not in import_message("geometry_msgs/msg/Polygon")._FAST  # elements checked
+
+
+def test_message_base_stores_fast_values_and_hands_the_rest_on() -> None:
+    """MessageBase's contract (_cdr.c) on a class of its own: what _FAST accepts is
+    stored (a list as a copy); anything else, at every edge, goes to _store_checked."""
+    from nh_dds_runtime import codec
+
+    handed: list[tuple[str, Any]] = []
+
+    class Probe(codec.MESSAGE_BASE):
+        __slots__ = ("f", "i", "seq", "arr", "other")
+        _FAST = {"f": float, "i": (0, -5, 7), "seq": (1, -1, 3), "arr": (1, 2, 0)}
+
+        def _store_checked(self, name: str, value: Any) -> None:
+            handed.append((name, value))
+
+        if codec.MESSAGE_BASE is object:
+            def __setattr__(self, name: str, value: Any) -> None:
+                if type(value) is self._FAST.get(name):
+                    return object.__setattr__(self, name, value)
+                self._store_checked(name, value)
+
+    p = Probe()
+    fast = [("f", 1.5), ("i", -5), ("i", 7), ("seq", []), ("seq", [1.0, 2.0, 3.0]),
+            ("arr", [1, 2])]
+    slow = [("f", 1), ("i", -6), ("i", 8), ("i", 2**70), ("i", True), ("i", 1.0),
+            ("seq", [1.0] * 4), ("seq", (1.0,)), ("arr", [1]), ("arr", [1, 2, 3]),
+            ("other", 1.5)]
+    for name, value in fast:
+        handed.clear()
+        setattr(p, name, value)
+        if codec.COMPILED or isinstance(value, float):
+            assert not handed and getattr(p, name) == value, (name, value)
+            assert not isinstance(value, list) or getattr(p, name) is not value
+        else:  # the Python fallback stores only the plain types itself
+            assert handed == [(name, value)]
+    for name, value in slow:
+        handed.clear()
+        setattr(p, name, value)
+        assert handed == [(name, value)], (name, value)
+
+
+def test_message_classes_store_in_c_where_the_codec_is_compiled() -> None:
+    from nh_dds_runtime import codec
+
+    cls = import_message("geometry_msgs/msg/Point")
+    assert issubclass(cls, codec.MESSAGE_BASE)
+    assert (codec.MESSAGE_BASE is not object) == codec.COMPILED
+    p = cls()
+    codec.store_field(p, "x", "past the checks")  # the in-place edit the codec tests use
+    assert p.x == "past the checks"
+    del p.x
+    with pytest.raises(AttributeError):
+        p.x  # noqa: B018
 
 
 def test_in_place_mutation_breaking_fixed_length_is_caught_on_serialize() -> None:

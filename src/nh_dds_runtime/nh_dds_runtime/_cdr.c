@@ -32,7 +32,7 @@ enum { K_BOOL, K_I8, K_U8, K_I16, K_U16, K_I32, K_U32, K_I64, K_U64, K_F32, K_F6
 static const Py_ssize_t SIZE[K_COUNT] = {1, 1, 1, 2, 2, 4, 4, 8, 8, 4, 8};
 #define MAX_DEPTH 64
 /* codec.py checks this: a build left from another program layout is not used */
-#define PROGRAM_VERSION 2
+#define PROGRAM_VERSION 3
 
 static PyObject *bad_program(void) {
     PyErr_SetString(PyExc_ValueError, "malformed codec program");
@@ -469,11 +469,106 @@ static PyObject *encode(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     return out;
 }
 
+/* MessageBase: the base of every generated message class, for its attribute stores.
+
+   Why compiled: the Python __setattr__ that converts what is assigned (rclpy-like
+   typed fields) ran on every field a node fills (26 stores a composed lockstep step:
+   stamps, floats, lists), ~3-5 % of the step; removing it outright ran the step ~1.08x
+   faster (4 interleaved pairs, 2026-12-18). type(self)._FAST says, per field, which
+   values the converter keeps or merely copies: a type (stored as it is), (0, lo, hi)
+   an exact int in range (stored as it is), (1, length, bound) a list (stored as a
+   copy of itself; length -1 any, bound 0 none). Those are stored here; any other value
+   or name goes to type(self)._store_checked(name, value), the Python rules (the
+   converters and their messages, AttributeError for a typo). Deleting is generic. */
+static PyObject *str_fast, *str_store_checked;
+
+enum { FAST_INT, FAST_LIST };
+
+/* 1: stored, 0: not a fast value (the Python rules decide), -1: error */
+static int fast_store(PyObject *self, PyObject *name, PyObject *value, PyObject *spec) {
+    if (spec == (PyObject *)Py_TYPE(value))
+        return PyObject_GenericSetAttr(self, name, value) < 0 ? -1 : 1;
+    if (!PyTuple_CheckExact(spec) || PyTuple_GET_SIZE(spec) != 3)
+        return 0;
+    long code = PyLong_AsLong(PyTuple_GET_ITEM(spec, 0));
+    long long a = PyLong_AsLongLong(PyTuple_GET_ITEM(spec, 1));
+    long long b = PyLong_AsLongLong(PyTuple_GET_ITEM(spec, 2));
+    if (PyErr_Occurred())
+        return -1;
+    if (code == FAST_INT && PyLong_CheckExact(value)) {
+        int overflow = 0;
+        long long v = PyLong_AsLongLongAndOverflow(value, &overflow);
+        if (v == -1 && PyErr_Occurred())
+            return -1;
+        if (overflow || v < a || v > b)
+            return 0; /* out of range: the converter raises its error */
+        return PyObject_GenericSetAttr(self, name, value) < 0 ? -1 : 1;
+    }
+    if (code == FAST_LIST && PyList_CheckExact(value)) {
+        Py_ssize_t n = PyList_GET_SIZE(value);
+        if ((a >= 0 && n != a) || (b > 0 && n > b))
+            return 0; /* a broken length or bound: the converter raises its error */
+        PyObject *copy = PyList_GetSlice(value, 0, n);
+        if (copy == NULL)
+            return -1;
+        int failed = PyObject_GenericSetAttr(self, name, copy);
+        Py_DECREF(copy);
+        return failed < 0 ? -1 : 1;
+    }
+    return 0;
+}
+
+static int message_setattro(PyObject *self, PyObject *name, PyObject *value) {
+    if (value == NULL)
+        return PyObject_GenericSetAttr(self, name, NULL);
+    PyObject *fast = _PyType_Lookup(Py_TYPE(self), str_fast); /* borrowed */
+    if (fast != NULL && PyDict_CheckExact(fast)) {
+        PyObject *spec = PyDict_GetItemWithError(fast, name); /* borrowed */
+        if (spec != NULL) {
+            int stored = fast_store(self, name, value, spec);
+            if (stored != 0)
+                return stored < 0 ? -1 : 0;
+        } else if (PyErr_Occurred()) {
+            return -1;
+        }
+    }
+    PyObject *done = PyObject_CallMethodObjArgs(self, str_store_checked, name, value, NULL);
+    if (done == NULL)
+        return -1;
+    Py_DECREF(done);
+    return 0;
+}
+
+static PyTypeObject MessageBaseType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "nh_dds_runtime._cdr.MessageBase",
+    .tp_basicsize = sizeof(PyObject),
+    .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_BASETYPE,
+    .tp_setattro = message_setattro,
+    .tp_new = PyType_GenericNew,
+    .tp_doc = "Base of the generated message classes: typed attribute stores in C.",
+};
+
+/* store(obj, name, value): the generic store, past MessageBase's checks (for values
+   already converted; object.__setattr__ refuses to skip a C-level __setattr__). */
+static PyObject *store(PyObject *module, PyObject *const *args, Py_ssize_t nargs) {
+    (void)module;
+    if (nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "store(obj, name, value)");
+        return NULL;
+    }
+    if (PyObject_GenericSetAttr(args[0], args[1], args[2]) < 0)
+        return NULL;
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"decode", (PyCFunction)(void (*)(void))decode, METH_FASTCALL,
      "decode(program, data): the message XCDR1 bytes (with header) hold"},
     {"encode", (PyCFunction)(void (*)(void))encode, METH_FASTCALL,
      "encode(program, msg): the message's XCDR1 bytes (with header)"},
+    {"store", (PyCFunction)(void (*)(void))store, METH_FASTCALL,
+     "store(obj, name, value): set an attribute without MessageBase's checks"},
     {NULL, NULL, 0, NULL},
 };
 
@@ -482,8 +577,17 @@ static struct PyModuleDef module = {
 };
 
 PyMODINIT_FUNC PyInit__cdr(void) {
+    str_fast = PyUnicode_InternFromString("_FAST");
+    str_store_checked = PyUnicode_InternFromString("_store_checked");
+    if (str_fast == NULL || str_store_checked == NULL || PyType_Ready(&MessageBaseType) < 0)
+        return NULL;
     PyObject *m = PyModule_Create(&module);
-    if (m && PyModule_AddIntConstant(m, "PROGRAM_VERSION", PROGRAM_VERSION)) {
+    if (m == NULL)
+        return NULL;
+    Py_INCREF(&MessageBaseType);
+    if (PyModule_AddIntConstant(m, "PROGRAM_VERSION", PROGRAM_VERSION)
+        || PyModule_AddObject(m, "MessageBase", (PyObject *)&MessageBaseType)) {
+        Py_DECREF(&MessageBaseType);
         Py_DECREF(m);
         return NULL;
     }

@@ -10,7 +10,8 @@ an explicit buffer -- falls back to cyclonedds' own machinery.
 
 Both directions have a compiled fast path, ``_cdr.c`` (why: its header), which runs a
 program built here (:func:`program`) from the same field definitions; the generated
-code is the fallback where it is not built or ``NH_CDR=python``.
+code is the fallback where it is not built or ``NH_CDR=python``. ``_cdr.c`` also gives
+the message classes their base (:data:`MESSAGE_BASE`: field stores in C).
 """
 
 from __future__ import annotations
@@ -29,13 +30,19 @@ try:  # the compiled codec (_cdr.c), built by ./nh's bootstrap where a C compile
     from . import _cdr
 except ImportError:
     _cdr = None
-if getattr(_cdr, "PROGRAM_VERSION", None) != 2:  # a build of another layout: not used
+if getattr(_cdr, "PROGRAM_VERSION", None) != 3:  # a build of another layout: not used
     _cdr = None
 
 __all__ = ["build_codec", "compiled_codec", "program"]
 
 #: encode and decode with _cdr.c where it is built, unless NH_CDR=python (the A/B)
 COMPILED = _cdr is not None and os.environ.get("NH_CDR", "") != "python"
+#: the base of the generated message classes: _cdr.c's typed attribute stores where
+#: compiled (why: its header), else object (Message's Python __setattr__ does the same)
+MESSAGE_BASE: type = _cdr.MessageBase if COMPILED else object
+#: a store past the message classes' conversions, for values already converted
+#: (object.__setattr__ refuses to skip a C-level __setattr__)
+store_field: Callable[[Any, str, Any], None] = _cdr.store if COMPILED else object.__setattr__
 
 _CODE = {
     "bool": "?", "byte": "B", "char": "B", "uint8": "B", "int8": "b", "int16": "h",
@@ -387,7 +394,7 @@ def build_codec(
     """(encode(msg) -> bytes with header, decode(data) -> msg, generated source)."""
     consts: dict[str, Any] = {
         "_Z": _ZEROS, "_array": array, "_struct": struct,
-        "_new": object.__new__, "_set": object.__setattr__,
+        "_new": object.__new__,
     }
     enc = _Encoder(consts)
     enc.line("out = bytearray(b'\\x00\\x01\\x00\\x00')")

@@ -32,7 +32,7 @@ from cyclonedds.idl._main import IdlMeta
 from cyclonedds.idl._support import Endianness
 from rosbags.interfaces import Nodetype
 
-from .codec import build_codec, compiled_codec
+from .codec import MESSAGE_BASE, build_codec, compiled_codec, store_field
 from .definitions import (
     InterfaceError,
     defaults,
@@ -218,7 +218,7 @@ class _Field:
     default: Callable[[], Any]
     convert: Callable[[Any], Any]
     is_byte_array: bool  # fixed uint8/byte array: cyclonedds returns bytes, we store a list
-    plain: type | None = None  # the type ``convert`` returns unchanged (see Message._PLAIN)
+    fast: Any = None  # the values ``convert`` keeps or just copies (see Message._FAST)
 
 
 def _element(desc: tuple) -> tuple[Any, Callable[[], Any], type | None]:
@@ -242,18 +242,21 @@ def _build_field(owner: str, name: str, desc: tuple, default: Any) -> _Field:
     ros_type = ros_type_string(desc)
     if kind in (Nodetype.BASE, Nodetype.NAME):
         ann, factory, cls = _element(desc)
-        plain = None
         if cls is not None:
             conv = _message_converter(owner, name, cls)
+            fast: Any = cls
         else:
             base, bound = spec
             conv = _scalar_converter(owner, name, base, bound)
             if default is not None:
                 value = conv(default)
                 factory = lambda: value  # noqa: E731
-            plain = (float if base in _FLOATS else bool if base == "bool"
-                     else str if base == "string" and not bound else None)
-        return _Field(name, ros_type, ann, factory, conv, False, plain)
+            fast = (float if base in _FLOATS else bool if base == "bool"
+                    else str if base == "string" and not bound else None)
+            if base in _INT_RANGES:
+                lo, hi = _INT_RANGES[base]
+                fast = (_FAST_INT, max(lo, -(2**63)), min(hi, 2**63 - 1))
+        return _Field(name, ros_type, ann, factory, conv, False, fast)
     elem_desc, size = spec
     elem_ann, elem_factory, elem_cls = _element(elem_desc)
     if kind == Nodetype.ARRAY:
@@ -265,7 +268,8 @@ def _build_field(owner: str, name: str, desc: tuple, default: Any) -> _Field:
         else:
             factory = lambda: [elem_factory() for _ in range(size)]  # noqa: E731
         is_bytes = elem_desc[0] == Nodetype.BASE and elem_desc[1][0] in ("uint8", "byte", "char")
-        return _Field(name, ros_type, ann, factory, conv, is_bytes)
+        return _Field(name, ros_type, ann, factory, conv, is_bytes,
+                      None if elem_cls else (_FAST_LIST, size, 0))
     ann = idl.sequence[elem_ann, size] if size else idl.sequence[elem_ann]
     conv = _array_converter(owner, name, elem_desc, None, size or None, elem_cls)
     if default is not None:
@@ -273,42 +277,58 @@ def _build_field(owner: str, name: str, desc: tuple, default: Any) -> _Field:
         factory = lambda: list(initial)  # noqa: E731
     else:
         factory = list
-    return _Field(name, ros_type, ann, factory, conv, False)
+    return _Field(name, ros_type, ann, factory, conv, False,
+                  None if elem_cls else (_FAST_LIST, -1, size or 0))
 
 
-class Message:
-    """Behaviour shared by all generated message classes (rclpy-like)."""
+#: Message._FAST codes (read by _cdr.c's MessageBase): an exact int in [lo, hi]; a list
+#: of primitives (length -1: any, bound 0: none), stored as a copy
+_FAST_INT, _FAST_LIST = 0, 1
+
+
+class Message(MESSAGE_BASE):
+    """Behaviour shared by all generated message classes (rclpy-like).
+
+    Assigning a field converts the value (rclpy-like typed fields; a typo raises,
+    :meth:`_store_checked`). Where ``_cdr`` is built, its ``MessageBase`` (why:
+    ``_cdr.c``) stores at once what the converter would keep or just copy (``_FAST``);
+    without it the Python ``__setattr__`` below does so for the plain types.
+    """
 
     __slots__ = ()
     _TYPE_NAME = ""
     _FIELDS: tuple[_Field, ...] = ()
     _CONVERTERS: dict[str, Callable[[Any], Any]] = {}
-    #: field -> the one type its converter passes through unchanged (float, bool, str
-    #: without a bound): such a value is stored without calling the converter
-    _PLAIN: dict[str, type] = {}
+    #: field -> what its converter keeps unchanged or only copies: a type (float, bool,
+    #: str without a bound, the field's message class), (_FAST_INT, lo, hi) or
+    #: (_FAST_LIST, length, bound); such a value is stored without calling the converter
+    _FAST: dict[str, Any] = {}
 
     def __init__(self, **kwargs: Any) -> None:
-        setter = object.__setattr__
         for f in self._FIELDS:
             if f.name in kwargs:
-                setter(self, f.name, f.convert(kwargs.pop(f.name)))
+                store_field(self, f.name, f.convert(kwargs.pop(f.name)))
             else:
-                setter(self, f.name, f.default())
+                store_field(self, f.name, f.default())
         if kwargs:
             raise TypeError(
                 f"{self._TYPE_NAME} has no field(s) {sorted(kwargs)}; "
                 f"fields are {[f.name for f in self._FIELDS]}"
             )
 
-    def __setattr__(self, name: str, value: Any) -> None:
-        if type(value) is self._PLAIN.get(name):  # the control loops' fills: no call
-            return object.__setattr__(self, name, value)
+    def _store_checked(self, name: str, value: Any) -> None:
         conv = self._CONVERTERS.get(name)
         if conv is None:
             if name == "sample_info":  # cyclonedds' DataReader annotates samples
-                return object.__setattr__(self, name, value)
+                return store_field(self, name, value)
             raise AttributeError(f"{self._TYPE_NAME} has no field '{name}'")
-        object.__setattr__(self, name, conv(value))
+        store_field(self, name, conv(value))
+
+    if MESSAGE_BASE is object:  # no compiled stores: the same rules in Python
+        def __setattr__(self, name: str, value: Any) -> None:
+            if type(value) is self._FAST.get(name):  # plain types: no converter call
+                return object.__setattr__(self, name, value)
+            self._store_checked(name, value)
 
     def __eq__(self, other: object) -> bool:
         if type(other) is not type(self):
@@ -337,7 +357,7 @@ def _rebuild(typename: str, fields: dict[str, Any]) -> Message:
 def _fast_factory(cls: type, byte_fields: tuple[str, ...]) -> Callable[..., Any]:
     """Constructor for the deserializer: values are already well typed, skip checks."""
     new = object.__new__
-    setter = object.__setattr__
+    setter = store_field
 
     def make(**values: Any) -> Any:
         obj = new(cls)
@@ -373,7 +393,7 @@ def _class_for(name: str) -> type:
         namespace["_TYPE_NAME"] = name
         namespace["_FIELDS"] = tuple(built)
         namespace["_CONVERTERS"] = {f.name: f.convert for f in built}
-        namespace["_PLAIN"] = {f.name: f.plain for f in built if f.plain is not None}
+        namespace["_FAST"] = {f.name: f.fast for f in built if f.fast is not None}
         for cname, ctype, cvalue in consts:
             namespace[cname] = float(cvalue) if ctype in _FLOATS else cvalue
         cls = IdlMeta(typ, bases, namespace)
