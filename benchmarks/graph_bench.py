@@ -45,6 +45,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from unittest import mock
 
+import targets
 from nh_bringup.graph_config import CONFIG_DIR, NODES, GraphRun
 from nh_bringup.graph_supervisor import run_graph
 
@@ -508,14 +509,8 @@ def run_all(seconds: float = 20.0, repeats: int = 3, with_rclpy: bool = True) ->
             "live_view": live}
 
 
-#: The issue's targets, next to the figures they judge.
-TARGETS = {
-    ("lockstep, dds, composed", "steps_per_s"): ">= 3000 (6x real time)",
-    ("realtime, dds, composed, SCHED_FIFO 50", "missed_fraction"): "< 0.1 %",
-    ("realtime, dds, composed, SCHED_FIFO 50", "latency_p99_ms"): "< 1 ms",
-    ("realtime, dds, composed, SCHED_FIFO 50", "cpu_total"): "< 0.3 cores",
-    ("realtime, dds, 3 processes", "cpu_total"): "< 0.5 cores",
-}
+#: The issue's targets, next to the figures they judge (declared in ``targets.py``).
+TARGETS = {key: target.text for key, target in targets.GRAPH.items()}
 
 
 def _fmt(key: str, s: dict[str, float]) -> str:
@@ -578,7 +573,7 @@ def report_rows(r: dict) -> list[tuple[str, str]]:
          + (f", {r['relay_three_hop_rclpy']['loops_per_s']:.0f} rclpy"
             if r.get("relay_three_hop_rclpy") else "")),
         ("3-process dds lockstep vs relay",
-         f"{_ratio(r, 'lockstep_vs_relay')} (target >= 70%)"),
+         f"{_ratio(r, 'lockstep_vs_relay')} (target {targets.RELAY_RATIO.text})"),
     ]
     if r.get("relay_graph_topics"):  # the same processes passing the graph's own messages
         rows += [("relay with the graph's topics (6 deliveries per loop, no node code)",
@@ -591,7 +586,7 @@ def report_rows(r: dict) -> list[tuple[str, str]]:
         fps = spread([run["viewer"].get("frames_per_s") for run in r["live_view"]])
         rows.append(("live view (foxglove_bridge, one viewer on every topic, realtime dds)",
                      f"{_fmt('cpu_total', cpu)} cores, {fps['median']:.0f} frames/s "
-                     "(target < 0.10 cores)"))
+                     f"(target {targets.LIVE_VIEW.text})"))
     for label, figs in r["table"].items():
         keys = (["steps_per_s", "cpu_total"] if label.startswith("lockstep") else
                 ["latency_p50_ms", "latency_p99_ms", "missed_fraction", "late_fraction",

@@ -16,11 +16,12 @@ import threading
 import time
 from pathlib import Path
 
+import targets
 from nh_bringup.graph_config import CONFIG_DIR, GraphRun
 from nh_bringup.graph_supervisor import run_graph
 
 #: The issue's target for the bridge: less than this fraction of one core.
-TARGET_CPU = 0.10
+TARGET_CPU = targets.LIVE_VIEW.bound
 
 
 def _viewer(log: Path, stop: threading.Event, out: dict) -> None:

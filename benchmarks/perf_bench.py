@@ -39,6 +39,7 @@ from typing import Any
 from unittest import mock
 
 import numpy as np
+import targets
 from nh_adaptive_tracker.sampled import SampledTracker
 from nh_adaptive_tracker.tracker import AdaptiveTracker
 from nh_experiments.batch import simulate_batch
@@ -398,8 +399,8 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
                    for system, f in data["engines"].items() if f is not None]
     threads = next((f["threads"] for f in data["engines"].values() if f), 0)
     engine_caption = (
-        f"Batched closed loop by engine at batch {big} (the same batch; target >= 2e6 "
-        "system-steps/s): the numpy engine against the compiled engine "
+        f"Batched closed loop by engine at batch {big} (the same batch; target "
+        f"{targets.PERF['batch_1000'].text}): the numpy engine against the compiled engine "
         "(`ClosedLoopConfig(engine=\"compiled\")`, numba: `nh_experiments/compiled.py`) "
         f"on one thread and on numba's {threads}, system-steps/s wall, best of 3 "
         "interleaved; start-up: a new process's first compiled call (batch 2, import "
@@ -432,8 +433,10 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
           "`sum(range(200))` timed in the same passes: where it reads high, the row ran on a "
           f"slower machine; its per-pass medians ranged {_yardstick_range(data['calls'])} us "
           "in this run):", "",
-          table(["system", "stabilizer.compute (<= 10)", "tracker.update (<= 10)",
-                 "plant.step, RK4 x4 (<= 20)", "SampledStabilizer.step",
+          table(["system", *(f"{name} ({targets.PERF[key].text})" for name, key in (
+                    ("stabilizer.compute", "stabilizer.compute"),
+                    ("tracker.update", "tracker.update"),
+                    ("plant.step, RK4 x4", "plant.step"))), "SampledStabilizer.step",
                  "SampledTracker.step", "yardstick"], rows_calls), "",
           "In-process closed loop (`simulate`, one start, recording every sample, best of 3):",
           "",
@@ -448,10 +451,11 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
           "Per-message path of a composed lockstep step (`benchmarks/message_path.py`: the "
           "container's three nodes on the runtime's executor, timers around the codec, the "
           "DDS write, the callbacks and spin_once), microseconds per step, min / median / max "
-          f"over {len(path_runs)} runs; target (issue #12) <= 25 per node for encode/fill and "
-          "for executor dispatch. `callback` is the node's own code (message fills, input "
-          "checks, pairing, the control law); `executor` is the executor's CPU (wait, collect, "
-          "take, queueing) shared out per node:", "",
+          f"over {len(path_runs)} runs; target (issue #12) {targets.PERF['encode'].text} per "
+          f"node for encode/fill and {targets.PERF['executor'].text} for executor dispatch. "
+          "`callback` is the node's own code (message fills, input checks, pairing, the "
+          "control law); `executor` is the executor's CPU (wait, collect, take, queueing) "
+          "shared out per node:", "",
           table(["node", "encode", "write (DDS)", "decode", "callback", "executor (per node)"],
                 message_path_rows(path_runs)), "",
           f"Whole step (CPU of spin_once): {_spread(spin)} us, i.e. "

@@ -1,0 +1,81 @@
+"""The README's performance table is the rendering of the committed results, and its
+verdicts follow the targets (``benchmarks/targets.py``, ``benchmarks/performance_table.py``)."""
+
+from __future__ import annotations
+
+import performance_table as pt
+import pytest
+import targets
+from targets import Target
+
+
+def test_readme_table_is_rendered_from_the_committed_results() -> None:
+    rendered = pt.render(*pt.load())
+    current = pt.readme_block(pt.README.read_text())
+    assert current == rendered, (
+        "README.md's performance table is not what results/graph.json and results/perf.json "
+        "give: run ./nh python benchmarks/performance_table.py --write")
+
+
+@pytest.mark.parametrize(("target", "value", "met"), [
+    (Target("a", 3000, "", at_least=True), 3000, True),
+    (Target("a", 3000, "", at_least=True), 2999.9, False),
+    (Target("b", 0.3, "cores"), 0.3, False),  # strict: "< 0.3"
+    (Target("b", 0.3, "cores"), 0.2999, True),
+    (Target("c", 10, "us", inclusive=True), 10, True),
+    (Target("c", 10, "us", inclusive=True), 10.01, False),
+    (Target("d", 0.1, "%", scale=100), 0.0009, True),  # stored as a fraction
+    (Target("d", 0.1, "%", scale=100), 0.0011, False),
+    (Target("d", 0.1, "%", scale=100), None, None),
+])
+def test_target_judges_its_bound(target: Target, value: float | None, met: bool | None) -> None:
+    assert target.met(value) is met
+
+
+def test_target_text_names_operator_bound_and_unit() -> None:
+    assert Target("x", 3000, "", at_least=True, note="6x real time").text == (
+        ">= 3000 (6x real time)")
+    assert Target("x", 0.3, "cores").text == "< 0.3 cores"
+    assert Target("x", 10, "us", inclusive=True).text == "<= 10 us"
+    assert Target("x", 2e6, "system-steps/s", at_least=True).text == ">= 2e6 system-steps/s"
+    assert Target("x", 70, "%", at_least=True, scale=100).text == ">= 70%"
+
+
+def test_spread_verdict_counts_the_repeats_that_met() -> None:
+    t = Target("x", 3000, "", at_least=True)
+    assert pt._judge_spread(t, {"min": 2678, "median": 2999, "max": 3255, "n": 3}) == (
+        "not met at the median (1 of 3 repeats)")
+    assert pt._judge_spread(t, {"min": 3001, "median": 3100, "max": 3255, "n": 3}) == (
+        "met at the median (3 of 3 repeats)")
+    assert pt._judge_spread(t, {"min": 1, "median": 3100, "max": 4000, "n": 5}) == (
+        "met at the median (5 repeats)")
+    assert pt._judge_spread(t, {"min": None, "median": None, "max": None, "n": 0}) == (
+        "not measured")
+
+
+def test_per_item_verdict_names_what_misses() -> None:
+    t = targets.PERF["stabilizer.compute"]
+    assert pt._judge_each(t, {"two_wheel": 6.3, "car": 9.6}, "systems") == (
+        "met for all 2 systems")
+    assert pt._judge_each(t, {"two_wheel": 6.3, "car": 17.1, "space": 10.5}, "systems") == (
+        "met for 1 of 3 systems (not: car, space)")
+
+
+def test_the_graph_bench_prints_the_same_targets() -> None:
+    import graph_bench
+
+    labels = {c.label for c in graph_bench.configurations(with_rclpy=False)}
+    assert {label for label, _ in targets.GRAPH} <= labels
+    assert graph_bench.TARGETS == {key: t.text for key, t in targets.GRAPH.items()}
+
+
+def test_check_mode_reports_a_stale_readme(tmp_path, monkeypatch, capsys) -> None:
+    stale = tmp_path / "README.md"
+    block = pt.render(*pt.load())
+    stale.write_text("intro\n" + block.replace("steps/s", "steps per s", 1) + "\nrest\n")
+    monkeypatch.setattr(pt, "README", stale)
+    assert pt.main(["--check"]) == 1
+    assert "performance_table.py --write" in capsys.readouterr().err
+    assert pt.main(["--write"]) == 0
+    assert stale.read_text() == "intro\n" + block + "\nrest\n"
+    assert pt.main(["--check"]) == 0
