@@ -433,11 +433,10 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
           "`sum(range(200))` timed in the same passes: where it reads high, the row ran on a "
           f"slower machine; its per-pass medians ranged {_yardstick_range(data['calls'])} us "
           "in this run):", "",
-          table(["system", *(f"{name} ({targets.PERF[key].text})" for name, key in (
-                    ("stabilizer.compute", "stabilizer.compute"),
-                    ("tracker.update", "tracker.update"),
-                    ("plant.step, RK4 x4", "plant.step"))), "SampledStabilizer.step",
-                 "SampledTracker.step", "yardstick"], rows_calls), "",
+          table(["system", f"stabilizer.compute ({targets.PERF['stabilizer.compute'].text})",
+                 f"tracker.update ({targets.PERF['tracker.update'].text})",
+                 f"plant.step, RK4 x4 ({targets.PERF['plant.step'].text})",
+                 "SampledStabilizer.step", "SampledTracker.step", "yardstick"], rows_calls), "",
           "In-process closed loop (`simulate`, one start, recording every sample, best of 3):",
           "",
           table(["system", "steps/s (wall)", "steps/s (CPU)", "us/step (wall)"], rows_loop), "",

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import targets
+from graph_bench import spread
 from targets import Target
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -98,11 +99,9 @@ def graph_rows(doc: dict[str, Any]) -> list[list[str]]:
     floor = d.get("sleep_loops", {}).get("SCHED_FIFO 50") or []
     floor_missed = ""
     if floor:
-        missed = sorted(loop["missed_fraction"] for loop in floor)
+        missed = spread([loop["missed_fraction"] for loop in floor])
         floor_missed = (" (the machine's SCHED_FIFO sleep loop beside it: "
-                        + " / ".join(_num(100 * v, 2) for v in
-                                     (missed[0], missed[len(missed) // 2], missed[-1]))
-                        + " %)")
+                        f"{_spread_text(missed, 100, 2, ' %')})")
     config_row(fifo, "missed_fraction", 100, 2, " %", floor_missed)
     config_row(fifo, "latency_p99_ms", 1, 2, " ms")
     config_row(fifo, "cpu_total", 1, 2, " cores",
@@ -111,8 +110,7 @@ def graph_rows(doc: dict[str, Any]) -> list[list[str]]:
                f" (state -> command p99 "
                f"{_spread_text(t['realtime, dds, 3 processes']['latency_p99_ms'])} ms)")
     if d.get("live_view"):
-        cpu = sorted(run["bridge_cpu_fraction"] for run in d["live_view"])
-        s = {"min": cpu[0], "median": cpu[len(cpu) // 2], "max": cpu[-1], "n": len(cpu)}
+        s = spread([run["bridge_cpu_fraction"] for run in d["live_view"]])
         rows.append([targets.LIVE_VIEW.figure, _spread_text(s, 1, 2, " cores"),
                      targets.LIVE_VIEW.text, _judge_spread(targets.LIVE_VIEW, s)])
     rclpy = [label for label in ("lockstep, rclpy, composed", "lockstep, rclpy, 3 processes")
@@ -151,9 +149,9 @@ def perf_rows(doc: dict[str, Any]) -> list[list[str]]:
     runs = d.get("message_path") or []
     if runs:
         nodes = list(runs[0]["us_per_step"])
-        encode = {n: sorted(r["us_per_step"][n]["encode"] for r in runs)[len(runs) // 2]
+        encode = {n: spread([r["us_per_step"][n]["encode"] for r in runs])["median"]
                   for n in nodes}
-        executor = sorted(r["executor_us_per_step"] / len(nodes) for r in runs)[len(runs) // 2]
+        executor = spread([r["executor_us_per_step"] / len(nodes) for r in runs])["median"]
         for key, values, text in (
                 ("encode", encode, " / ".join(_num(v, 1) for v in encode.values()) + " us ("
                  + ", ".join(n.replace("kinematic_", "").replace("adaptive_", "")

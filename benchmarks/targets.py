@@ -78,4 +78,3 @@ PERF: dict[str, Target] = {
     "executor": Target("per-message path: executor dispatch, per node and step", 25, "us",
                        inclusive=True),
 }
-
