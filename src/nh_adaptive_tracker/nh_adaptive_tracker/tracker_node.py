@@ -1,7 +1,9 @@
 """Adaptive tracker node: effort commands that make the robot follow v_d.
 
 Subscribes ``/joint_states`` + ``/odom`` (the measured state) and
-``/desired_velocity`` (nh_msgs/ReducedVelocityStamped), matched by stamp;
+``/desired_velocity`` (nh_msgs/ReducedVelocityStamped), matched by stamp (in
+``mode: realtime`` with ``max_input_age`` the state samples are taken when a v_d
+arrives and at each stale check, so only v_d and that timer wake the node);
 runs law (12) (or the proportional ablation) and publishes
 ``/effort_controller/commands`` (std_msgs/Float64MultiArray, one entry per
 actuated joint in the layout's order) and ``~/diagnostics``
@@ -61,6 +63,7 @@ from nh_node_tools.node_tools import (
     run_node,
     write_node_summary,
 )
+from nh_node_tools.on_demand import read_on_demand, take_waiting
 from nh_node_tools.publisher_watch import PublisherWatch
 from nh_node_tools.schema import group
 
@@ -123,6 +126,14 @@ class TrackerNode(Node):
             self.create_subscription(ReducedVelocityStamped, "desired_velocity",
                                      self.on_desired_velocity, qos)]
         self.publisher_watch = PublisherWatch(self, inputs, p)
+        # In real time the state is taken when its v_d arrives (nh_node_tools.on_demand)
+        # and at each stale check: one wake-up a period instead of two, measured -20 %
+        # of this node's CPU in the three-process graph. In lockstep it is taken as it
+        # comes: there its decoding overlaps the stabilizer's law, off the loop's
+        # serial path (taken on demand, lockstep ran 0.87x).
+        self.state_on_demand = inputs[:2] if self.check_age else []
+        for sub in self.state_on_demand:
+            read_on_demand(sub)
         if self.check_age:
             self.create_timer(1.0 / stale_rate, self.check_stale)
         self.last_input_ns: int | None = None  # ROS time of the last computed command
@@ -179,6 +190,8 @@ class TrackerNode(Node):
             self._pair("state", state.stamp_ns, state)
 
     def on_desired_velocity(self, msg: ReducedVelocityStamped) -> None:
+        for sub in self.state_on_demand:  # the states this v_d may answer (realtime)
+            take_waiting(sub)
         r = self.system.r
         if len(msg.v_d) != r or len(msg.vdot_d) != r:
             self._reject("desired_velocity_length",
@@ -332,6 +345,10 @@ class TrackerNode(Node):
 
     def check_stale(self) -> None:
         """Zero effort when the inputs stop (no state/v_d pair for max_input_age)."""
+        # States no v_d has come for (the stabilizer stopped, or a state came after its
+        # v_d): taken here too, at stale_check_rate, so none waits longer than that.
+        for sub in self.state_on_demand:
+            take_waiting(sub)
         wall = time.monotonic()
         slept = self._last_check is not None and wall - self._last_check > 3 * self._check_period
         self._last_check = wall

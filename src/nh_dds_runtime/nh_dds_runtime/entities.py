@@ -154,7 +154,12 @@ class Subscription(_TopicEndpoint):
 
     With ``intra`` its context's intra-process publishers hand it samples directly
     (:meth:`push_intra`): they wait in a queue of the subscription's history depth until
-    its executor runs them, one callback each, in the order they came."""
+    its executor runs them, one callback each, in the order they came.
+
+    ``on_demand`` (set through :meth:`read_on_demand`): no executor waits on it or runs
+    it; its samples wait (DDS and intra-process alike, up to its history depth) until
+    the node calls :meth:`take_waiting` -- rclcpp's ``Subscription::take`` idiom, for an
+    input only needed when another arrives (nh_node_tools.on_demand)."""
 
     def __init__(self, node: Any, msg_type: type, topic_name: str, callback: Callable,
                  qos: QoSProfile, reader: DataReader, raw: bool,
@@ -181,6 +186,7 @@ class Subscription(_TopicEndpoint):
         self._intra_scheduled = False  # its _run_intra is in an executor's ready queue
         self.intra_samples = 0  # taken from intra-process publishers (for the summaries)
         self._intra_lock = threading.Lock()
+        self.on_demand = False
         if intra is not None:
             # the depth its DDS reader keeps (dds_qos: KEEP_LAST 0 is 1; KEEP_ALL: all)
             depth = (None if qos.history == HistoryPolicy.KEEP_ALL else max(qos.depth, 1))
@@ -201,8 +207,9 @@ class Subscription(_TopicEndpoint):
     def schedule_intra(self, executor: Any) -> None:
         """Queue this subscription's next intra-process sample with ``executor`` (once:
         each run queues the next), if it has one and is not queued already."""
-        if executor is None:
-            return  # not spun yet: the executor that adds the node schedules it
+        if executor is None or self.on_demand:
+            return  # not spun yet (the executor that adds the node schedules it), or read
+            # by the node itself (take_waiting)
         with self._intra_lock:
             if self._intra_scheduled or not self._intra_queue:
                 return
@@ -244,6 +251,21 @@ class Subscription(_TopicEndpoint):
         if queue:
             self.schedule_intra(self._node.executor)  # the next, behind what is queued
         return self.dispatch(data, info)
+
+    def read_on_demand(self) -> None:
+        """From now on only :meth:`take_waiting` runs this subscription's callback (its
+        executor leaves it out of its wait set)."""
+        self.on_demand = True
+        self._node._entities_changed()
+
+    def take_waiting(self) -> int:
+        """Run the callback for every sample waiting (intra-process ones first, then
+        DDS's, each in the order it came); returns how many. For an on-demand
+        subscription, in the node's own thread."""
+        samples = self.take_intra() + self.take_all()
+        for data, info in samples:
+            self.dispatch(data, info)
+        return len(samples)
 
     def take_all(self) -> list[tuple[bytes, Any]]:
         """All valid samples currently in the reader (serialized bytes, sample info)."""

@@ -497,6 +497,7 @@ class Executor:
                 if getattr(e, "callback_group", None)
             )
             self._update_gated()
+            subs = [s for s in subs if not getattr(s, "on_demand", False)]  # node-read
             wanted = {id(s.read_condition): s.read_condition for s in (*subs, *servers)}
             for key in list(self._attached):
                 if key not in wanted:

@@ -10,6 +10,8 @@
   ``write_node_summary``.
 - :mod:`nh_node_tools.publisher_watch`: ``PublisherWatch`` (publishers matched to each
   input, against ``expected_publishers``).
+- :mod:`nh_node_tools.on_demand`: ``read_on_demand`` / ``take_waiting``: an input the
+  node takes when it needs it, waking no executor (rclcpp's ``Subscription::take``).
 - :mod:`nh_node_tools.files`: summaries written atomically (temp + rename), read once
   finished; ``EXIT_DISK_FULL``. ROS-free (the graph runner uses it).
 - :mod:`nh_node_tools.dds_log`: Cyclone DDS's own log lines, one of a kind per second.

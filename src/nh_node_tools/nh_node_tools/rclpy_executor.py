@@ -14,12 +14,13 @@ the reason the rclpy graph missed periods at 500 Hz where the runtime's did not.
 :class:`LeanExecutor` keeps one wait set and its entity lists until a node or entity
 is added or removed (rclpy wakes the executor's guard condition then), and takes the
 messages of subscriptions and runs the callbacks of subscriptions and timers itself.
-What else the wait finds ready -- a service request, a client response, a user guard
-condition, a coroutine callback -- it serves through rclpy's own handler for that
-entity (the Task rclpy's spin would run); tasks in progress, and the QoS event
-handlers (incompatible QoS warnings, not in the lean wait) every ``EVENTS_PERIOD_S``,
-go to rclpy's own ``spin_once``. Every callback still runs in the spinning thread,
-one at a time, as with rclpy's executor.
+Subscriptions marked ``on_demand`` (``nh_node_tools.on_demand``) stay out of the wait
+set: their node takes them. What else the wait finds ready -- a service request, a
+client response, a user guard condition, a coroutine callback -- it serves through
+rclpy's own handler for that entity (the Task rclpy's spin would run); tasks in
+progress, and the QoS event handlers (incompatible QoS warnings, not in the lean
+wait) every ``EVENTS_PERIOD_S``, go to rclpy's own ``spin_once``. Every callback
+still runs in the spinning thread, one at a time, as with rclpy's executor.
 
 It relies on rclpy's wait-set binding (``_rclpy.WaitSet``), the entities' handles and
 a few protected members of ``rclpy.executors.Executor`` (Jazzy). Where they differ
@@ -84,6 +85,8 @@ class _Plan:
         for node in executor.get_nodes():
             for attribute, found, direct, take in kinds:
                 for entity in getattr(node, attribute):
+                    if getattr(entity, "on_demand", False):
+                        continue  # the node takes it itself (nh_node_tools.on_demand)
                     found.append(entity)
                     if direct is not None and not inspect.iscoroutinefunction(entity.callback):
                         direct[entity.handle.pointer] = entity
