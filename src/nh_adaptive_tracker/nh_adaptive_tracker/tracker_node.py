@@ -127,7 +127,7 @@ class TrackerNode(Node):
                                      self.on_desired_velocity, qos)]
         self.publisher_watch = PublisherWatch(self, inputs, p)
         # In real time the state is taken when its v_d arrives (nh_node_tools.on_demand)
-        # and at each stale check: one wake-up a period instead of two, measured -20 %
+        # and at each stale check: one wake-up a period instead of two, measured -16 %
         # of this node's CPU in the three-process graph. In lockstep it is taken as it
         # comes: there its decoding overlaps the stabilizer's law, off the loop's
         # serial path (taken on demand, lockstep ran 0.87x).
