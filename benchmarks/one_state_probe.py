@@ -28,13 +28,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from nh_experiments.closed_loop import ClosedLoop, simulate
+from nh_experiments.closed_loop import ClosedLoop
 from nh_experiments.report import num, table
-from nh_experiments.runs import base_config
 from nh_experiments.specializer import Specializer
-from nh_experiments.starts import sample_starts
 from nh_kinematic_stabilizer.stabilizer import StabilizerOutput
 from nh_plant.integrator import unrolled_rk4_source
+from perf_bench import _time_calls, reference_trajectory, yardstick
 
 from nh_experiments import protocol
 
@@ -125,14 +124,7 @@ def compiled_plant_step(loop: ClosedLoop) -> Callable[..., tuple[np.ndarray, np.
 
 
 def _median_us(fn: Callable[[int], Any], n: int) -> float:
-    for i in range(min(n, 300)):  # warm-up, as perf_bench's
-        fn(i)
-    samples = []
-    for i in range(n):
-        t0 = time.perf_counter_ns()
-        fn(i)
-        samples.append(time.perf_counter_ns() - t0)
-    return float(np.median(samples)) / 1e3
+    return _time_calls(fn, n)["median_us"]  # timed as the perf bench's per-call figures
 
 
 def _difference(a: Any, b: Any) -> float:
@@ -141,11 +133,7 @@ def _difference(a: Any, b: Any) -> float:
 
 def probe(system: str, calls: int, passes: int) -> dict[str, Any]:
     """Per-call medians (median over ``passes`` interleaved passes), agreement, compile."""
-    x0 = sample_starts(system, 1)[0]
-    cfg = base_config(system, calls * protocol.DT, x0=x0, gains=protocol.REFERENCE_GAINS,
-                      record_every=1)
-    traj = simulate(cfg)
-    loop = ClosedLoop(cfg)
+    traj, loop = reference_trajectory(system, calls)
     stab, plant = loop.stabilizer, loop.plant
     xs, vs, T = traj.x, traj.v, traj.effort
     dt = protocol.DT
@@ -215,7 +203,7 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args()
     rows = [probe(s, args.calls, args.passes) for s in SYSTEMS]
-    yard = _median_us(lambda i: sum(range(200)), args.calls)
+    yard = _median_us(yardstick, args.calls)
     text = report(rows, yard)
     print(text)
     if args.out is not None:

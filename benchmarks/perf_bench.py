@@ -82,13 +82,19 @@ def yardstick(_: int) -> int:
     return sum(range(200))
 
 
-def per_call_times(system: str, n: int) -> dict[str, dict[str, float]]:
-    """Median / p99 per call of the three blocks along a reference-gain trajectory."""
+def reference_trajectory(system: str, n: int) -> tuple[Any, ClosedLoop]:
+    """``n`` samples of the closed loop from the system's first seeded start with the
+    reference gains, every sample recorded, and the loop's blocks: what the per-call
+    figures are timed along."""
     x0 = sample_starts(system, 1)[0]
     cfg = base_config(system, n * protocol.DT, x0=x0, gains=protocol.REFERENCE_GAINS,
                       record_every=1)
-    traj = simulate(cfg)
-    loop = ClosedLoop(cfg)
+    return simulate(cfg), ClosedLoop(cfg)
+
+
+def per_call_times(system: str, n: int) -> dict[str, dict[str, float]]:
+    """Median / p99 per call of the three blocks along a reference-gain trajectory."""
+    traj, loop = reference_trajectory(system, n)
     stab, plant = loop.stabilizer, loop.plant
     trk = AdaptiveTracker(loop.system.r, protocol.REFERENCE_GAINS, protocol.DT)
     # the nodes' per-sample classes around the same cores (what a node calls per message)
