@@ -56,6 +56,8 @@ def exercise(executor: Any) -> dict[str, Any]:
     out["witnessed"] = spin_until(executor, lambda: len(got["witness"]) >= 3)
     trigger.publish(Int32(data=7))
     out["triggered"] = spin_until(executor, lambda: got["ordinary"] == [7])
+    if hasattr(executor, "_events_due"):  # LeanExecutor: the next turn is rclpy's own
+        executor._events_due = 0.0  # (its delegated turn, once a second otherwise)
     for _ in range(5):  # what is ready now would run in these
         executor.spin_once(timeout_sec=0.0)
     out["before_take"] = list(got["on_demand"])

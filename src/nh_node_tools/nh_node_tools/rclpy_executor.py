@@ -15,7 +15,8 @@ the reason the rclpy graph missed periods at 500 Hz where the runtime's did not.
 is added or removed (rclpy wakes the executor's guard condition then), and takes the
 messages of subscriptions and runs the callbacks of subscriptions and timers itself.
 Subscriptions marked ``on_demand`` (``nh_node_tools.on_demand``) stay out of the wait
-set: their node takes them. What else the wait finds ready -- a service request, a
+set, the lean one and rclpy's in the delegated turns (``can_execute``): their node
+takes them. What else the wait finds ready -- a service request, a
 client response, a user guard condition, a coroutine callback -- it serves through
 rclpy's own handler for that entity (the Task rclpy's spin would run); tasks in
 progress, and the QoS event handlers (incompatible QoS warnings, not in the lean
@@ -125,6 +126,11 @@ class LeanExecutor(SingleThreadedExecutor):
         self._plan: _Plan | None = None
         self._events_due = 0.0
         self.delegated_turns = 0  # what rclpy's own spin or handlers served (the rest: lean)
+
+    def can_execute(self, entity: Any) -> bool:
+        """rclpy's rule, and never an on-demand subscription: rclpy's own spin (the
+        delegated turns) puts in its wait set only what this allows."""
+        return not getattr(entity, "on_demand", False) and super().can_execute(entity)
 
     def _delegate(self) -> None:
         """One turn of rclpy's own spin, without waiting (what the lean path leaves)."""
