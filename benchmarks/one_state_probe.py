@@ -31,7 +31,7 @@ import numpy as np
 from nh_experiments.closed_loop import ClosedLoop
 from nh_experiments.report import num, table
 from nh_experiments.specializer import Specializer
-from nh_kinematic_stabilizer.stabilizer import StabilizerOutput
+from nh_kinematic_stabilizer.stabilizer import StabilizerOutput, one_state_output
 from nh_plant.integrator import unrolled_rk4_source
 from perf_bench import _time_calls, reference_trajectory, yardstick
 
@@ -57,25 +57,25 @@ def compiled_stabilizer(loop: ClosedLoop) -> Callable[[float, np.ndarray, np.nda
     xs, vs = _names("x", system.n), _names("v", system.r)
     n_chart = len(system._chart_values(system.goal.tolist()))
     margins = " and ".join(f"cv[{j}][1] > {stab.singular_margin!r}" for j in range(n_chart))
+    none = f"(0.0,) * {7 + system.chained_dim}"
     src = (f"def compute(t, {', '.join(xs + vs)}):\n"
            f"    if not math.isfinite({' + '.join(xs + vs)}):\n"
-           f"        return (1.0,) + (0.0,) * {7 + system.chained_dim}\n"
+           f"        return 1, {none}\n"
            + (f"    cv = {chart}(({', '.join(xs)},))\n"
               f"    if not ({margins}):\n"
-              f"        return (2.0,) + (0.0,) * {7 + system.chained_dim}\n" if n_chart else "")
+              f"        return 2, {none}\n" if n_chart else "")
            + f"    z, Tm, w, R = {chained}(({', '.join(xs)},), ({', '.join(vs)},))\n"
            f"    b = {blend}({rates}(t, z, w, {stab.eps!r}), Tm, R, {stab.eps!r})\n"
-           f"    return (0.0,) + b + z\n")
+           f"    return 0, b + z\n")
     spec.define(src)
     fn = spec.build(f"one-state stabilizer of {system.name}").module.compute
     eps = stab.eps
 
     def compute(t: float, x: np.ndarray, v: np.ndarray) -> StabilizerOutput:
-        buf = np.array(fn(t, *x.tolist(), *v.tolist()))
-        if buf[0] != 0.0:
-            raise ValueError("non-finite state" if buf[0] == 1.0 else "outside the chart")
-        return StabilizerOutput(buf[1:3], buf[3:5], buf[7], np.bool_(buf[7] <= eps),
-                                buf[8:], buf[5:7])
+        status, flat = fn(t, *x.tolist(), *v.tolist())
+        if status:
+            raise ValueError("non-finite state" if status == 1 else "outside the chart")
+        return one_state_output(np.array(flat), eps)  # the Python path's layout
 
     return compute
 
@@ -97,28 +97,27 @@ def compiled_plant_step(loop: ClosedLoop) -> Callable[..., tuple[np.ndarray, np.
                    for t, L in zip(ts, limits, strict=True) if math.isfinite(L))
     active = ", ".join(xs[i] for i in model.active)
     cyclic = ", ".join(xs[i] for i in model.cyclic)
-    n_out = na + r + nc
+    none = f"(0.0,) * {na + r + nc}"
     src = (f"def step({', '.join(xs + vs + ts)}):\n"
            f"    if not math.isfinite({' + '.join(xs + vs + ts)}):\n"
-           f"        return (1.0,) + (0.0,) * {n_out}\n"
+           f"        return 1, {none}\n"
            f"    if {outside}(({', '.join(xs)},)):\n"
-           f"        return (2.0,) + (0.0,) * {n_out}\n"
+           f"        return 2, {none}\n"
            + clip +
            f"    args = {prepare}(({', '.join(ts)},), {(0.0,) * plant.q!r})\n"
            f"    out = {rk4}(({active}{', ' if active else ''}{', '.join(vs)},), "
            f"({cyclic}{',' if cyclic else ''}), args, {protocol.DT / protocol.SUBSTEPS!r}, "
            f"{protocol.SUBSTEPS})\n"
-           f"    return (0.0,) + out\n")
+           f"    return 0, out\n")
     spec.define(src)
     fn = spec.build(f"one-state plant step of {plant.name}").module.step
-    perm = model.config_perm
+    pick_config = plant._pick_config  # the Python step's own unpacking
 
     def step(x: np.ndarray, v: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        out = fn(*x.tolist(), *v.tolist(), *T.tolist())
-        if out[0] != 0.0:
-            raise ValueError("non-finite input" if out[0] == 1.0 else "outside the domain")
-        xn = [out[1 + j] if j < na else out[1 + j + r] for j in perm]
-        return np.array(xn), np.array(out[1 + na:1 + na + r])
+        status, out = fn(*x.tolist(), *v.tolist(), *T.tolist())
+        if status:
+            raise ValueError("non-finite input" if status == 1 else "outside the domain")
+        return np.array(pick_config(out)), np.array(out[na:na + r])
 
     return step
 

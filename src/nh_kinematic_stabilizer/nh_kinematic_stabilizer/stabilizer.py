@@ -53,6 +53,13 @@ class StabilizerOutput(NamedTuple):
     w: Array  # [..., 2] chained input behind v_d (v_d = Tm(x) w)
 
 
+def one_state_output(buf: Array, eps: float) -> StabilizerOutput:
+    """One state's output as views of one array ``buf`` = (the blend's ``v_d1, v_d2,
+    vdot_d1, vdot_d2, s w1, s w2, rho``, then z): one allocation, not six."""
+    return StabilizerOutput(buf[0:2], buf[2:4], buf[6], np.bool_(buf[6] <= eps), buf[7:],
+                            buf[4:6])
+
+
 def smoothstep(rho: Array, eps: float) -> tuple[Array, Array]:
     """Quintic blend ``s(rho)`` from 0 (rho <= eps/2) to 1 (rho >= eps) and ``ds/drho``."""
     if type(rho) is float and rho >= eps:  # outside the ball (the common case)
@@ -209,9 +216,7 @@ class KinematicStabilizer:
             rates = (w1, w2, wd1, wd2, rho, rhodot)
         blended = self._blend(rates, Tm, Tm_rate, self.eps)
         if type(z[0]) is type(rates[0]) is float:  # one state, scalar law path: one array
-            buf = np.array((*blended, *z))
-            return StabilizerOutput(buf[0:2], buf[2:4], buf[6], np.bool_(buf[6] <= self.eps),
-                                    buf[7:], buf[4:6])
+            return one_state_output(np.array((*blended, *z)), self.eps)
         vd1, vd2, ad1, ad2, sw1, sw2, rho = blended
         return StabilizerOutput(stack_parts((vd1, vd2)), stack_parts((ad1, ad2)),
                                 np.asarray(rho), np.asarray(rho <= self.eps), stack_parts(z),
@@ -255,4 +260,5 @@ class KinematicStabilizer:
         return self.compute(t, x, zero).v_d
 
 
-__all__ = ["KinematicStabilizer", "StabilizerOutput", "smooth_clip", "smoothstep"]
+__all__ = ["KinematicStabilizer", "StabilizerOutput", "one_state_output", "smooth_clip",
+           "smoothstep"]
