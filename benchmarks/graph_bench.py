@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib.util
 import json
 import os
 import subprocess
@@ -344,6 +345,9 @@ class GraphConfig:
     # with composed on the runtime: False sends the container's samples over DDS (the A/B
     # of intra-process delivery, nh_dds_runtime.intra_process)
     intra_process: bool = True
+    # the plant's and the stabilizer's core (parameter core): "compiled" runs their
+    # one-state paths compiled by numba (nh_*/compiled_core.py)
+    core: str = "python"
 
     @property
     def label(self) -> str:
@@ -352,7 +356,8 @@ class GraphConfig:
         fifo = f", SCHED_FIFO {self.priority}" if self.priority else ""
         stock = ", rclpy's own executor" if self.executor == "stock" else ""
         dds = ", over DDS (no intra-process)" if not self.intra_process else ""
-        return f"{self.mode}, {self.backend}, {layout}{fifo}{stock}{dds}"
+        core = ", core compiled" if self.core == "compiled" else ""
+        return f"{self.mode}, {self.backend}, {layout}{fifo}{stock}{dds}{core}"
 
 
 def graph_benchmark(config: GraphConfig, seconds: float, domain_id: int) -> dict:
@@ -361,6 +366,8 @@ def graph_benchmark(config: GraphConfig, seconds: float, domain_id: int) -> dict
     overrides = ["system:=two_wheel", f"mode:={config.mode}", f"t_final:={seconds}"]
     if config.priority:
         overrides.append(f"thread_priority:={config.priority}")
+    if config.core != "python":
+        overrides += [f"plant:core:={config.core}", f"kinematic_stabilizer:core:={config.core}"]
     with tempfile.TemporaryDirectory() as tmp:
         run = GraphRun(system="two_wheel", run_dir=Path(tmp), params_file=CONFIG_DIR /
                        "two_wheel.yaml", overrides=overrides, record=False, quiet=True,
@@ -417,7 +424,8 @@ def configurations(with_rclpy: bool) -> list[GraphConfig]:
     """The graph runs of the bench: both backends, both layouts, both modes, the
     composed real-time graph under SCHED_FIFO where the process may use it, the
     robot's layout (the plant alone, the controllers composed) in real time, and the
-    composed lockstep and SCHED_FIFO runs again without intra-process delivery."""
+    composed lockstep and SCHED_FIFO runs again without intra-process delivery; with
+    numba, the target runs again with the plant's and the stabilizer's core compiled."""
     backends = ("dds", "rclpy") if with_rclpy else ("dds",)
     out = [GraphConfig(b, composed, mode) for mode in ("lockstep", "realtime")
            for b in backends for composed in (False, True)]
@@ -429,6 +437,11 @@ def configurations(with_rclpy: bool) -> list[GraphConfig]:
     if with_rclpy:  # the lean executor's A/B: the same runs on rclpy's own
         out += [GraphConfig("rclpy", True, "lockstep", executor="stock"),
                 GraphConfig("rclpy", False, "realtime", executor="stock")]
+    if importlib.util.find_spec("numba") is not None:  # core: compiled's A/B, where it runs
+        out += [GraphConfig("dds", True, "lockstep", core="compiled"),
+                GraphConfig("dds", False, "lockstep", core="compiled"),
+                GraphConfig("dds", True, "realtime", priority=FIFO_PRIORITY, core="compiled"),
+                GraphConfig("dds", False, "realtime", core="compiled")]
     return out
 
 

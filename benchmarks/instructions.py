@@ -41,25 +41,33 @@ def instruction_total(callgrind_out: str) -> int:
     return int(match.group(1))
 
 
-def count_run(steps: int, tree: Path, domain_id: int) -> tuple[int, int]:
-    """(instructions, plant steps) of one composed two-wheel lockstep run of ``steps``."""
+def count_run(steps: int, tree: Path, domain_id: int, core: str = "python",
+              counted: bool = True) -> tuple[int, int]:
+    """(instructions, plant steps) of one composed two-wheel lockstep run of ``steps``,
+    the plant's and the stabilizer's ``core`` as given; ``counted=False`` runs it without
+    valgrind (instructions 0): to fill numba's disk cache before the counted runs."""
     overrides = []
     for node in NODES:
         overrides += ["-p", f"{node}:system:=two_wheel", "-p", f"{node}:mode:=lockstep"]
+    if core != "python":
+        overrides += ["-p", f"plant:core:={core}", "-p", f"kinematic_stabilizer:core:={core}"]
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
     if tree != ROOT:  # the other checkout's packages ahead of this one's
         env["PYTHONPATH"] = os.pathsep.join(
             str(p) for p in sorted((tree / "src").iterdir()) if (p / "setup.py").exists())
     with tempfile.TemporaryDirectory() as tmp:
         summary, out = Path(tmp) / "plant.json", Path(tmp) / "callgrind.out"
-        cmd = ["valgrind", "--tool=callgrind", "--separate-threads=yes",
-               f"--callgrind-out-file={out}", sys.executable, "-m", "nh_bringup.container",
+        valgrind = ["valgrind", "--tool=callgrind", "--separate-threads=yes",
+                    f"--callgrind-out-file={out}"] if counted else []
+        cmd = [*valgrind, sys.executable, "-m", "nh_bringup.container",
                *NODES, "--ros-args", "--params-file",
                str(ROOT / "src/nh_bringup/config/two_wheel.yaml"), *overrides,
                "-p", f"plant:t_final:={steps * DT}", "-p", f"plant:summary_file:={summary}"]
         done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=3600)
         if done.returncode != 0 or not summary.exists():
             raise RuntimeError(f"run failed ({done.returncode}):\n{done.stderr[-2000:]}")
+        if not counted:
+            return 0, int(json.loads(summary.read_text())["steps"])
         main_thread = Path(f"{out}-01")  # callgrind numbers the threads from 1
         return (instruction_total(main_thread.read_text(errors="replace")),
                 int(json.loads(summary.read_text())["steps"]))
@@ -78,13 +86,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--short", type=int, default=500, help="steps of the short run")
     ap.add_argument("--long", type=int, default=2500, help="steps of the long run")
     ap.add_argument("--domain-id", type=int, default=191)
+    ap.add_argument("--core", choices=("python", "compiled"), default="python",
+                    help="the plant's and the stabilizer's core (compiled: numba's machine "
+                         "code from the disk cache, compiled there by a first run)")
     args = ap.parse_args(argv)
     if shutil.which("valgrind") is None:
         print("valgrind is not installed: nothing counted", file=sys.stderr)
         return 2
-    short = count_run(args.short, args.tree.resolve(), args.domain_id)
-    long = count_run(args.long, args.tree.resolve(), args.domain_id)
-    print(json.dumps({"tree": str(args.tree), "short": short, "long": long,
+    if args.core == "compiled":  # compiled once, outside the counts (numba's disk cache)
+        count_run(10, args.tree.resolve(), args.domain_id, args.core, counted=False)
+    short = count_run(args.short, args.tree.resolve(), args.domain_id, args.core)
+    long = count_run(args.long, args.tree.resolve(), args.domain_id, args.core)
+    print(json.dumps({"tree": str(args.tree), "core": args.core, "short": short, "long": long,
                       "instructions_per_step": round(per_step(short, long))}))
     return 0
 

@@ -18,7 +18,7 @@ both columns compute the same operations. Per law:
 - the plant's batched step: ``plant.step`` (numpy) against one compiled loop over the
   batch built from the plant's own one-state source (the model's ``rates``, written for
   ``math`` and numpy alike, and the integrator's unrolled RK4, specialized by
-  :class:`nh_experiments.specializer.Specializer`: :func:`compiled_plant_step`), for the
+  :class:`nh_compiled.specializer.Specializer`: :func:`compiled_plant_step`), for the
   four systems, serial and as a ``prange`` loop over the batch's independent starts
   (numba's threads, one per CPU): what the second core adds once the per-call overhead
   is compiled away.
@@ -26,7 +26,8 @@ both columns compute the same operations. Per law:
 The whole batched closed loop compiled is an engine of the experiments
 (``simulate_batch(engine="compiled")``); the perf bench times it (``results/perf.md``).
 Nothing is asserted; ``./nh bench --only kernels`` writes ``results/kernels.md``.
-numba is an optional extra (requirements-bench.lock): the nodes never import it.
+numba is an optional extra (requirements-bench.lock): the nodes import it only with
+``core: compiled`` (their one-state paths compiled, timed per call in ``results/perf.md``).
 """
 
 from __future__ import annotations
@@ -44,8 +45,8 @@ from typing import Any
 
 import numpy as np
 from law_bench import _alternating
+from nh_compiled.specializer import Specializer
 from nh_experiments.report import num, table
-from nh_experiments.specializer import Specializer
 from nh_kinematic_stabilizer.laws import make_law
 from nh_kinematic_stabilizer.stabilizer import KinematicStabilizer
 from nh_plant.dynamics import SYSTEM_NAMES, Plant, make_plant
@@ -140,7 +141,7 @@ def compiled_plant_step(numba: Any, system: str, parallel: bool = False
     """The plant's batched step (RK4 x substeps, efforts and disturbance held) as one
     compiled loop over the batch, built from the plant's own one-state code: the
     integrator's unrolled RK4 with the model's ``rates`` (and what it calls), specialized
-    by :class:`~nh_experiments.specializer.Specializer`. Returns ``(step(x, v, T, d, h, substeps),
+    by :class:`~nh_compiled.specializer.Specializer`. Returns ``(step(x, v, T, d, h, substeps),
     plant)``: ``step`` takes and returns what ``plant.step`` does (no clipping or
     validation: the comparison is the arithmetic). ``parallel``: the loop over the batch
     as numba's ``prange`` (one thread per CPU)."""

@@ -47,9 +47,12 @@ from nh_experiments.closed_loop import ClosedLoop, ClosedLoopConfig, simulate
 from nh_experiments.report import num, table
 from nh_experiments.runs import base_config
 from nh_experiments.starts import sample_starts
+from nh_kinematic_stabilizer.compiled_core import CompiledStabilizer
 from nh_kinematic_stabilizer.sampled import SampledStabilizer
+from nh_plant.compiled_core import CompiledPlant
 
-from nh_experiments import compiled, protocol
+from nh_compiled import module_cache
+from nh_experiments import protocol
 
 SYSTEMS = ("two_wheel", "car", "hopping", "space")
 BATCH_SIZES = (1, 10, 100, 1000)
@@ -82,20 +85,47 @@ def yardstick(_: int) -> int:
     return sum(range(200))
 
 
-def reference_trajectory(system: str, n: int) -> tuple[Any, ClosedLoop]:
-    """``n`` samples of the closed loop from the system's first seeded start with the
-    reference gains, every sample recorded, and the loop's blocks: what the per-call
-    figures are timed along."""
+def reference_config(system: str, n: int) -> ClosedLoopConfig:
+    """``n`` steps of the closed loop from the system's first seeded start with the
+    reference gains, every sample recorded."""
     x0 = sample_starts(system, 1)[0]
-    cfg = base_config(system, n * protocol.DT, x0=x0, gains=protocol.REFERENCE_GAINS,
-                      record_every=1)
+    return base_config(system, n * protocol.DT, x0=x0, gains=protocol.REFERENCE_GAINS,
+                       record_every=1)
+
+
+def reference_trajectory(system: str, n: int) -> tuple[Any, ClosedLoop]:
+    """:func:`reference_config`'s trajectory and the loop's blocks: what the per-call
+    figures are timed along."""
+    cfg = reference_config(system, n)
     return simulate(cfg), ClosedLoop(cfg)
 
 
-def per_call_times(system: str, n: int) -> dict[str, dict[str, float]]:
-    """Median / p99 per call of the three blocks along a reference-gain trajectory."""
+#: the compiled cores (``core: compiled``) of this process, by system: built once (numba
+#: compiles each in 1-6 s), timed in every pass
+_COMPILED_CORES: dict[str, tuple[CompiledStabilizer, CompiledPlant]] = {}
+
+
+def compiled_cores(system: str, loop: ClosedLoop
+                   ) -> tuple[CompiledStabilizer, CompiledPlant] | None:
+    """The stabilizer's and the plant's compiled cores for ``loop``'s blocks (in memory,
+    built once per process); None without numba."""
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return None
+    if system not in _COMPILED_CORES:
+        _COMPILED_CORES[system] = (CompiledStabilizer(loop.stabilizer, cache=None),
+                                   CompiledPlant(loop.plant, cache=None))
+    return _COMPILED_CORES[system]
+
+
+def per_call_times(system: str, n: int, with_compiled: bool = True
+                   ) -> dict[str, dict[str, float]]:
+    """Median / p99 per call of the three blocks along a reference-gain trajectory (and
+    of the compiled cores, with numba and ``with_compiled``)."""
     traj, loop = reference_trajectory(system, n)
     stab, plant = loop.stabilizer, loop.plant
+    cores = compiled_cores(system, loop) if with_compiled else None
     trk = AdaptiveTracker(loop.system.r, protocol.REFERENCE_GAINS, protocol.DT)
     # the nodes' per-sample classes around the same cores (what a node calls per message)
     sampled_stab = SampledStabilizer(stab)
@@ -120,6 +150,13 @@ def per_call_times(system: str, n: int) -> dict[str, dict[str, float]]:
                 lambda i: sampled_trk.step(i * dt_ns, xs[i], vs[i], vd[i], ad[i]), n),
             "yardstick": _time_calls(yardstick, n),
         }
+        if cores is not None:
+            c_stab, c_plant = cores
+            out["CompiledStabilizer.compute"] = _time_calls(
+                lambda i: c_stab.compute(i * protocol.DT, xs[i], vs[i]), n)
+            out["CompiledPlant.step"] = _time_calls(
+                lambda i: c_plant.step(xs[i], vs[i], T[i], dt=protocol.DT,
+                                       substeps=protocol.SUBSTEPS), n)
     finally:
         if gc_was:
             gc.enable()
@@ -129,15 +166,17 @@ def per_call_times(system: str, n: int) -> dict[str, dict[str, float]]:
 PER_CALL_PASSES = 3
 
 
-def per_call_passes(n: int, passes: int) -> dict[str, dict[str, dict[str, float]]]:
+def per_call_passes(n: int, passes: int, compiled_systems: tuple[str, ...] = SYSTEMS
+                    ) -> dict[str, dict[str, dict[str, float]]]:
     """:func:`per_call_times` for every system, ``passes`` times interleaved (system by
     system, pass after pass); each block's median and p99 are the medians over the
     passes (one pass alone depended on which system ran first and on the machine's
-    minute), ``passes_median_us`` lists the per-pass medians."""
+    minute), ``passes_median_us`` lists the per-pass medians. The compiled cores are
+    timed for ``compiled_systems`` (with numba)."""
     runs: dict[str, list[dict[str, dict[str, float]]]] = {s: [] for s in SYSTEMS}
     for _ in range(passes):
         for system in SYSTEMS:
-            runs[system].append(per_call_times(system, n))
+            runs[system].append(per_call_times(system, n, system in compiled_systems))
     out: dict[str, dict[str, dict[str, float]]] = {}
     for system, results in runs.items():
         out[system] = {}
@@ -215,9 +254,9 @@ def compiled_startup(system: str, cache: str) -> dict[str, float]:
     """The compiled engine's start-up in new processes: the first call (build, then
     compile) with ``cache``, an empty directory, as the disk cache, then in a second
     process the first call that loads the machine code the first left
-    (``compiled.cache_dir``)."""
+    (``module_cache.cache_dir``)."""
     out: dict[str, float] = {}
-    env = {**os.environ, compiled.CACHE_ENV: cache,
+    env = {**os.environ, module_cache.CACHE_ENV: cache,
            "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent),
                                           os.environ.get("PYTHONPATH", "")])}
     for name, expect_cached in (("compile_s", False), ("load_s", True)):
@@ -232,6 +271,56 @@ def compiled_startup(system: str, cache: str) -> dict[str, float]:
             raise RuntimeError(f"compiled start-up of {system}: expected "
                                f"from_cache={expect_cached}, got {got}")
         out[name] = got["first_call_s"]
+    return out
+
+
+#: a new process building the nodes' compiled cores of every system, printed as JSON
+_CORE_STARTUP_SNIPPET = """
+import json, sys, time
+t0 = time.perf_counter()
+import numba
+import_s = time.perf_counter() - t0
+from nh_experiments.closed_loop import ClosedLoop
+from nh_kinematic_stabilizer.compiled_core import CompiledStabilizer
+from nh_plant.compiled_core import CompiledPlant
+from perf_bench import reference_config
+out = {"numba_import_s": import_s}
+for system in sys.argv[1:]:
+    loop = ClosedLoop(reference_config(system, 10))
+    stab, plant = CompiledStabilizer(loop.stabilizer), CompiledPlant(loop.plant)
+    out[system] = {"stabilizer_s": stab.build_s, "plant_s": plant.build_s,
+                   "from_cache": [stab.loaded_from_cache, plant.loaded_from_cache]}
+print(json.dumps(out))
+"""
+
+
+def core_startup(systems: tuple[str, ...] = SYSTEMS) -> dict[str, Any] | None:
+    """What ``core: compiled`` adds to a node's start-up, in new processes: numba's
+    import, then building each of ``systems``' compiled stabilizer and plant with an empty disk
+    cache (compiling), then again in a second process (loading what the first left).
+    None without numba."""
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return None
+    out: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory(prefix="nh-cores-") as cache:
+        env = {**os.environ, module_cache.CACHE_ENV: cache,
+               "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent),
+                                              os.environ.get("PYTHONPATH", "")])}
+        for name, expect_cached in (("compile", False), ("load", True)):
+            proc = subprocess.run([sys.executable, "-c", _CORE_STARTUP_SNIPPET, *systems],
+                                  capture_output=True, text=True, timeout=900, env=env)
+            lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+            if proc.returncode or not lines:
+                raise RuntimeError(f"compiled cores' start-up failed ({proc.returncode}): "
+                                   f"{proc.stderr[-800:]}")
+            got = json.loads(lines[-1])
+            for system in systems:
+                if got[system]["from_cache"] != [expect_cached] * 2:
+                    raise RuntimeError(f"compiled cores of {system}: expected from_cache="
+                                       f"{expect_cached}, got {got[system]}")
+            out[name] = got
     return out
 
 
@@ -251,7 +340,7 @@ def engine_comparison(system: str, batch: int, steps: int, rounds: int = 3
     with tempfile.TemporaryDirectory(prefix="nh-compiled-") as tmp:
         startup = compiled_startup(system, tmp)
         # this process loads what the start-up compiled rather than compiling it again
-        with mock.patch.dict(os.environ, {compiled.CACHE_ENV: tmp}):
+        with mock.patch.dict(os.environ, {module_cache.CACHE_ENV: tmp}):
             fast = simulate_batch(compiled_cfg, starts)
     ref = simulate_batch(cfg, starts)
     threads = numba.get_num_threads()
@@ -371,6 +460,42 @@ def _yardstick_range(calls: dict[str, dict[str, dict[str, Any]]]) -> str:
     return f"{num(min(passes))}-{num(max(passes))}"
 
 
+#: the per-call table's columns: data["calls"] keys (and the compiled cores', with numba)
+CALL_COLUMNS = ("stabilizer.compute", "tracker.update", "plant.step",
+                "SampledStabilizer.step", "SampledTracker.step")
+COMPILED_CALL_COLUMNS = ("CompiledStabilizer.compute", "CompiledPlant.step")
+#: the target each core's column is judged by (the compiled cores: the same targets)
+CALL_TARGETS = {"stabilizer.compute": "stabilizer.compute", "tracker.update": "tracker.update",
+                "plant.step": "plant.step", "CompiledStabilizer.compute": "stabilizer.compute",
+                "CompiledPlant.step": "plant.step"}
+
+
+def _call_header(key: str) -> str:
+    name = {"plant.step": "plant.step, RK4 x4"}.get(key, key)
+    target = CALL_TARGETS.get(key)
+    return f"{name} ({targets.PERF[target].text})" if target else name
+
+
+def core_startup_lines(startup: dict[str, Any] | None) -> list[str]:
+    """The compiled cores' start-up (:func:`core_startup`) as a caption and a table."""
+    if startup is None:
+        return ["Compiled cores (`core: compiled`): numba is not installed here (an optional "
+                "extra, requirements-bench.lock): not timed.", ""]
+    rows = [[system, num(startup["compile"][system]["stabilizer_s"]),
+             num(startup["load"][system]["stabilizer_s"]),
+             num(startup["compile"][system]["plant_s"]),
+             num(startup["load"][system]["plant_s"])]
+            for system in SYSTEMS if system in startup["compile"]]
+    return ["The compiled cores (`core: compiled`: `CompiledStabilizer`, `CompiledPlant`, "
+            "the columns above) at a node's start-up, seconds, in new processes: numba's "
+            f"import {num(startup['compile']['numba_import_s'])} / "
+            f"{num(startup['load']['numba_import_s'])} s (first / second process), then "
+            "each core built with an empty disk cache (compiling) and in the second process "
+            "(loading what the first left):", "",
+            table(["system", "stabilizer: compile", "stabilizer: load", "plant: compile",
+                   "plant: load"], rows), ""]
+
+
 def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
     """``./nh bench`` section ``perf``."""
     from sections import SectionOutput
@@ -380,10 +505,17 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
     data: dict[str, Any] = {"calls": {}, "closed_loop": {}, "batch": {}, "memory": {}}
     rows_calls, rows_loop, rows_batch = [], [], []
     passes = 1 if ctx.quick else PER_CALL_PASSES
-    data["calls"] = per_call_passes(n_calls, passes)
+    # quick: the compiled cores of one system (numba compiles each in 1-6 s)
+    compiled_systems = SYSTEMS[:1] if ctx.quick else SYSTEMS
+    data["calls"] = per_call_passes(n_calls, passes, compiled_systems)
+    compiled = "CompiledStabilizer.compute" in data["calls"][SYSTEMS[0]]
+    columns = [*CALL_COLUMNS, *(COMPILED_CALL_COLUMNS if compiled else ()), "yardstick"]
     for system in SYSTEMS:
-        rows_calls.append([system] + [f"{num(c['median_us'])} / {num(c['p99_us'])}"
-                                      for c in data["calls"][system].values()])
+        calls = data["calls"][system]
+        rows_calls.append([system] + [f"{num(calls[k]['median_us'])} / "
+                                      f"{num(calls[k]['p99_us'])}" if k in calls else "-"
+                                      for k in columns])
+    data["core_startup"] = core_startup(compiled_systems)
     for system in SYSTEMS:
         loop = closed_loop_rate(system, 250 if ctx.quick else 2500)
         data["closed_loop"][system] = loop
@@ -411,7 +543,7 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
         f"on one thread and on numba's {threads}, system-steps/s wall, best of 3 "
         "interleaved; start-up: a new process's first compiled call (batch 2, import "
         "excluded), compiling with an empty disk cache, then loading what that left "
-        "(`compiled.cache_dir`); difference: of the final states:")
+        "(`module_cache.cache_dir`); difference: of the final states:")
     engine_table = table(["system", "numpy", "compiled, 1 thread",
                           f"compiled, {threads} threads", "compiled / numpy", "compile (s)",
                           "load from cache (s)", "max abs difference"], rows_engine)
@@ -434,15 +566,15 @@ def _perf_section(ctx):  # noqa: ANN001 - sections.BenchContext
     md = [f"Per call, single state, microseconds `median / p99` over {n_calls} calls along a "
           f"reference-gain trajectory, the median of {passes} interleaved passes over the "
           "systems (targets of issue #12 in the header; the Sampled* "
-          "columns are the nodes' per-message code around the same cores; the machine's "
+          "columns are the nodes' per-message code around the same cores; the Compiled* "
+          "columns are the stabilizer's and the plant's one-state path compiled by numba "
+          "from the same code, what a node runs with `core: compiled`; the machine's "
           "floor for these figures is the `yardstick` column, a fixed pure-Python "
           "`sum(range(200))` timed in the same passes: where it reads high, the row ran on a "
           f"slower machine; its per-pass medians ranged {_yardstick_range(data['calls'])} us "
           "in this run):", "",
-          table(["system", f"stabilizer.compute ({targets.PERF['stabilizer.compute'].text})",
-                 f"tracker.update ({targets.PERF['tracker.update'].text})",
-                 f"plant.step, RK4 x4 ({targets.PERF['plant.step'].text})",
-                 "SampledStabilizer.step", "SampledTracker.step", "yardstick"], rows_calls), "",
+          table(["system", *(_call_header(k) for k in columns)], rows_calls), "",
+          *core_startup_lines(data["core_startup"]),
           "In-process closed loop (`simulate`, one start, recording every sample, best of 3):",
           "",
           table(["system", "steps/s (wall)", "steps/s (CPU)", "us/step (wall)"], rows_loop), "",

@@ -109,6 +109,16 @@ def graph_rows(doc: dict[str, Any]) -> list[list[str]]:
     config_row("realtime, dds, 3 processes", "cpu_total", 1, 2, " cores",
                f" (state -> command p99 "
                f"{_spread_text(t['realtime, dds, 3 processes']['latency_p99_ms'])} ms)")
+    # the same targets with the plant's and the stabilizer's core compiled (with numba)
+    for (label, key), target in targets.GRAPH.items():
+        compiled = f"{label}, core compiled"
+        if t.get(compiled, {}).get(key, {}).get("n"):
+            scale, digits, unit = {"steps_per_s": (1, 0, " steps/s"),
+                                   "missed_fraction": (100, 2, " %"),
+                                   "latency_p99_ms": (1, 2, " ms")}.get(key, (1, 2, " cores"))
+            rows.append([target.figure + ", `core: compiled`",
+                         _spread_text(t[compiled][key], scale, digits, unit), target.text,
+                         _judge_spread(target, t[compiled][key])])
     if d.get("live_view"):
         s = spread([run["bridge_cpu_fraction"] for run in d["live_view"]])
         rows.append([targets.LIVE_VIEW.figure, _spread_text(s, 1, 2, " cores"),
@@ -128,10 +138,18 @@ def perf_rows(doc: dict[str, Any]) -> list[list[str]]:
     rows = []
     calls = d["calls"]
     systems = [s for s in SYSTEMS if s in calls]
-    for key in ("stabilizer.compute", "tracker.update", "plant.step"):
-        target = targets.PERF[key]
+    # the Python cores, then (with numba) the compiled ones a node runs with core: compiled
+    for key, target_key, how in (
+            ("stabilizer.compute", "stabilizer.compute", ""),
+            ("tracker.update", "tracker.update", ""),
+            ("plant.step", "plant.step", ""),
+            ("CompiledStabilizer.compute", "stabilizer.compute", ", `core: compiled`"),
+            ("CompiledPlant.step", "plant.step", ", `core: compiled`")):
+        if not all(key in calls[s] for s in systems):
+            continue
+        target = targets.PERF[target_key]
         values = {s: calls[s][key]["median_us"] for s in systems}
-        rows.append([target.figure,
+        rows.append([target.figure + how,
                      " / ".join(_num(v, 1) for v in values.values()) + " us ("
                      + ", ".join(s.replace("_", "-") for s in systems) + ")",
                      target.text, _judge_each(target, values, "systems")])

@@ -16,7 +16,7 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 #: package -> layer, as README.md "Architecture" draws them
 LAYERS = {
     "nh_dds_runtime": 0, "nh_msgs": 0,
-    "nh_kinematics": 1, "nh_node_tools": 1, "nh_bag": 1,
+    "nh_kinematics": 1, "nh_node_tools": 1, "nh_bag": 1, "nh_compiled": 1,
     "nh_plant": 2, "nh_kinematic_stabilizer": 2, "nh_adaptive_tracker": 2,
     "nh_analysis": 3, "nh_experiments": 3,
     "nh_bringup": 4,

@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>nh_kinematics</exec_depend>
+  <exec_depend>nh_compiled</exec_depend>
   <exec_depend>nh_kinematic_stabilizer</exec_depend>
   <exec_depend>nh_adaptive_tracker</exec_depend>
   <exec_depend>nh_plant</exec_depend>

@@ -13,6 +13,7 @@
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>nh_msgs</exec_depend>
   <exec_depend>nh_kinematics</exec_depend>
+  <exec_depend>nh_compiled</exec_depend>
   <exec_depend>nh_dds_runtime</exec_depend>
   <exec_depend>nh_node_tools</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -39,6 +39,13 @@ def test_bench_quick_writes_every_section(tmp_path) -> None:
     assert engine is None or (engine["compiled"] > 0 and engine["max_abs_difference"] < 1e-9)
     assert ("compiled engine" if engine is None else "compiled, 1 thread") in (
         tmp_path / "perf.md").read_text()
+    # the compiled cores (core: compiled) timed per call and at start-up, one system quick
+    startup = perf["core_startup"]  # None without numba
+    if startup is not None:
+        assert perf["calls"]["two_wheel"]["CompiledPlant.step"]["median_us"] > 0
+        assert "CompiledStabilizer.compute" not in perf["calls"]["car"]
+        assert startup["load"]["two_wheel"]["from_cache"] == [True, True]
+        assert "stabilizer: load" in (tmp_path / "perf.md").read_text()
 
 
 def test_sections_can_be_selected_and_added(tmp_path) -> None:

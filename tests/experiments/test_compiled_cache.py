@@ -25,7 +25,8 @@ from nh_experiments.batch import simulate_batch
 from nh_experiments.closed_loop import ClosedLoop
 from nh_experiments.runs import base_config
 
-from nh_experiments import compiled, module_cache, specializer
+from nh_compiled import module_cache, specializer
+from nh_experiments import compiled
 
 try:
     import numba
@@ -174,17 +175,18 @@ def test_without_a_cache_directory_the_module_lives_in_memory() -> None:
 
 
 def test_cache_dir_follows_the_environment(tmp_path: Path, monkeypatch) -> None:
-    monkeypatch.setenv(compiled.CACHE_ENV, str(tmp_path / "c"))
-    assert compiled.cache_dir() == tmp_path / "c" / "compiled" and compiled.cache_dir().is_dir()
-    monkeypatch.setenv(compiled.CACHE_ENV, "off")
-    assert compiled.cache_dir() is None
-    monkeypatch.delenv(compiled.CACHE_ENV)
+    monkeypatch.setenv(module_cache.CACHE_ENV, str(tmp_path / "c"))
+    assert module_cache.cache_dir() == tmp_path / "c" / "compiled"
+    assert module_cache.cache_dir().is_dir()
+    monkeypatch.setenv(module_cache.CACHE_ENV, "off")
+    assert module_cache.cache_dir() is None
+    monkeypatch.delenv(module_cache.CACHE_ENV)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    assert compiled.cache_dir() == tmp_path / "xdg" / "nh" / "compiled"
+    assert module_cache.cache_dir() == tmp_path / "xdg" / "nh" / "compiled"
     (tmp_path / "file").write_text("")  # a directory that cannot be made: said, in memory
-    monkeypatch.setenv(compiled.CACHE_ENV, str(tmp_path / "file"))
+    monkeypatch.setenv(module_cache.CACHE_ENV, str(tmp_path / "file"))
     with pytest.warns(RuntimeWarning, match="not kept between processes"):
-        assert compiled.cache_dir() is None
+        assert module_cache.cache_dir() is None
 
 
 def _loop_text(cfg) -> str:  # noqa: ANN001 - ClosedLoopConfig
@@ -229,7 +231,7 @@ _RUN = textwrap.dedent("""
 @needs_numba
 def test_a_second_process_loads_the_closed_loop_and_gets_the_same_result(tmp_path) -> None:
     starts = [[0.5, 0.3, 0.2], [-0.2, 0.4, -0.3]]
-    env = {**os.environ, compiled.CACHE_ENV: str(tmp_path)}
+    env = {**os.environ, module_cache.CACHE_ENV: str(tmp_path)}
     runs = []
     for _ in range(2):
         proc = subprocess.run([sys.executable, "-c", _RUN, json.dumps(starts)], env=env,

@@ -23,7 +23,8 @@ from nh_experiments.starts import sample_starts
 from nh_kinematics.errors import NhInputError, SingularStateError
 from nh_plant.dynamics import SYSTEM_NAMES
 
-from nh_experiments import baselines, compiled, freeze_guard, protocol, specializer
+from nh_compiled import specializer
+from nh_experiments import baselines, compiled, freeze_guard, protocol
 
 try:
     import numba

@@ -23,8 +23,25 @@ T_FINAL = 3.0
 
 @pytest.mark.parametrize("system", ["two_wheel", "car", "hopping", "space"])
 def test_lockstep_graph_equals_in_process(system: str, tmp_path, domain_id: int) -> None:
+    _graph_equals_in_process(system, [], tmp_path, domain_id)
+
+
+@pytest.mark.parametrize("system", ["car", "space"])
+def test_lockstep_graph_with_compiled_cores_equals_in_process(system: str, tmp_path,
+                                                              domain_id: int) -> None:
+    """``core: compiled`` in the plant and the stabilizer: the same run to 1e-9."""
+    pytest.importorskip("numba")
+    summary = _graph_equals_in_process(
+        system, ["plant:core:=compiled", "kinematic_stabilizer:core:=compiled"], tmp_path,
+        domain_id)
+    assert summary["nodes"]["plant"]["core"] == "compiled"
+    assert summary["nodes"]["kinematic_stabilizer"]["core"] == "compiled"
+
+
+def _graph_equals_in_process(system: str, extra: list[str], tmp_path,
+                             domain_id: int) -> dict:
     params = CONFIG_DIR / f"{system}.yaml"
-    overrides = [f"system:={system}", f"t_final:={T_FINAL}"]
+    overrides = [f"system:={system}", f"t_final:={T_FINAL}", *extra]
     run = GraphRun(system=system, run_dir=tmp_path, params_file=params, overrides=overrides,
                    record=False, quiet=True, timeout=240.0,
                    domain_id=domain_id)
@@ -38,3 +55,4 @@ def test_lockstep_graph_equals_in_process(system: str, tmp_path, domain_id: int)
     np.testing.assert_allclose(plant["v_final"], reference.v_final, rtol=0, atol=1e-9)
     # It moved: the comparison is not between two idle robots.
     assert np.linalg.norm(np.array(plant["x_final"]) - reference.x[0]) > 1e-3
+    return summary

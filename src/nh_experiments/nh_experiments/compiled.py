@@ -9,7 +9,7 @@ on one thread and 2.0-5.3e6 on two. The numpy engine stays
 the reference (and the only one without numba, an optional extra:
 ``requirements-bench.lock``).
 
-Nothing here restates a formula: :class:`~nh_experiments.specializer.Specializer` turns
+Nothing here restates a formula: :class:`~nh_compiled.specializer.Specializer` turns
 the one-state methods the nodes run (the chart and chained form, the stabilizer's law
 rates and Theorem 1 blend, the generated laws, B^-1, the plant model's ``prepare``,
 ``rates`` and domain check, the integrator's unrolled RK4, law (12)'s unrolled update)
@@ -35,24 +35,20 @@ code in about a second.
 from __future__ import annotations
 
 import math
-import os
 import textwrap
-import warnings
 from dataclasses import fields
-from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import numpy as np
 from nh_adaptive_tracker.tracker import unrolled_update_source
+from nh_compiled.module_cache import CompiledModule, cache_dir, require_numba
+from nh_compiled.specializer import Specializer
 from nh_kinematics.errors import NhInputError, SingularStateError
 from nh_plant.errors import PlantSingularStateError
 from nh_plant.integrator import unrolled_rk4_source
 
 from . import freeze_guard
 from .closed_loop import ClosedLoop, ClosedLoopConfig, PerStart, SimResult, effort_rms
-from .module_cache import CompiledModule
-from .specializer import Specializer
 
 
 def _tuple(items: list[str]) -> str:
@@ -234,17 +230,6 @@ def chunk({_PARAMS}):
 """
 
 
-def _numba() -> ModuleType:
-    try:
-        import numba
-    except ImportError as exc:
-        raise NhInputError(
-            "engine='compiled' needs numba, an optional extra (requirements-bench.lock; "
-            "./nh bench and ./nh test install it); engine='numpy' needs nothing more"
-        ) from exc
-    return numba
-
-
 #: compiled loops of this process, by the config less its argument fields
 _COMPILED: dict[str, CompiledModule] = {}
 #: ClosedLoopConfig fields the compiled loop takes as arguments (or per-start arrays);
@@ -253,30 +238,6 @@ _COMPILED: dict[str, CompiledModule] = {}
 ARGUMENT_FIELDS = frozenset({
     "x0", "t_final", "dt", "substeps", "gains", "eps", "effort_limit", "disturbance_bias",
     "disturbance_std", "seed", "record_every", "engine"})
-#: environment variable naming the directory of compiled loops kept between processes
-CACHE_ENV = "NH_CACHE_DIR"
-
-
-def cache_dir() -> Path | None:
-    """Where compiled loops are kept between processes: ``$NH_CACHE_DIR/compiled``
-    (default ``$XDG_CACHE_HOME/nh``, else ``~/.cache/nh``); ``NH_CACHE_DIR=off`` keeps
-    them in this process only (as does a directory that cannot be made, with a
-    warning)."""
-    root = os.environ.get(CACHE_ENV, "")
-    if root.lower() in ("off", "none", "0"):
-        return None
-    if not root:
-        root = os.path.join(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache", "nh")
-    path = Path(root) / "compiled"
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        warnings.warn(f"compiled loops are not kept between processes: {exc}",
-                      RuntimeWarning, stacklevel=3)
-        return None
-    return path
-
-
 def _cache_key(c: ClosedLoopConfig) -> str:
     def keyable(value: Any) -> Any:
         if isinstance(value, np.ndarray):
@@ -301,7 +262,10 @@ def compiled_sample_loop(config: ClosedLoopConfig) -> CompiledModule:
             "engine='numpy'")
     key = _cache_key(config)
     if key not in _COMPILED:
-        _numba()  # the clear error where it is missing
+        try:  # the clear error where it is missing
+            require_numba("engine='compiled'", "engine='numpy'")
+        except ImportError as exc:
+            raise NhInputError(str(exc)) from exc
         spec = Specializer()
         spec.define(_sample_loop_source(ClosedLoop(config), spec))
         spec.define(_CHUNK_SOURCE, parallel=True)

@@ -27,6 +27,7 @@ from __future__ import annotations
 from nh_dds_runtime.seam import Node, import_message
 from nh_kinematics.errors import NhInputError
 from nh_kinematics.ros_messages import NS_PER_S, RejectLog, StateInput, set_stamp
+from nh_node_tools.core_choice import chosen_core
 from nh_node_tools.node_tools import (
     ActiveCpu,
     ParameterError,
@@ -41,6 +42,7 @@ from nh_node_tools.node_tools import (
 from nh_node_tools.publisher_watch import PublisherWatch
 from nh_node_tools.schema import group
 
+from nh_kinematic_stabilizer.compiled_core import CompiledStabilizer
 from nh_kinematic_stabilizer.sampled import (
     STATUS_INVALID_STATE,
     STATUS_SINGULAR,
@@ -93,7 +95,9 @@ class StabilizerNode(Node):
                   self.create_subscription(Odometry, "odom", self.on_odometry, qos)]
         self.publisher_watch = PublisherWatch(self, inputs, p)
         self.refused = 0  # states not used: extra publishers (policy refuse)
-        self.sampled = SampledStabilizer(self.stabilizer)
+        self.core = p["core"]
+        self.sampled = SampledStabilizer(
+            chosen_core(self, p, self.stabilizer, CompiledStabilizer))
         self.active_cpu = ActiveCpu()
         self.published = 0
         self.singular = 0
@@ -106,7 +110,7 @@ class StabilizerNode(Node):
         self.last_rho = float("nan")
         self.get_logger().info(
             f"stabilizer: {name} law={law} eps={eps} goal={self.system.goal.tolist()} "
-            f"singular_margin={margin} mode={self.mode} max_state_age="
+            f"singular_margin={margin} core={self.core} mode={self.mode} max_state_age="
             f"{self.max_state_age if self.check_age else 'off'}"
         )
 
@@ -176,6 +180,7 @@ class StabilizerNode(Node):
     def on_shutdown(self) -> None:
         summary = {
             "node": "kinematic_stabilizer",
+            "core": self.core,
             "published": self.published,
             "published_total": self.published + self.singular + self.invalid,
             "singular": self.singular,

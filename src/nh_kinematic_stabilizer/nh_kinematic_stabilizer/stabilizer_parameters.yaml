@@ -1,7 +1,7 @@
 # Parameters of the kinematic stabilizer node (stabilizer_node.py): the only place
 # their names, types, defaults and checks are written. Format: nh_node_tools/schema.py.
 # Every parameter is read at start-up only (read_only).
-include: [graph_node, controller]
+include: [graph_node, controller, compiled_core]
 
 kinematic_stabilizer:
   goal:

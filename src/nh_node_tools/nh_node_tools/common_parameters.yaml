@@ -158,3 +158,14 @@ controller:  # the kinematic stabilizer and the adaptive tracker
       description: space robot link point mass (only ratios enter the momentum map)
       validation:
         bounds<>: [1.0e-6, 1.0e6]
+
+compiled_core:  # the nodes whose one-state core has a compiled twin: plant, kinematic_stabilizer
+  core:
+    type: string
+    default_value: python
+    description: >
+      python - the pure numpy/math core; compiled - the same one-state code compiled by
+      numba (an optional dependency; outputs equal to rounding, a third to a fifth of the
+      CPU per call; compiled at start-up or loaded from the disk cache $NH_CACHE_DIR)
+    validation:
+      one_of<>: [[python, compiled]]

@@ -55,6 +55,7 @@ import numpy as np
 from nh_dds_runtime.seam import Node, import_message
 from nh_kinematics.ros_interface import encode_state, layout
 from nh_kinematics.ros_messages import RejectLog, fill_joint_state, fill_odometry, set_stamp
+from nh_node_tools.core_choice import chosen_core
 from nh_node_tools.node_tools import (
     EXIT_RUNTIME_FAILURE,
     ActiveCpu,
@@ -71,6 +72,7 @@ from nh_node_tools.publisher_watch import PublisherWatch
 from nh_node_tools.schema import group
 
 from nh_kinematics import make_system
+from nh_plant.compiled_core import CompiledPlant
 from nh_plant.disturbance import PeriodicGaussianDisturbance
 from nh_plant.dynamics import make_plant
 from nh_plant.errors import PlantInputError
@@ -158,6 +160,9 @@ class PlantNode(Node):
             self.plant = make_plant(system, params=dyn, effort_limit=self.effort_limit)
         except ValueError as exc:
             raise ParameterError(f"parameters 'dynamics.*': {exc}") from None
+        # what steps the plant: the Python core or its compiled twin (parameter core)
+        self.core_name = p["core"]
+        self.core = chosen_core(self, p, self.plant, CompiledPlant)
         # The plant publishes with its TRUE kinematics (what sensors would see).
         self.system = make_system(system, **_kinematic_params(system, dyn))
         x0 = p["initial_state"]
@@ -445,7 +450,7 @@ class PlantNode(Node):
         try:
             # The plant core clips to the effort limits and raises (never returns NaN)
             # if the state leaves its domain.
-            x, v = self.plant.step(self.x, self.v, effort, dt=self.dt,
+            x, v = self.core.step(self.x, self.v, effort, dt=self.dt,
                                    substeps=self.substeps, disturbance=d)
         except PlantInputError as exc:
             self.get_logger().error(f"plant step {self.k} failed: {exc}; stopping")
@@ -457,7 +462,7 @@ class PlantNode(Node):
         qdot1 = self.system.joint_rates(x, v)
         self.wheel_angles += 0.5 * self.dt * (self._joint_rates + qdot1)
         self._joint_rates = qdot1
-        T = self.plant.last_effort
+        T = self.core.last_effort
         self.x, self.v, self.applied = x, v, T
         self.max_applied_effort = max(self.max_applied_effort, *map(abs, T.tolist()))
         self.k += 1
@@ -507,6 +512,7 @@ class PlantNode(Node):
             "node": "plant",
             "system": self.system.name,
             "mode": self.mode,
+            "core": self.core_name,
             "steps": self.k,
             "states_published": self.states_published,
             "clocks_published": self.clocks_published,

@@ -2,7 +2,7 @@
 # types, defaults and checks are written. Format: nh_node_tools/schema.py
 # (generate_parameter_library style; per_system = a default per system). Every
 # parameter is read at start-up only (read_only).
-include: [graph_node]
+include: [graph_node, compiled_core]
 
 plant:
   initial_state:

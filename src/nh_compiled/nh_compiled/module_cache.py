@@ -1,9 +1,9 @@
-"""The :class:`~nh_experiments.specializer.Specializer`'s modules, loaded: in a cache
-directory each is the file ``nh_specialized_<hash>.py`` (its text's hash names it, so a
-changed constant is another file), written once, with numba's machine code for it
-beside it in ``__pycache__``; a process that builds the same text loads that code
-instead of compiling. Entries unused for :data:`CACHE_MAX_AGE_S` are pruned when a new
-one is written. Without a directory the text runs in memory, uncached.
+"""The :class:`~nh_compiled.specializer.Specializer`'s modules, loaded: in a cache
+directory (:func:`cache_dir`) each is the file ``nh_specialized_<hash>.py`` (its text's
+hash names it, so a changed constant is another file), written once, with numba's
+machine code for it beside it in ``__pycache__``; a process that builds the same text
+loads that code instead of compiling. Entries unused for :data:`CACHE_MAX_AGE_S` are
+pruned when a new one is written. Without a directory the text runs in memory, uncached.
 """
 
 from __future__ import annotations
@@ -19,6 +19,41 @@ from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 from typing import Any
+
+#: environment variable naming the directory of compiled code kept between processes
+CACHE_ENV = "NH_CACHE_DIR"
+
+
+def require_numba(purpose: str, alternative: str) -> ModuleType:
+    """numba, or ImportError saying that ``purpose`` needs it and what runs without."""
+    try:
+        import numba
+    except ImportError as exc:
+        raise ImportError(
+            f"{purpose} needs numba, an optional extra (pip install numba, as pinned in "
+            f"requirements-bench.lock; ./nh bench and ./nh test install it); {alternative} "
+            "needs nothing more") from exc
+    return numba
+
+
+def cache_dir() -> Path | None:
+    """Where compiled code is kept between processes: ``$NH_CACHE_DIR/compiled``
+    (default ``$XDG_CACHE_HOME/nh``, else ``~/.cache/nh``); ``NH_CACHE_DIR=off`` keeps
+    it in this process only (as does a directory that cannot be made, with a
+    warning)."""
+    root = os.environ.get(CACHE_ENV, "")
+    if root.lower() in ("off", "none", "0"):
+        return None
+    if not root:
+        root = os.path.join(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache", "nh")
+    path = Path(root) / "compiled"
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        warnings.warn(f"compiled code is not kept between processes: {exc}",
+                      RuntimeWarning, stacklevel=3)
+        return None
+    return path
 
 
 class CompiledModule:
