@@ -104,6 +104,28 @@ def test_bad_input_gets_the_python_cores_errors() -> None:
         plant.step(x, v, np.zeros(2), dt=-1.0)
 
 
+def _unusual_layouts(a: np.ndarray) -> list[np.ndarray]:
+    """``a`` as a strided view and as a read-only copy: float64 vectors numba would type
+    apart from the contiguous, writable arrays the cores were compiled for."""
+    strided = np.repeat(a, 2)[::2]
+    frozen = a.copy()
+    frozen.setflags(write=False)
+    return [strided, frozen]
+
+
+def test_other_array_layouts_take_the_python_core_without_compiling() -> None:
+    traj, loop = _trajectory("space")
+    stab = CompiledStabilizer(loop.stabilizer, cache=None)
+    plant = CompiledPlant(loop.plant, cache=None)
+    x, v, T = traj.x[5], traj.v[5], traj.effort[5]
+    for xa, va, Ta in zip(_unusual_layouts(x), _unusual_layouts(v), _unusual_layouts(T),
+                          strict=True):
+        _assert_same(loop.stabilizer.compute(0.1, x, v), stab.compute(0.1, xa, va))
+        _assert_same(loop.plant.step(x, v, T), plant.step(xa, va, Ta))
+    # nothing was compiled in the control loop: one signature each, the one built
+    assert len(stab._compute.signatures) == 1 and len(plant._step.signatures) == 1
+
+
 def test_the_machine_code_is_kept_in_the_disk_cache(tmp_path) -> None:
     _, loop = _trajectory("two_wheel")
     first = CompiledPlant(loop.plant, cache=tmp_path)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import pytest
 from nh_adaptive_tracker.tracker_node import TrackerNode
 from nh_kinematic_stabilizer.stabilizer_node import StabilizerNode
 from nh_kinematics.ros_messages import stamp_ns
@@ -138,9 +139,18 @@ def test_plant_applies_zero_effort_when_commands_stop(domain_id: int, capfd) -> 
         plant = g.add(PlantNode())
         assert g.spin_until(lambda: plant.started and fake.cmd_pub.get_subscription_count() >= 1
                             and fake.states, 10)
-        for period in (1, 2):
-            received = plant.commands_received
-            last, count, longest = _publish_commands(g, fake, 0.3)
+        for _period in (1, 2):
+            # A burst of commands every ~10 ms; where the machine held this process longer
+            # than the timeout between two of them, the plant rightly timed out inside the
+            # burst: the premise of the check below failed, so the burst is sent again.
+            for _attempt in range(5):
+                received, timeouts = plant.commands_received, plant.timeouts
+                last, count, longest = _publish_commands(g, fake, 0.3)
+                if longest < 0.8 * timeout:
+                    break
+            else:
+                pytest.fail(f"5 bursts of commands each stalled > {0.8 * timeout} s (last: "
+                            f"{longest * 1e3:.1f} ms): the machine is too loaded to test")
             # Event, not a fixed wait: the first state the plant stamps after the last
             # command (well inside the timeout) must carry that command.
             assert g.spin_until(lambda last=last: stamp_ns(fake.states[-1].msg.header.stamp) / 1e9
@@ -150,8 +160,9 @@ def test_plant_applies_zero_effort_when_commands_stop(domain_id: int, capfd) -> 
             assert list(after.msg.effort) == [5.0, 5.0], (
                 f"command not applied: {count} commands published (longest gap "
                 f"{longest * 1e3:.1f} ms), {plant.commands_received - received} received, "
-                f"{plant.timeouts} timeouts, {plant.missed_deadlines} missed deadlines; "
-                f"states (stamp - last command, effort): {_states_around(fake, last)}")
+                f"{plant.timeouts - timeouts} timeouts, {plant.missed_deadlines} missed "
+                f"deadlines; states (stamp - last command, effort): "
+                f"{_states_around(fake, last)}")
             n = len(fake.states)
             assert g.spin_until(lambda n=n: any(_zero(r.msg.effort) for r in fake.states[n:]),
                                 2), "plant kept applying the last command"
@@ -160,13 +171,15 @@ def test_plant_applies_zero_effort_when_commands_stop(domain_id: int, capfd) -> 
             assert delay <= timeout + 2 * plant.dt + SLACK, f"zero effort after {delay:.3f} s"
             g.spin_for(0.2)
             assert all(_zero(r.msg.effort) for r in fake.states[fake.states.index(first):])
-            assert plant.timeouts == period
+            assert plant.timeouts == timeouts + 1
         summary = plant.summary()
-        assert summary["command_timeouts"] == 2 and summary["zero_effort_steps"] > 0
+        assert summary["command_timeouts"] == plant.timeouts >= 2
+        assert summary["zero_effort_steps"] > 0
         assert np.isfinite(summary["max_applied_effort"])
     err = capfd.readouterr().err
-    assert err.count("applying zero effort (timeout") == 2
-    assert err.count("effort commands resumed") == 1
+    # every timeout is logged once, and every one but the last was followed by commands
+    assert err.count("applying zero effort (timeout") == plant.timeouts
+    assert err.count("effort commands resumed") == plant.timeouts - 1
 
 
 def test_age_checks_are_off_in_lockstep(domain_id: int) -> None:

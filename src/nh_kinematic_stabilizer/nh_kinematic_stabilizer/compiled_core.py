@@ -45,10 +45,12 @@ def _names(prefix: str, count: int) -> list[str]:
     return [f"{prefix}{j}" for j in range(count)]
 
 
-def _one_state_source(spec: Specializer, stabilizer: KinematicStabilizer) -> str:
+def _one_state_source(spec: Specializer, stabilizer: KinematicStabilizer
+                      ) -> tuple[str, str]:
     """``compute(t, x0.., v0..) -> (status, (v_d1, v_d2, vdot_d1, vdot_d2, s w1, s w2, rho,
     z..))``: the Python core's one-state path (:meth:`KinematicStabilizer.compute`), its
-    callees specialized by ``spec``; ``_DEFER`` where the Python core must decide."""
+    callees specialized by ``spec``; ``_DEFER`` where the Python core must decide. And
+    ``compute_arrays(t, x, v)``, the same on float64 vectors."""
     system = stabilizer.system
     chained = spec.function(system._chained_parts)
     chart = spec.function(system._chart_values)
@@ -64,7 +66,7 @@ def _one_state_source(spec: Specializer, stabilizer: KinematicStabilizer) -> str
     chart_check = (f"    cv = {chart}(({', '.join(xs)},))\n"
                    f"    if not ({margins}):\n"
                    f"        {defer}\n") if n_chart else ""
-    return (f"def compute(t, {', '.join(xs + vs)}):\n"
+    one_state = (f"def compute(t, {', '.join(xs + vs)}):\n"
             f"    if not math.isfinite(t + {' + '.join(xs + vs)}):\n"
             f"        {defer}\n"
             + chart_check +
@@ -76,6 +78,12 @@ def _one_state_source(spec: Specializer, stabilizer: KinematicStabilizer) -> str
             f"    if not math.isfinite(total):\n"
             f"        {defer}\n"
             f"    return {_DONE}, out\n")
+    # the node's call: the state as arrays, unpacked in the compiled code (numba
+    # dispatches two arrays faster than n + r floats, and no tolist is needed)
+    arrays = (f"def compute_arrays(t, x, v):\n"
+              f"    return compute(t, {', '.join(f'x[{j}]' for j in range(system.n))}, "
+              f"{', '.join(f'v[{j}]' for j in range(system.r))})\n")
+    return one_state, arrays
 
 
 class CompiledStabilizer:
@@ -92,11 +100,15 @@ class CompiledStabilizer:
         self.python = stabilizer
         self.system: KinematicSystem = stabilizer.system
         spec = Specializer()
-        spec.define(_one_state_source(spec, stabilizer))
+        for source in _one_state_source(spec, stabilizer):
+            spec.define(source)
         module = spec.build(f"one-state stabilizer of {self.system.name}",
                             cache_dir() if cache == "default" else cache)
         n, r = self.system.n, self.system.r
-        self._compute = module.ready("compute", (0.0,) * (1 + n + r))
+        self._compute = module.ready("compute_arrays", (0.0, np.zeros(n), np.zeros(r)))
+        # another array type (a strided view, a read-only array) is not compiled at run
+        # time, in the control loop: numba raises TypeError and the Python core serves
+        self._compute.disable_compile()
         self.loaded_from_cache = module.loaded_from_cache
         self.build_s = time.perf_counter() - t0
         self._n, self._r, self._eps = n, r, stabilizer.eps
@@ -105,7 +117,10 @@ class CompiledStabilizer:
         """:meth:`KinematicStabilizer.compute`: compiled for one finite float64 state
         inside the chart, the Python core's for anything else."""
         if type(t) is float and is_float_vector(x, self._n) and is_float_vector(v, self._r):
-            status, out = self._compute(t, *x.tolist(), *v.tolist())
+            try:
+                status, out = self._compute(t, x, v)
+            except TypeError:  # an array layout it was not built for (see __init__)
+                status = _DEFER
             if status == _DONE:
                 return one_state_output(np.array(out), self._eps)
         return self.python.compute(t, x, v)

@@ -46,10 +46,15 @@ def _tuple(names: list[str]) -> str:
     return f"({', '.join(names)}{',' if len(names) == 1 else ''})"
 
 
-def _one_state_source(spec: Specializer, plant: Plant) -> str:
+def _unpack(name: str, size: int) -> str:
+    return ", ".join(f"{name}[{j}]" for j in range(size))
+
+
+def _one_state_source(spec: Specializer, plant: Plant) -> tuple[str, str]:
     """``step(x0.., v0.., T0.., d0.., h, substeps) -> (status, x_next, v_next, T_applied)``:
     :meth:`Plant.step`'s one-state path (``_step_single``), its callees specialized by
-    ``spec``; ``_DEFER`` where the Python step must decide."""
+    ``spec``; ``_DEFER`` where the Python step must decide. And ``step_arrays(x, v, T, d,
+    h, substeps)``, the same on float64 vectors."""
     model = plant.model
     na, nc, r = len(model.active), len(model.cyclic), plant.r
     rk4 = spec.source(unrolled_rk4_source(na + r, nc), {0: model.rates})
@@ -66,7 +71,8 @@ def _one_state_source(spec: Specializer, plant: Plant) -> str:
     # the configuration from the integrator's layout [active, v, cyclic] (as _pick_config)
     config = [f"y[{j if j < na else j + r}]" for j in model.config_perm]
     finite = " + ".join(xs + vs + ts + ds)
-    return (f"def step({', '.join(xs + vs + ts + ds)}, h, substeps):\n"
+    sizes = (("x", plant.n), ("v", r), ("T", plant.p), ("d", plant.q))
+    one_state = (f"def step({', '.join(xs + vs + ts + ds)}, h, substeps):\n"
             f"    if not math.isfinite({finite}):\n"
             f"        {defer}\n"
             f"    if {outside}({_tuple(xs)}):\n"
@@ -84,6 +90,12 @@ def _one_state_source(spec: Specializer, plant: Plant) -> str:
             f"        {defer}\n"
             f"    return {_DONE}, xn, {_tuple([f'y[{na + k}]' for k in range(r)])}, "
             f"{_tuple(ts)}\n")
+    # the node's call: arrays, unpacked in the compiled code (numba dispatches four
+    # arrays faster than their floats, and no tolist is needed)
+    arrays = (f"def step_arrays(x, v, T, d, h, substeps):\n"
+              f"    return step({', '.join(_unpack(name, size) for name, size in sizes)}, "
+              f"h, substeps)\n")
+    return one_state, arrays
 
 
 class CompiledPlant:
@@ -100,14 +112,18 @@ class CompiledPlant:
         self.python = plant
         self.n, self.r, self.p, self.q = plant.n, plant.r, plant.p, plant.q
         spec = Specializer()
-        spec.define(_one_state_source(spec, plant))
+        for source in _one_state_source(spec, plant):
+            spec.define(source)
         module = spec.build(f"one-state plant step of {plant.name}",
                             cache_dir() if cache == "default" else cache)
-        self._step = module.ready("step", (0.0,) * (self.n + self.r + self.p + self.q)
-                                  + (0.0, 1))
+        self._step = module.ready("step_arrays", (*(np.zeros(k) for k in (
+            self.n, self.r, self.p, self.q)), 0.0, 1))
+        # another array type (a strided view, a read-only array) is not compiled at run
+        # time, in the control loop: numba raises TypeError and the Python step serves
+        self._step.disable_compile()
         self.loaded_from_cache = module.loaded_from_cache
         self.build_s = time.perf_counter() - t0
-        self._zero_d = [0.0] * self.q  # no disturbance: d = 0 (prepare adds it)
+        self._zero_d = np.zeros(self.q)  # no disturbance: d = 0 (prepare adds it)
         self.last_clipped: np.ndarray = plant._no_clip
         self.last_effort: np.ndarray = np.zeros(self.p)
 
@@ -118,12 +134,14 @@ class CompiledPlant:
                 and is_float_vector(T, self.p)
                 and (disturbance is None or is_float_vector(disturbance, self.q))
                 and type(substeps) is int and substeps >= 1 and 0.0 < dt < math.inf):
-            Ts = T.tolist()
-            ds = self._zero_d if disturbance is None else disturbance.tolist()
-            status, xn, vn, applied = self._step(*x.tolist(), *v.tolist(), *Ts, *ds,
-                                                 dt / substeps, substeps)
+            d = self._zero_d if disturbance is None else disturbance
+            try:
+                status, xn, vn, applied = self._step(x, v, T, d, dt / substeps, substeps)
+            except TypeError:  # an array layout it was not built for (see __init__)
+                status = _DEFER
             if status == _DONE:
                 self.last_effort = np.array(applied)
+                Ts = T.tolist()  # Python's comparison: numpy's != and any() cost ~1 us more
                 self.last_clipped = (self.python._no_clip if list(applied) == Ts else
                                      np.array([a != t for a, t in zip(applied, Ts, strict=True)]))
                 return np.array(xn), np.array(vn)
