@@ -250,23 +250,29 @@ print(json.dumps({"first_call_s": time.perf_counter() - t0,
 """
 
 
+def _new_process(snippet: str, args: list[str], cache: str, what: str) -> dict[str, Any]:
+    """The JSON line ``snippet`` prints, run as a new process with ``cache`` as the disk
+    cache of compiled code and the benchmarks importable."""
+    env = {**os.environ, module_cache.CACHE_ENV: cache,
+           "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent),
+                                          os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.run([sys.executable, "-c", snippet, *args], capture_output=True,
+                          text=True, timeout=900, env=env)
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+    if proc.returncode or not lines:
+        raise RuntimeError(f"{what} failed ({proc.returncode}): {proc.stderr[-800:]}")
+    return json.loads(lines[-1])
+
+
 def compiled_startup(system: str, cache: str) -> dict[str, float]:
     """The compiled engine's start-up in new processes: the first call (build, then
     compile) with ``cache``, an empty directory, as the disk cache, then in a second
     process the first call that loads the machine code the first left
     (``module_cache.cache_dir``)."""
     out: dict[str, float] = {}
-    env = {**os.environ, module_cache.CACHE_ENV: cache,
-           "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent),
-                                          os.environ.get("PYTHONPATH", "")])}
     for name, expect_cached in (("compile_s", False), ("load_s", True)):
-        cmd = [sys.executable, "-c", _STARTUP_SNIPPET, system]
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
-        lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
-        if proc.returncode or not lines:
-            raise RuntimeError(f"compiled start-up of {system} failed "
-                               f"({proc.returncode}): {proc.stderr[-800:]}")
-        got = json.loads(lines[-1])
+        got = _new_process(_STARTUP_SNIPPET, [system], cache,
+                           f"compiled start-up of {system}")
         if got["from_cache"] is not expect_cached:
             raise RuntimeError(f"compiled start-up of {system}: expected "
                                f"from_cache={expect_cached}, got {got}")
@@ -305,17 +311,9 @@ def core_startup(systems: tuple[str, ...] = SYSTEMS) -> dict[str, Any] | None:
         return None
     out: dict[str, Any] = {}
     with tempfile.TemporaryDirectory(prefix="nh-cores-") as cache:
-        env = {**os.environ, module_cache.CACHE_ENV: cache,
-               "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent),
-                                              os.environ.get("PYTHONPATH", "")])}
         for name, expect_cached in (("compile", False), ("load", True)):
-            proc = subprocess.run([sys.executable, "-c", _CORE_STARTUP_SNIPPET, *systems],
-                                  capture_output=True, text=True, timeout=900, env=env)
-            lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
-            if proc.returncode or not lines:
-                raise RuntimeError(f"compiled cores' start-up failed ({proc.returncode}): "
-                                   f"{proc.stderr[-800:]}")
-            got = json.loads(lines[-1])
+            got = _new_process(_CORE_STARTUP_SNIPPET, list(systems), cache,
+                               "compiled cores' start-up")
             for system in systems:
                 if got[system]["from_cache"] != [expect_cached] * 2:
                     raise RuntimeError(f"compiled cores of {system}: expected from_cache="
@@ -464,16 +462,10 @@ def _yardstick_range(calls: dict[str, dict[str, dict[str, Any]]]) -> str:
 CALL_COLUMNS = ("stabilizer.compute", "tracker.update", "plant.step",
                 "SampledStabilizer.step", "SampledTracker.step")
 COMPILED_CALL_COLUMNS = ("CompiledStabilizer.compute", "CompiledPlant.step")
-#: the target each core's column is judged by (the compiled cores: the same targets)
-CALL_TARGETS = {"stabilizer.compute": "stabilizer.compute", "tracker.update": "tracker.update",
-                "plant.step": "plant.step", "CompiledStabilizer.compute": "stabilizer.compute",
-                "CompiledPlant.step": "plant.step"}
-
-
 def _call_header(key: str) -> str:
     name = {"plant.step": "plant.step, RK4 x4"}.get(key, key)
-    target = CALL_TARGETS.get(key)
-    return f"{name} ({targets.PERF[target].text})" if target else name
+    target = targets.PER_CALL.get(key)
+    return f"{name} ({target.text})" if target else name
 
 
 def core_startup_lines(startup: dict[str, Any] | None) -> list[str]:

@@ -139,15 +139,10 @@ def perf_rows(doc: dict[str, Any]) -> list[list[str]]:
     calls = d["calls"]
     systems = [s for s in SYSTEMS if s in calls]
     # the Python cores, then (with numba) the compiled ones a node runs with core: compiled
-    for key, target_key, how in (
-            ("stabilizer.compute", "stabilizer.compute", ""),
-            ("tracker.update", "tracker.update", ""),
-            ("plant.step", "plant.step", ""),
-            ("CompiledStabilizer.compute", "stabilizer.compute", ", `core: compiled`"),
-            ("CompiledPlant.step", "plant.step", ", `core: compiled`")):
+    for key, target in targets.PER_CALL.items():
         if not all(key in calls[s] for s in systems):
             continue
-        target = targets.PERF[target_key]
+        how = ", `core: compiled`" if key.startswith("Compiled") else ""
         values = {s: calls[s][key]["median_us"] for s in systems}
         rows.append([target.figure + how,
                      " / ".join(_num(v, 1) for v in values.values()) + " us ("

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Target", "GRAPH", "RELAY_RATIO", "LIVE_VIEW", "PERF"]
+__all__ = ["Target", "GRAPH", "RELAY_RATIO", "LIVE_VIEW", "PERF", "PER_CALL"]
 
 
 @dataclass(frozen=True)
@@ -77,4 +77,14 @@ PERF: dict[str, Target] = {
                      inclusive=True),
     "executor": Target("per-message path: executor dispatch, per node and step", 25, "us",
                        inclusive=True),
+}
+
+#: the per-call figures (``perf_bench.per_call_times`` keys) a target judges: the Python
+#: cores and the compiled ones (``core: compiled``), held to the same targets
+PER_CALL: dict[str, Target] = {
+    "stabilizer.compute": PERF["stabilizer.compute"],
+    "tracker.update": PERF["tracker.update"],
+    "plant.step": PERF["plant.step"],
+    "CompiledStabilizer.compute": PERF["stabilizer.compute"],
+    "CompiledPlant.step": PERF["plant.step"],
 }

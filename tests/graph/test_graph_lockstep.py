@@ -23,7 +23,8 @@ T_FINAL = 3.0
 
 @pytest.mark.parametrize("system", ["two_wheel", "car", "hopping", "space"])
 def test_lockstep_graph_equals_in_process(system: str, tmp_path, domain_id: int) -> None:
-    _graph_equals_in_process(system, [], tmp_path, domain_id)
+    summary = _graph_equals_in_process(system, [], tmp_path, domain_id)
+    assert summary["nodes"]["plant"]["core"] == "python"  # the default core
 
 
 @pytest.mark.parametrize("system", ["car", "space"])

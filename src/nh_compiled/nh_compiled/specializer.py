@@ -34,14 +34,15 @@ import inspect
 import math
 import sys
 import textwrap
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from types import FunctionType, MethodType, ModuleType
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from .module_cache import CompiledModule
+from .module_cache import CompiledModule, cache_dir, require_numba
 
 _CONSTANT_TYPES = (int, float, bool, type(None))
 
@@ -151,6 +152,44 @@ class Specializer:
         """The functions as one module (:class:`CompiledModule`): a file in
         ``cache_dir``, whose machine code numba keeps beside it, or (None) in memory."""
         return CompiledModule(self.text(title), cache_dir)
+
+
+#: ``cache`` of :func:`core_function`: the default disk cache (``module_cache.cache_dir``)
+DEFAULT_CACHE = "default"
+
+
+class CoreFunction(NamedTuple):
+    """A node core's compiled function (:func:`core_function`) and how it was built."""
+
+    fn: Callable[..., Any]
+    loaded_from_cache: bool
+    build_s: float
+
+
+def numbered(prefix: str, count: int) -> list[str]:
+    """``prefix0, prefix1, ...``: the names of a generated function's scalar arguments."""
+    return [f"{prefix}{j}" for j in range(count)]
+
+
+def core_function(make_sources: Callable[[Specializer], Iterable[str]], title: str,
+                  name: str, example_args: tuple[Any, ...],
+                  cache: Path | None | str = DEFAULT_CACHE) -> CoreFunction:
+    """What a node's compiled core (``core: compiled``) calls in its control loop: the
+    functions ``make_sources(spec)`` generates made one module (in ``cache``, a
+    directory, None for this process only, or the default), function ``name`` compiled
+    for the types of ``example_args`` or loaded from numba's disk cache -- at start-up --
+    and then closed to other types, so that an argument of another type (a strided
+    view, a read-only array) raises TypeError instead of compiling in the loop.
+    ImportError without numba."""
+    require_numba("core: compiled", "core: python")
+    t0 = time.perf_counter()
+    spec = Specializer()
+    for source in make_sources(spec):
+        spec.define(source)
+    module = spec.build(title, cache_dir() if cache == DEFAULT_CACHE else cache)
+    fn = module.ready(name, example_args)
+    fn.disable_compile()
+    return CoreFunction(fn, bool(module.loaded_from_cache), time.perf_counter() - t0)
 
 
 def _literal(value: Any) -> str:

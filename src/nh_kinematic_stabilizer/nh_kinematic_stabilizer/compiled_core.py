@@ -22,12 +22,10 @@ never at the first state.
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
-from nh_compiled.module_cache import cache_dir, require_numba
-from nh_compiled.specializer import Specializer
+from nh_compiled.specializer import DEFAULT_CACHE, Specializer, core_function, numbered
 from nh_kinematics.base import KinematicSystem
 from nh_kinematics.errors import is_float_vector
 
@@ -41,10 +39,6 @@ from nh_kinematic_stabilizer.stabilizer import (
 _DONE, _DEFER = 0, 1
 
 
-def _names(prefix: str, count: int) -> list[str]:
-    return [f"{prefix}{j}" for j in range(count)]
-
-
 def _one_state_source(spec: Specializer, stabilizer: KinematicStabilizer
                       ) -> tuple[str, str]:
     """``compute(t, x0.., v0..) -> (status, (v_d1, v_d2, vdot_d1, vdot_d2, s w1, s w2, rho,
@@ -56,7 +50,7 @@ def _one_state_source(spec: Specializer, stabilizer: KinematicStabilizer
     chart = spec.function(system._chart_values)
     rates = spec.function(stabilizer._one_state_rates)
     blend = spec.function(stabilizer._blend)
-    xs, vs = _names("x", system.n), _names("v", system.r)
+    xs, vs = numbered("x", system.n), numbered("v", system.r)
     eps = stabilizer.eps
     n_out = 7 + system.chained_dim
     defer = f"return {_DEFER}, (0.0,) * {n_out}"
@@ -94,23 +88,15 @@ class CompiledStabilizer:
     only, or the default (:func:`~nh_compiled.module_cache.cache_dir`)."""
 
     def __init__(self, stabilizer: KinematicStabilizer,
-                 cache: Path | None | str = "default") -> None:
-        require_numba("core: compiled", "core: python")
-        t0 = time.perf_counter()
+                 cache: Path | None | str = DEFAULT_CACHE) -> None:
         self.python = stabilizer
         self.system: KinematicSystem = stabilizer.system
-        spec = Specializer()
-        for source in _one_state_source(spec, stabilizer):
-            spec.define(source)
-        module = spec.build(f"one-state stabilizer of {self.system.name}",
-                            cache_dir() if cache == "default" else cache)
         n, r = self.system.n, self.system.r
-        self._compute = module.ready("compute_arrays", (0.0, np.zeros(n), np.zeros(r)))
-        # another array type (a strided view, a read-only array) is not compiled at run
-        # time, in the control loop: numba raises TypeError and the Python core serves
-        self._compute.disable_compile()
-        self.loaded_from_cache = module.loaded_from_cache
-        self.build_s = time.perf_counter() - t0
+        # closed to other array types: those raise TypeError, and the Python core serves
+        self._compute, self.loaded_from_cache, self.build_s = core_function(
+            lambda spec: _one_state_source(spec, stabilizer),
+            f"one-state stabilizer of {self.system.name}", "compute_arrays",
+            (0.0, np.zeros(n), np.zeros(r)), cache)
         self._n, self._r, self._eps = n, r, stabilizer.eps
 
     def compute(self, t: float | np.ndarray, x: object, v: object) -> StabilizerOutput:
@@ -119,7 +105,7 @@ class CompiledStabilizer:
         if type(t) is float and is_float_vector(x, self._n) and is_float_vector(v, self._r):
             try:
                 status, out = self._compute(t, x, v)
-            except TypeError:  # an array layout it was not built for (see __init__)
+            except TypeError:  # an array type it was not built for (core_function)
                 status = _DEFER
             if status == _DONE:
                 return one_state_output(np.array(out), self._eps)

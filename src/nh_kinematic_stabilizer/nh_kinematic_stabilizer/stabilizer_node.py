@@ -95,7 +95,7 @@ class StabilizerNode(Node):
                   self.create_subscription(Odometry, "odom", self.on_odometry, qos)]
         self.publisher_watch = PublisherWatch(self, inputs, p)
         self.refused = 0  # states not used: extra publishers (policy refuse)
-        self.core = p["core"]
+        self.core_name = p["core"]
         self.sampled = SampledStabilizer(
             chosen_core(self, p, self.stabilizer, CompiledStabilizer))
         self.active_cpu = ActiveCpu()
@@ -110,7 +110,7 @@ class StabilizerNode(Node):
         self.last_rho = float("nan")
         self.get_logger().info(
             f"stabilizer: {name} law={law} eps={eps} goal={self.system.goal.tolist()} "
-            f"singular_margin={margin} core={self.core} mode={self.mode} max_state_age="
+            f"singular_margin={margin} core={self.core_name} mode={self.mode} max_state_age="
             f"{self.max_state_age if self.check_age else 'off'}"
         )
 
@@ -180,7 +180,7 @@ class StabilizerNode(Node):
     def on_shutdown(self) -> None:
         summary = {
             "node": "kinematic_stabilizer",
-            "core": self.core,
+            "core": self.core_name,
             "published": self.published,
             "published_total": self.published + self.singular + self.invalid,
             "singular": self.singular,

@@ -23,12 +23,10 @@ the same parameters loads it instead of compiling, in the constructor.
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 
 import numpy as np
-from nh_compiled.module_cache import cache_dir, require_numba
-from nh_compiled.specializer import Specializer
+from nh_compiled.specializer import DEFAULT_CACHE, Specializer, core_function, numbered
 from nh_kinematics.errors import is_float_vector
 
 from nh_plant.dynamics import Plant
@@ -36,10 +34,6 @@ from nh_plant.integrator import unrolled_rk4_source
 
 #: status of the compiled function: its result is the step, or the Python step decides
 _DONE, _DEFER = 0, 1
-
-
-def _names(prefix: str, count: int) -> list[str]:
-    return [f"{prefix}{j}" for j in range(count)]
 
 
 def _tuple(names: list[str]) -> str:
@@ -60,8 +54,8 @@ def _one_state_source(spec: Specializer, plant: Plant) -> tuple[str, str]:
     rk4 = spec.source(unrolled_rk4_source(na + r, nc), {0: model.rates})
     prepare = spec.function(model.prepare)
     outside = spec.function(model.domain_error_scalar, predicate=True)
-    xs, vs = _names("x", plant.n), _names("v", r)
-    ts, ds = _names("T", plant.p), _names("d", plant.q)
+    xs, vs = numbered("x", plant.n), numbered("v", r)
+    ts, ds = numbered("T", plant.p), numbered("d", plant.q)
     zeros = f"(0.0,) * {plant.n}, (0.0,) * {r}, (0.0,) * {plant.p}"
     defer = f"return {_DEFER}, {zeros}"
     clip = "".join(f"    {t} = min(max({t}, {-lim!r}), {lim!r})\n"
@@ -106,23 +100,14 @@ class CompiledPlant:
     None for this process only, or the default
     (:func:`~nh_compiled.module_cache.cache_dir`)."""
 
-    def __init__(self, plant: Plant, cache: Path | None | str = "default") -> None:
-        require_numba("core: compiled", "core: python")
-        t0 = time.perf_counter()
+    def __init__(self, plant: Plant, cache: Path | None | str = DEFAULT_CACHE) -> None:
         self.python = plant
         self.n, self.r, self.p, self.q = plant.n, plant.r, plant.p, plant.q
-        spec = Specializer()
-        for source in _one_state_source(spec, plant):
-            spec.define(source)
-        module = spec.build(f"one-state plant step of {plant.name}",
-                            cache_dir() if cache == "default" else cache)
-        self._step = module.ready("step_arrays", (*(np.zeros(k) for k in (
-            self.n, self.r, self.p, self.q)), 0.0, 1))
-        # another array type (a strided view, a read-only array) is not compiled at run
-        # time, in the control loop: numba raises TypeError and the Python step serves
-        self._step.disable_compile()
-        self.loaded_from_cache = module.loaded_from_cache
-        self.build_s = time.perf_counter() - t0
+        # closed to other array types: those raise TypeError, and the Python step serves
+        self._step, self.loaded_from_cache, self.build_s = core_function(
+            lambda spec: _one_state_source(spec, plant), f"one-state plant step of {plant.name}",
+            "step_arrays", (*(np.zeros(k) for k in (self.n, self.r, self.p, self.q)), 0.0, 1),
+            cache)
         self._zero_d = np.zeros(self.q)  # no disturbance: d = 0 (prepare adds it)
         self.last_clipped: np.ndarray = plant._no_clip
         self.last_effort: np.ndarray = np.zeros(self.p)
@@ -137,7 +122,7 @@ class CompiledPlant:
             d = self._zero_d if disturbance is None else disturbance
             try:
                 status, xn, vn, applied = self._step(x, v, T, d, dt / substeps, substeps)
-            except TypeError:  # an array layout it was not built for (see __init__)
+            except TypeError:  # an array type it was not built for (core_function)
                 status = _DEFER
             if status == _DONE:
                 self.last_effort = np.array(applied)
