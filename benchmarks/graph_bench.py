@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import importlib.util
 import json
 import os
 import subprocess
@@ -49,6 +48,7 @@ from unittest import mock
 import targets
 from nh_bringup.graph_config import CONFIG_DIR, NODES, GraphRun
 from nh_bringup.graph_supervisor import run_graph
+from nh_compiled.module_cache import numba_installed
 
 #: Relay topologies, role -> (topics it waits for, topics it then publishes). A role
 #: publishes once it holds one new sample of every topic it waits for; the first role
@@ -437,7 +437,7 @@ def configurations(with_rclpy: bool) -> list[GraphConfig]:
     if with_rclpy:  # the lean executor's A/B: the same runs on rclpy's own
         out += [GraphConfig("rclpy", True, "lockstep", executor="stock"),
                 GraphConfig("rclpy", False, "realtime", executor="stock")]
-    if importlib.util.find_spec("numba") is not None:  # core: compiled's A/B, where it runs
+    if numba_installed():  # core: compiled's A/B, where it runs
         out += [GraphConfig("dds", True, "lockstep", core="compiled"),
                 GraphConfig("dds", False, "lockstep", core="compiled"),
                 GraphConfig("dds", True, "realtime", priority=FIFO_PRIORITY, core="compiled"),

@@ -109,9 +109,7 @@ def compiled_cores(system: str, loop: ClosedLoop
                    ) -> tuple[CompiledStabilizer, CompiledPlant] | None:
     """The stabilizer's and the plant's compiled cores for ``loop``'s blocks (in memory,
     built once per process); None without numba."""
-    try:
-        import numba  # noqa: F401
-    except ImportError:
+    if not module_cache.numba_installed():
         return None
     if system not in _COMPILED_CORES:
         _COMPILED_CORES[system] = (CompiledStabilizer(loop.stabilizer, cache=None),
@@ -305,9 +303,7 @@ def core_startup(systems: tuple[str, ...] = SYSTEMS) -> dict[str, Any] | None:
     import, then building each of ``systems``' compiled stabilizer and plant with an empty disk
     cache (compiling), then again in a second process (loading what the first left).
     None without numba."""
-    try:
-        import numba  # noqa: F401
-    except ImportError:
+    if not module_cache.numba_installed():
         return None
     out: dict[str, Any] = {}
     with tempfile.TemporaryDirectory(prefix="nh-cores-") as cache:
@@ -329,10 +325,10 @@ def engine_comparison(system: str, batch: int, steps: int, rounds: int = 3
     engine's start-up in a new process (:func:`compiled_startup`: compiling, and loading
     from the disk cache) and the largest difference of the final states. None without
     numba."""
-    try:
-        import numba
-    except ImportError:
+    if not module_cache.numba_installed():
         return None
+    import numba
+
     starts, cfg = batch_starts(system, batch), batch_config(system, steps)
     compiled_cfg = replace(cfg, engine="compiled")
     with tempfile.TemporaryDirectory(prefix="nh-compiled-") as tmp:

@@ -26,7 +26,14 @@ def _compiled_loop_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[N
     if "NH_CACHE_DIR" in os.environ:
         yield
         return
-    os.environ["NH_CACHE_DIR"] = str(tmp_path_factory.mktemp("nh-cache"))
+    if "PYTEST_XDIST_WORKER" in os.environ:
+        # One cache for the session's workers (its temporary root): what one compiled
+        # the others load (entries are written whole, named by their text's hash).
+        path = tmp_path_factory.getbasetemp().parent / "nh-cache"
+        path.mkdir(exist_ok=True)
+    else:
+        path = tmp_path_factory.mktemp("nh-cache")
+    os.environ["NH_CACHE_DIR"] = str(path)
     try:
         yield
     finally:

@@ -24,6 +24,11 @@ from typing import Any
 CACHE_ENV = "NH_CACHE_DIR"
 
 
+def numba_installed() -> bool:
+    """Whether numba (an optional extra) can be imported, without importing it (~0.4 s)."""
+    return importlib.util.find_spec("numba") is not None
+
+
 def require_numba(purpose: str, alternative: str) -> ModuleType:
     """numba, or ImportError saying that ``purpose`` needs it and what runs without."""
     try:

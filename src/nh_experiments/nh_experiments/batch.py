@@ -8,9 +8,8 @@ above both, so neither imports the other's runner.
 
 from __future__ import annotations
 
-import importlib.util
-
 import numpy as np
+from nh_compiled.module_cache import numba_installed
 from nh_kinematics.errors import NhInputError
 
 from .closed_loop import ClosedLoopConfig, PerStart, SimResult, simulate_batch_numpy
@@ -20,7 +19,7 @@ from .compiled import simulate_batch_compiled
 def fastest_engine() -> str:
     """``"compiled"`` where numba (an optional extra) is installed, else ``"numpy"``: the
     engines agree to rounding, the compiled one is 4-7x faster at batch 1000."""
-    return "compiled" if importlib.util.find_spec("numba") else "numpy"
+    return "compiled" if numba_installed() else "numpy"
 
 
 def simulate_batch(

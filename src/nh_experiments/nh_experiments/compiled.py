@@ -312,7 +312,7 @@ def simulate_batch_compiled(config: ClosedLoopConfig, x0s: np.ndarray,
                            else (loop.stabilizer.singular_margin, math.inf))
     constants = (config.dt, round(config.dt * 1e9), config.dt / config.substeps,
                  config.substeps, sampled.effort_limit,
-                 np.array(plant._limit_list or [math.inf] * p), sampled.anti_windup,
+                 np.array(plant.effort_limit_list or [math.inf] * p), sampled.anti_windup,
                  margin_min, far_max, freeze)
     held = np.zeros((CHUNK, b, q))  # the disturbance of each period of a chunk (or none)
     chunk = module.ready("chunk", (0, 1, steps, *state.values(), *coefficients, held, every,

@@ -59,7 +59,7 @@ def _one_state_source(spec: Specializer, plant: Plant) -> tuple[str, str]:
     zeros = f"(0.0,) * {plant.n}, (0.0,) * {r}, (0.0,) * {plant.p}"
     defer = f"return {_DEFER}, {zeros}"
     clip = "".join(f"    {t} = min(max({t}, {-lim!r}), {lim!r})\n"
-                   for t, lim in zip(ts, plant._limit_list or (), strict=False))
+                   for t, lim in zip(ts, plant.effort_limit_list or (), strict=False))
     active = [xs[i] for i in model.active]
     cyclic = [xs[i] for i in model.cyclic]
     # the configuration from the integrator's layout [active, v, cyclic] (as _pick_config)
@@ -109,7 +109,7 @@ class CompiledPlant:
             "step_arrays", (*(np.zeros(k) for k in (self.n, self.r, self.p, self.q)), 0.0, 1),
             cache)
         self._zero_d = np.zeros(self.q)  # no disturbance: d = 0 (prepare adds it)
-        self.last_clipped: np.ndarray = plant._no_clip
+        self.last_clipped: np.ndarray = plant.no_clip
         self.last_effort: np.ndarray = np.zeros(self.p)
 
     def step(self, x: object, v: object, T: object, dt: float = 0.002, substeps: int = 4,
@@ -127,7 +127,7 @@ class CompiledPlant:
             if status == _DONE:
                 self.last_effort = np.array(applied)
                 Ts = T.tolist()  # Python's comparison: numpy's != and any() cost ~1 us more
-                self.last_clipped = (self.python._no_clip if list(applied) == Ts else
+                self.last_clipped = (self.python.no_clip if list(applied) == Ts else
                                      np.array([a != t for a, t in zip(applied, Ts, strict=True)]))
                 return np.array(xn), np.array(vn)
         out = self.python.step(x, v, T, dt=dt, substeps=substeps, disturbance=disturbance)

@@ -74,7 +74,8 @@ class Plant:
         self.disturbance_names = model.disturbance_names
         self.symmetric = model.symmetric
         self.effort_limit: Array | None = None
-        self._limit_list: list[float] | None = None
+        #: the same limits as Python floats (one state clips in floats: cheaper than numpy)
+        self.effort_limit_list: list[float] | None = None
         if effort_limit is not None:
             lim = np.broadcast_to(np.asarray(effort_limit, dtype=float), (self.p,)).copy()
             if not np.all(np.isfinite(lim)) or np.any(lim <= 0):
@@ -83,11 +84,12 @@ class Plant:
                     f"for every actuator {self.actuator_names}"
                 )
             self.effort_limit = lim
-            self._limit_list = lim.tolist()
-        self._no_clip = np.zeros(self.p, dtype=bool)
-        self._no_clip.setflags(write=False)
+            self.effort_limit_list = lim.tolist()
+        #: the read-only all-False mask ``last_clipped`` is when a step clipped nothing
+        self.no_clip = np.zeros(self.p, dtype=bool)
+        self.no_clip.setflags(write=False)
         #: per-actuator mask [..., p]: which efforts the last ``step`` clipped
-        self.last_clipped: np.ndarray = self._no_clip
+        self.last_clipped: np.ndarray = self.no_clip
         #: the efforts [..., p] the last ``step`` applied (after clipping)
         self.last_effort: np.ndarray = np.zeros(self.p)
         na = len(model.active)
@@ -166,7 +168,7 @@ class Plant:
         if self.effort_limit is None:
             return arr, np.zeros(arr.shape, dtype=bool)
         if arr.ndim == 1:  # one vector: in Python floats (np.clip costs ~4 us on a 2-vector)
-            pairs = list(zip(arr.tolist(), self._limit_list, strict=True))
+            pairs = list(zip(arr.tolist(), self.effort_limit_list, strict=True))
             return (np.array([min(max(t, -L), L) for t, L in pairs]),
                     np.array([abs(t) > L for t, L in pairs]))
         lim = self.effort_limit
@@ -231,14 +233,14 @@ class Plant:
         msg = model.domain_error_scalar(xs)
         if msg is not None:
             raise PlantSingularStateError(msg)
-        lim = self._limit_list
+        lim = self.effort_limit_list
         if lim is None:
-            self.last_clipped = self._no_clip
+            self.last_clipped = self.no_clip
         elif any(map(operator.gt, map(abs, Ts), lim)):
             self.last_clipped = np.array([abs(t) > L for t, L in zip(Ts, lim, strict=True)])
             Ts = [min(max(t, -L), L) for t, L in zip(Ts, lim, strict=True)]
         else:
-            self.last_clipped = self._no_clip
+            self.last_clipped = self.no_clip
         self.last_effort = np.array(Ts)
         try:
             out = rk4_zoh(model.rates, [*self._pick_active(xs), *vs], self._pick_cyclic(xs),
