@@ -28,7 +28,8 @@ def _dds_wall(log: str, needle: str) -> float | None:
 
 def test_oversized_samples_are_dropped_before_decoding(domain_id, tmp_path):
     graph, mon, times = _run(tmp_path, domain_id, "oversize", 5.0)
-    plant = graph.summary_of("plant", "command_timeouts", "zero_effort_steps")
+    plant = graph.summary_of("plant", "command_timeouts", "zero_effort_steps",
+                             "longest_command_gap_ms")
     trk = graph.summary_of("adaptive_tracker", "max_rss_mb")
     stab = graph.summary_of("kinematic_stabilizer", "max_rss_mb")
     sent = times["done"]
@@ -42,7 +43,9 @@ def test_oversized_samples_are_dropped_before_decoding(domain_id, tmp_path):
           f"was sent; plant {plant['command_timeouts']} command timeouts, "
           f"{plant['zero_effort_steps']} zero-effort steps; peak RSS tracker "
           f"{trk['max_rss_mb']:.0f} MB, stabilizer {stab['max_rss_mb']:.0f} MB; rho "
-          f"{rho[0]:.3g} -> {rho[-1]:.3g}; longest gap between plant states {gap:.3f} s")
+          f"{rho[0]:.3g} -> {rho[-1]:.3g}; longest gap between commands at the plant "
+          f"{plant['longest_command_gap_ms']:.1f} ms, between plant states at the monitor "
+          f"{gap:.3f} s")
     assert sent == 10  # the whole attack went out (a count: a loaded machine only slows it)
     assert all(v is not None and v < 1.0 for v in react.values()), react
     # Before, the graph stalled for seconds. The graph's own count of a stall is the
@@ -50,10 +53,13 @@ def test_oversized_samples_are_dropped_before_decoding(domain_id, tmp_path):
     # the steps before the tracker's first command). One was seen in one of five runs,
     # on a 2-core machine at load average ~6: tolerated, a stall is not.
     assert plant["command_timeouts"] <= 1, (gap, plant)
-    # The monitor subscribes to /joint_states too, so its receive thread drains the same
-    # 20 MB bursts: its gap includes that (8-17 ms in most runs, 0.58 s once in a
-    # fresh-clone CI on a day the VM ran 30-40 % slow) and bounds only a stall of seconds.
-    assert gap < 1.5, (gap, plant)
+    # How long the one tolerated stall lasted, as the plant saw it: its longest wait
+    # between two commands (a stall of seconds before the fix). The monitor's gap
+    # between states is printed, not asserted: the monitor subscribes to /joint_states
+    # too, so its receive thread drains the same 20 MB bursts in the test's own process
+    # (8-17 ms in most runs; 0.58 s in a fresh-clone CI on a slow day, 1.9 s beside a
+    # second test worker with the plant's longest command gap < 0.2 s: 0 timeouts).
+    assert plant["longest_command_gap_ms"] < 1000, (gap, plant)
     # Nothing oversized reached a node's decoder (a delivered 1e6-name JointState would
     # be > 100 MB of strings).
     # Peak RSS is printed above, not asserted: it is 53-59 MB in most runs, but one run

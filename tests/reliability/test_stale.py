@@ -175,6 +175,8 @@ def test_plant_applies_zero_effort_when_commands_stop(domain_id: int, capfd) -> 
         summary = plant.summary()
         assert summary["command_timeouts"] == plant.timeouts >= 2
         assert summary["zero_effort_steps"] > 0
+        # the silence between the bursts (a timeout, then 0.2 s) as the plant saw it
+        assert summary["longest_command_gap_ms"] >= 1e3 * (timeout + 0.2), summary
         assert np.isfinite(summary["max_applied_effort"])
     err = capfd.readouterr().err
     # every timeout is logged once, and every one but the last was followed by commands

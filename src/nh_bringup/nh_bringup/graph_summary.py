@@ -175,7 +175,9 @@ def format_summary(summary: dict) -> str:
         lines.append(f"commands          {p.get('commands_received', 0)} received, "
                      f"{p.get('rejected_commands', 0)} rejected, {p.get('late_commands', 0)} late, "
                      f"{p.get('command_timeouts', 0)} timeouts, "
-                     f"{p.get('out_of_limit_commands', 0)} beyond effort_limit")
+                     f"{p.get('out_of_limit_commands', 0)} beyond effort_limit"
+                     + (f", longest gap {p['longest_command_gap_ms']:.1f} ms"
+                        if "longest_command_gap_ms" in p else ""))
         if "latency_ms" in p:
             lat = p["latency_ms"]
             lines.append(f"state->command    p50 {lat['p50']:.3f} ms, p99 {lat['p99']:.3f} ms")

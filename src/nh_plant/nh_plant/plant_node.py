@@ -209,6 +209,9 @@ class PlantNode(Node):
         self.missed_deadline_events = 0
         self.longest_missed_periods = 0
         self.timeouts = 0
+        # realtime: the longest wall time between two valid commands (a stalled
+        # controller, however long; command_timeouts counts such events, not their length)
+        self.longest_command_gap = 0.0
         self.zero_effort_steps = 0  # realtime steps integrated with zero effort (timeout)
         self.max_applied_effort = 0.0
         self._in_timeout = False
@@ -356,6 +359,8 @@ class PlantNode(Node):
                 self.publish_state()
             return
         self._answered = True
+        if self.command is not None:
+            self.longest_command_gap = max(self.longest_command_gap, now - self.command_wall)
         self.command = data
         self.command_wall = now
 
@@ -554,6 +559,7 @@ class PlantNode(Node):
             out["missed_deadline_fraction"] = self.missed_deadlines / max(self.k, 1)
             out["missed_deadline_events"] = self.missed_deadline_events
             out["longest_missed_periods"] = self.longest_missed_periods
+            out["longest_command_gap_ms"] = self.longest_command_gap * 1e3
         out["windows"] = list(self.windows)
         return out
 
