@@ -13,7 +13,7 @@
   threads, its start-up in a new process (compiling; loading from the disk cache) and
   the agreement of the final states (issue #12's batch target);
 * peak memory: ``tracemalloc`` peak of a batch-1000 run and the process's
-  peak resident set size (``resource.getrusage``).
+  peak resident set size (``nh_node_tools.node_tools.peak_rss_mb``).
 
 The machine is shared: wall-clock figures depend on its load (recorded in
 the machine info), and on this VM CPU time is slowed by the load as much as
@@ -26,7 +26,6 @@ import gc
 import json
 import math
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -49,6 +48,7 @@ from nh_experiments.runs import base_config
 from nh_experiments.starts import sample_starts
 from nh_kinematic_stabilizer.compiled_core import CompiledStabilizer
 from nh_kinematic_stabilizer.sampled import SampledStabilizer
+from nh_node_tools.node_tools import peak_rss_mb
 from nh_plant.compiled_core import CompiledPlant
 
 from nh_compiled import module_cache
@@ -399,9 +399,8 @@ def peak_memory(system: str, batch: int, steps: int) -> dict[str, float]:
         _, peak = tracemalloc.get_traced_memory()
     finally:
         tracemalloc.stop()
-    rss_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return {"batch": batch, "steps": steps, "recorded_every_step": True,
-            "tracemalloc_peak_mib": peak / 2**20, "process_peak_rss_mib": rss_kib / 1024}
+            "tracemalloc_peak_mib": peak / 2**20, "process_peak_rss_mib": peak_rss_mb()}
 
 
 __all__ = ["BATCH_SIZES", "SYSTEMS", "batch_block_times", "batch_config", "batch_rate",

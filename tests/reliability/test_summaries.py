@@ -106,6 +106,29 @@ def test_start_up_objects_are_frozen_and_collections_timed() -> None:
     assert 0.0 < stats["gc_longest_pause_ms"] <= stats["gc_total_pause_ms"]
 
 
+_RSS_PROGRAM = """
+import json, subprocess, sys
+held = bytearray(300 * 2**20)
+held[::4096] = b"x" * len(held[::4096])  # resident, not only reserved
+child = "import json; from nh_node_tools.node_tools import process_stats as s; " \\
+        "print(json.dumps(s()))"
+out = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True)
+print(json.dumps({"parent": len(held) / 2**20, "child": json.loads(out.stdout)}))
+"""
+
+
+def test_peak_rss_is_the_process_own_not_its_parents() -> None:
+    """A node started by a large process (a test worker, a bench) reports its own peak:
+    getrusage's ru_maxrss keeps the parent's across exec (a 52 MB tracker read 832 MB
+    beside a second test worker), VmHWM does not."""
+    out = subprocess.run([sys.executable, "-c", _RSS_PROGRAM], capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    got = json.loads(out.stdout)
+    child = got["child"]["max_rss_mb"]
+    assert 5 < child < 200, got  # a Python with nh_node_tools, not the 300 MB it came from
+
+
 def test_active_cpu_spans_the_first_to_the_last_mark(monkeypatch) -> None:
     """The steady-state CPU figure: neither start-up before the first mark nor the idle
     tail after the last (a controller outliving the plant, a container shutting down)

@@ -462,6 +462,21 @@ class ActiveCpu:
         return (time.process_time() - self._start[0]) / wall if wall > 0 else None
 
 
+def peak_rss_mb() -> float:
+    """Peak resident memory of this process image, MiB: Linux's VmHWM. getrusage's
+    ``ru_maxrss`` survives exec, so a node started by a large process (a test worker,
+    a bench) would report its parent's size (832 MB for a 52 MB tracker); elsewhere it
+    is all there is."""
+    try:
+        with open("/proc/self/status", "rb") as status:
+            for line in status:
+                if line.startswith(b"VmHWM:"):
+                    return int(line.split()[1]) / 1024.0
+    except (OSError, ValueError, IndexError):
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
 def process_stats(active: ActiveCpu | None = None) -> dict[str, float | str | None]:
     """The backend (rclpy or dds), CPU seconds, wall seconds and peak RSS of this process,
     for node summaries (and the steady-state ``active_cpu_fraction`` when an
@@ -471,7 +486,7 @@ def process_stats(active: ActiveCpu | None = None) -> dict[str, float | str | No
     cpu = usage.ru_utime + usage.ru_stime
     out: dict[str, float | str | None] = {
         "backend": BACKEND, "cpu_s": cpu, "process_wall_s": wall,
-        "cpu_fraction": cpu / wall if wall else 0.0, "max_rss_mb": usage.ru_maxrss / 1024.0}
+        "cpu_fraction": cpu / wall if wall else 0.0, "max_rss_mb": peak_rss_mb()}
     if active is not None:
         out["active_cpu_fraction"] = active.fraction()
     if GC_PAUSES in gc.callbacks:
