@@ -13,7 +13,7 @@
   threads, its start-up in a new process (compiling; loading from the disk cache) and
   the agreement of the final states (issue #12's batch target);
 * peak memory: ``tracemalloc`` peak of a batch-1000 run and the process's
-  peak resident set size (``nh_node_tools.node_tools.peak_rss_mb``).
+  peak resident set size (``nh_node_tools.process_stats.peak_rss_mb``).
 
 The machine is shared: wall-clock figures depend on its load (recorded in
 the machine info), and on this VM CPU time is slowed by the load as much as
@@ -48,7 +48,7 @@ from nh_experiments.runs import base_config
 from nh_experiments.starts import sample_starts
 from nh_kinematic_stabilizer.compiled_core import CompiledStabilizer
 from nh_kinematic_stabilizer.sampled import SampledStabilizer
-from nh_node_tools.node_tools import peak_rss_mb
+from nh_node_tools.process_stats import peak_rss_mb
 from nh_plant.compiled_core import CompiledPlant
 
 from nh_compiled import module_cache

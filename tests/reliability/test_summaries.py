@@ -83,7 +83,7 @@ def test_graph_summary_counts_each_collector_once() -> None:
 # In a child process: freezing pytest's own objects would outlive this test.
 _GC_PROGRAM = """
 import gc, json
-from nh_node_tools.node_tools import GC_PAUSES, process_stats
+from nh_node_tools.process_stats import GC_PAUSES, process_stats
 before = "gc_collections" in process_stats()
 start_up = [[i] for i in range(50_000)]  # tracked objects alive at start-up
 GC_PAUSES.start()
@@ -110,7 +110,7 @@ _RSS_PROGRAM = """
 import json, subprocess, sys
 held = bytearray(300 * 2**20)
 held[::4096] = b"x" * len(held[::4096])  # resident, not only reserved
-child = "import json; from nh_node_tools.node_tools import process_stats as s; " \\
+child = "import json; from nh_node_tools.process_stats import process_stats as s; " \\
         "print(json.dumps(s()))"
 out = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True)
 print(json.dumps({"parent": len(held) / 2**20, "child": json.loads(out.stdout)}))
@@ -133,12 +133,12 @@ def test_active_cpu_spans_the_first_to_the_last_mark(monkeypatch) -> None:
     """The steady-state CPU figure: neither start-up before the first mark nor the idle
     tail after the last (a controller outliving the plant, a container shutting down)
     dilutes it; the tail's own CPU is counted (read at the end, not per mark)."""
-    from nh_node_tools import node_tools
+    from nh_node_tools import process_stats
 
     clock = SimpleNamespace(cpu=2.0, wall=100.0)  # 2 s of start-up CPU before the work
-    monkeypatch.setattr(node_tools.time, "process_time", lambda: clock.cpu)
-    monkeypatch.setattr(node_tools.time, "monotonic", lambda: clock.wall)
-    active = node_tools.ActiveCpu()
+    monkeypatch.setattr(process_stats.time, "process_time", lambda: clock.cpu)
+    monkeypatch.setattr(process_stats.time, "monotonic", lambda: clock.wall)
+    active = process_stats.ActiveCpu()
     assert active.fraction() is None
     active.mark()
     assert active.fraction() is None  # one mark: no window yet

@@ -53,17 +53,16 @@ from nh_kinematics.ros_messages import (
     stamp_ns,
 )
 from nh_node_tools.node_tools import (
-    ActiveCpu,
     ParameterError,
     apply_scheduling,
     declare_from_schema,
     decode_errors,
-    process_stats,
     qos_profile,
     run_node,
     write_node_summary,
 )
 from nh_node_tools.on_demand import read_on_demand, take_waiting
+from nh_node_tools.process_stats import ActiveCpu, process_stats
 from nh_node_tools.publisher_watch import PublisherWatch
 from nh_node_tools.schema import group
 

@@ -35,13 +35,12 @@ from nh_dds_runtime.seam import (
 )
 from nh_kinematics.graph_topics import GRAPH_TOPICS
 from nh_node_tools.node_tools import (
-    ActiveCpu,
     ParameterError,
     declare_from_schema,
-    process_stats,
     run_node,
     write_node_summary,
 )
+from nh_node_tools.process_stats import ActiveCpu, process_stats
 
 from nh_bringup.topic_schemas import definition_source
 

@@ -66,10 +66,10 @@ from nh_node_tools.node_tools import (
     EXIT_RUNTIME_FAILURE,
     ParameterError,
     declare_from_schema,
-    process_stats,
     run_node,
     write_node_summary,
 )
+from nh_node_tools.process_stats import process_stats
 
 from nh_bringup.topic_schemas import definition_source
 

@@ -58,16 +58,15 @@ from nh_kinematics.ros_messages import RejectLog, fill_joint_state, fill_odometr
 from nh_node_tools.core_choice import chosen_core
 from nh_node_tools.node_tools import (
     EXIT_RUNTIME_FAILURE,
-    ActiveCpu,
     ParameterError,
     apply_scheduling,
     declare_from_schema,
     decode_errors,
-    process_stats,
     qos_profile,
     run_node,
     write_node_summary,
 )
+from nh_node_tools.process_stats import ActiveCpu, process_stats
 from nh_node_tools.publisher_watch import PublisherWatch
 from nh_node_tools.schema import group
 
