@@ -171,6 +171,11 @@ def numbered(prefix: str, count: int) -> list[str]:
     return [f"{prefix}{j}" for j in range(count)]
 
 
+def unpacked(array: str, size: int) -> str:
+    """``array[0], array[1], ...``: a vector argument's elements, in generated source."""
+    return ", ".join(f"{array}[{j}]" for j in range(size))
+
+
 def core_function(make_sources: Callable[[Specializer], Iterable[str]], title: str,
                   name: str, example_args: tuple[Any, ...],
                   cache: Path | None | str = DEFAULT_CACHE) -> CoreFunction:

@@ -25,7 +25,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from nh_compiled.specializer import DEFAULT_CACHE, Specializer, core_function, numbered
+from nh_compiled.specializer import (
+    DEFAULT_CACHE,
+    Specializer,
+    core_function,
+    numbered,
+    unpacked,
+)
 from nh_kinematics.base import KinematicSystem
 from nh_kinematics.errors import is_float_vector
 
@@ -61,22 +67,21 @@ def _one_state_source(spec: Specializer, stabilizer: KinematicStabilizer
                    f"    if not ({margins}):\n"
                    f"        {defer}\n") if n_chart else ""
     one_state = (f"def compute(t, {', '.join(xs + vs)}):\n"
-            f"    if not math.isfinite(t + {' + '.join(xs + vs)}):\n"
-            f"        {defer}\n"
-            + chart_check +
-            f"    z, Tm, w, R = {chained}(({', '.join(xs)},), ({', '.join(vs)},))\n"
-            f"    out = {blend}({rates}(t, z, w, {eps!r}), Tm, R, {eps!r}) + z\n"
-            f"    total = 0.0\n"
-            f"    for value in out:\n"
-            f"        total += value\n"
-            f"    if not math.isfinite(total):\n"
-            f"        {defer}\n"
-            f"    return {_DONE}, out\n")
+                 f"    if not math.isfinite(t + {' + '.join(xs + vs)}):\n"
+                 f"        {defer}\n"
+                 + chart_check +
+                 f"    z, Tm, w, R = {chained}(({', '.join(xs)},), ({', '.join(vs)},))\n"
+                 f"    out = {blend}({rates}(t, z, w, {eps!r}), Tm, R, {eps!r}) + z\n"
+                 f"    total = 0.0\n"
+                 f"    for value in out:\n"
+                 f"        total += value\n"
+                 f"    if not math.isfinite(total):\n"
+                 f"        {defer}\n"
+                 f"    return {_DONE}, out\n")
     # the node's call: the state as arrays, unpacked in the compiled code (numba
     # dispatches two arrays faster than n + r floats, and no tolist is needed)
     arrays = (f"def compute_arrays(t, x, v):\n"
-              f"    return compute(t, {', '.join(f'x[{j}]' for j in range(system.n))}, "
-              f"{', '.join(f'v[{j}]' for j in range(system.r))})\n")
+              f"    return compute(t, {unpacked('x', system.n)}, {unpacked('v', system.r)})\n")
     return one_state, arrays
 
 

@@ -26,7 +26,13 @@ import math
 from pathlib import Path
 
 import numpy as np
-from nh_compiled.specializer import DEFAULT_CACHE, Specializer, core_function, numbered
+from nh_compiled.specializer import (
+    DEFAULT_CACHE,
+    Specializer,
+    core_function,
+    numbered,
+    unpacked,
+)
 from nh_kinematics.errors import is_float_vector
 
 from nh_plant.dynamics import Plant
@@ -38,10 +44,6 @@ _DONE, _DEFER = 0, 1
 
 def _tuple(names: list[str]) -> str:
     return f"({', '.join(names)}{',' if len(names) == 1 else ''})"
-
-
-def _unpack(name: str, size: int) -> str:
-    return ", ".join(f"{name}[{j}]" for j in range(size))
 
 
 def _one_state_source(spec: Specializer, plant: Plant) -> tuple[str, str]:
@@ -67,27 +69,27 @@ def _one_state_source(spec: Specializer, plant: Plant) -> tuple[str, str]:
     finite = " + ".join(xs + vs + ts + ds)
     sizes = (("x", plant.n), ("v", r), ("T", plant.p), ("d", plant.q))
     one_state = (f"def step({', '.join(xs + vs + ts + ds)}, h, substeps):\n"
-            f"    if not math.isfinite({finite}):\n"
-            f"        {defer}\n"
-            f"    if {outside}({_tuple(xs)}):\n"
-            f"        {defer}\n"
-            + clip +
-            f"    args = {prepare}({_tuple(ts)}, {_tuple(ds)})\n"
-            f"    y = {rk4}({_tuple(active + vs)}, {_tuple(cyclic)}, args, h, substeps)\n"
-            f"    total = 0.0\n"
-            f"    for value in y:\n"
-            f"        total += value\n"
-            f"    if not math.isfinite(total):\n"
-            f"        {defer}\n"
-            f"    xn = ({', '.join(config)},)\n"
-            f"    if {outside}(xn):\n"
-            f"        {defer}\n"
-            f"    return {_DONE}, xn, {_tuple([f'y[{na + k}]' for k in range(r)])}, "
-            f"{_tuple(ts)}\n")
+                 f"    if not math.isfinite({finite}):\n"
+                 f"        {defer}\n"
+                 f"    if {outside}({_tuple(xs)}):\n"
+                 f"        {defer}\n"
+                 + clip +
+                 f"    args = {prepare}({_tuple(ts)}, {_tuple(ds)})\n"
+                 f"    y = {rk4}({_tuple(active + vs)}, {_tuple(cyclic)}, args, h, substeps)\n"
+                 f"    total = 0.0\n"
+                 f"    for value in y:\n"
+                 f"        total += value\n"
+                 f"    if not math.isfinite(total):\n"
+                 f"        {defer}\n"
+                 f"    xn = ({', '.join(config)},)\n"
+                 f"    if {outside}(xn):\n"
+                 f"        {defer}\n"
+                 f"    return {_DONE}, xn, {_tuple([f'y[{na + k}]' for k in range(r)])}, "
+                 f"{_tuple(ts)}\n")
     # the node's call: arrays, unpacked in the compiled code (numba dispatches four
     # arrays faster than their floats, and no tolist is needed)
     arrays = (f"def step_arrays(x, v, T, d, h, substeps):\n"
-              f"    return step({', '.join(_unpack(name, size) for name, size in sizes)}, "
+              f"    return step({', '.join(unpacked(name, size) for name, size in sizes)}, "
               f"h, substeps)\n")
     return one_state, arrays
 
