@@ -80,7 +80,7 @@ def main() -> None:
         k += 1
         while time.monotonic() < start + k * DT:
             rclpy.spin_once(node, timeout_sec=max(0.0, start + k * DT - time.monotonic()))
-    print(f"RESULT {x} {y} {th} {received[0]}", flush=True)
+    print(f"RESULT {x} {y} {th} {received[0]} {k}", flush=True)  # k: states published
     node.destroy_node()
     rclpy.try_shutdown()
 
