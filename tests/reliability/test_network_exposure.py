@@ -59,10 +59,18 @@ def test_packets_from_outside_lo_never_reach_cyclone(two_hosts, domain_id, tmp_p
     graph.start("plant", ["-p", "plant:expected_subscribers:=0"])
     base = 7400 + 250 * domain_id
     try:
-        time.sleep(3.0)
-        sockets = _ip("netns", "exec", robot, "ss", "-ulpn").stdout
+        # An event, not a fixed wait: the plant's sockets exist (3 s was too short for
+        # its start-up beside a second test worker), then a second for the rest of them.
         pid = graph.children["plant"].proc.pid
-        mine = [line.split()[3] for line in sockets.splitlines() if f"pid={pid}," in line]
+        deadline = time.monotonic() + 60.0
+        mine: list[str] = []
+        while not mine and time.monotonic() < deadline:
+            time.sleep(0.5)
+            sockets = _ip("netns", "exec", robot, "ss", "-ulpn").stdout
+            mine = [ln.split()[3] for ln in sockets.splitlines() if f"pid={pid}," in ln]
+        time.sleep(1.0)
+        sockets = _ip("netns", "exec", robot, "ss", "-ulpn").stdout
+        mine = [ln.split()[3] for ln in sockets.splitlines() if f"pid={pid}," in ln]
         outside = _send(station, PLANT_IP, base, 2.0)
         time.sleep(1.0)
         log_outside = graph.log("plant")
