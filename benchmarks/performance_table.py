@@ -130,6 +130,16 @@ def graph_rows(doc: dict[str, Any]) -> list[list[str]]:
                      "; ".join(f"{label.split(', ')[-1]} "
                                f"{_spread_text(t[label]['steps_per_s'], 1, 0)} steps/s"
                                for label in rclpy), "-", "-"])
+    # the graph run's machine floor, as the perf rows end with their yardstick: the bare
+    # 500 Hz sleep loop run beside each repeat (its CPU per wake-up is what every woken
+    # node pays before its own code)
+    normal = d.get("sleep_loops", {}).get("normal") or []
+    if normal:
+        wake = spread([loop["cpu_per_wake_us"] for loop in normal])
+        late = spread([loop["late_fraction"] for loop in normal])
+        rows.append(["the graph run's floor (500 Hz Python sleep loop beside each repeat)",
+                     f"{_spread_text(wake, 1, 0, ' us')} CPU per wake-up, "
+                     f"{_spread_text(late, 100, 2, ' %')} of periods > 1 ms late", "-", "-"])
     return rows
 
 
@@ -142,7 +152,7 @@ def perf_rows(doc: dict[str, Any]) -> list[list[str]]:
     for key, target in targets.PER_CALL.items():
         if not all(key in calls[s] for s in systems):
             continue
-        how = ", `core: compiled`" if key.startswith("Compiled") else ""
+        how = ", `core: compiled`" if key in targets.COMPILED_PER_CALL else ""
         values = {s: calls[s][key]["median_us"] for s in systems}
         rows.append([target.figure + how,
                      " / ".join(_num(v, 1) for v in values.values()) + " us ("

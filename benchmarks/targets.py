@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Target", "GRAPH", "RELAY_RATIO", "LIVE_VIEW", "PERF", "PER_CALL"]
+__all__ = ["Target", "GRAPH", "RELAY_RATIO", "LIVE_VIEW", "PERF", "PER_CALL", "COMPILED_PER_CALL"]
 
 
 @dataclass(frozen=True)
@@ -88,3 +88,7 @@ PER_CALL: dict[str, Target] = {
     "CompiledStabilizer.compute": PERF["stabilizer.compute"],
     "CompiledPlant.step": PERF["plant.step"],
 }
+
+#: the keys of :data:`PER_CALL` that time a compiled core (what a node runs with
+#: ``core: compiled``); the perf bench times them only where numba is installed
+COMPILED_PER_CALL: tuple[str, ...] = ("CompiledStabilizer.compute", "CompiledPlant.step")

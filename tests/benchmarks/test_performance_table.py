@@ -79,3 +79,23 @@ def test_check_mode_reports_a_stale_readme(tmp_path, monkeypatch, capsys) -> Non
     assert pt.main(["--write"]) == 0
     assert stale.read_text() == "intro\n" + block + "\nrest\n"
     assert pt.main(["--check"]) == 0
+
+
+def test_each_run_carries_its_floor_and_the_compiled_rows_say_so() -> None:
+    """A figure is read against the machine it ran on: the graph rows end with the sleep
+    loop run beside them, the perf rows with the yardstick; a compiled core's row is
+    labelled as the parameter a user sets."""
+    graph, perf = pt.load()
+    figures = {row[0]: row[1] for row in pt.graph_rows(graph) + pt.perf_rows(perf)}
+    floor = figures["the graph run's floor (500 Hz Python sleep loop beside each repeat)"]
+    wake = [loop["cpu_per_wake_us"] for loop in graph["data"]["sleep_loops"]["normal"]]
+    assert floor.startswith(f"{min(wake):.0f} / ") and "CPU per wake-up" in floor
+    assert any(name.startswith("the perf run's yardstick") for name in figures)
+    calls = perf["data"]["calls"]
+    for key in targets.COMPILED_PER_CALL:
+        target = targets.PER_CALL[key]
+        compiled_row = target.figure + ", `core: compiled`"
+        assert (compiled_row in figures) == all(key in calls[s] for s in calls), key
+    python_rows = {targets.PER_CALL[k].figure for k in targets.PER_CALL
+                   if k not in targets.COMPILED_PER_CALL}
+    assert python_rows <= set(figures)
