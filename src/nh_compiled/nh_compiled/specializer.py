@@ -38,7 +38,7 @@ import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from types import FunctionType, MethodType, ModuleType
-from typing import Any, NamedTuple
+from typing import Any, Literal, NamedTuple, TypeAlias
 
 import numpy as np
 
@@ -154,8 +154,11 @@ class Specializer:
         return CompiledModule(self.text(title), cache_dir)
 
 
-#: ``cache`` of :func:`core_function`: the default disk cache (``module_cache.cache_dir``)
-DEFAULT_CACHE = "default"
+#: ``cache`` of :func:`core_function`: the default disk cache (``module_cache.cache_dir``,
+#: resolved when the core is built, so ``NH_CACHE_DIR`` is read then)
+DEFAULT_CACHE: Literal["default"] = "default"
+#: where a core's machine code is kept: a directory, None (this process only) or the default
+CacheChoice: TypeAlias = Path | None | Literal["default"]
 
 
 class CoreFunction(NamedTuple):
@@ -178,7 +181,7 @@ def unpacked(array: str, size: int) -> str:
 
 def core_function(make_sources: Callable[[Specializer], Iterable[str]], title: str,
                   name: str, example_args: tuple[Any, ...],
-                  cache: Path | None | str = DEFAULT_CACHE) -> CoreFunction:
+                  cache: CacheChoice = DEFAULT_CACHE) -> CoreFunction:
     """What a node's compiled core (``core: compiled``) calls in its control loop: the
     functions ``make_sources(spec)`` generates made one module (in ``cache``, a
     directory, None for this process only, or the default), function ``name`` compiled

@@ -22,11 +22,10 @@ never at the first state.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 from nh_compiled.specializer import (
     DEFAULT_CACHE,
+    CacheChoice,
     Specializer,
     core_function,
     numbered,
@@ -93,7 +92,7 @@ class CompiledStabilizer:
     only, or the default (:func:`~nh_compiled.module_cache.cache_dir`)."""
 
     def __init__(self, stabilizer: KinematicStabilizer,
-                 cache: Path | None | str = DEFAULT_CACHE) -> None:
+                 cache: CacheChoice = DEFAULT_CACHE) -> None:
         self.python = stabilizer
         self.system: KinematicSystem = stabilizer.system
         n, r = self.system.n, self.system.r

@@ -23,11 +23,11 @@ the same parameters loads it instead of compiling, in the constructor.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 from nh_compiled.specializer import (
     DEFAULT_CACHE,
+    CacheChoice,
     Specializer,
     core_function,
     numbered,
@@ -102,7 +102,7 @@ class CompiledPlant:
     None for this process only, or the default
     (:func:`~nh_compiled.module_cache.cache_dir`)."""
 
-    def __init__(self, plant: Plant, cache: Path | None | str = DEFAULT_CACHE) -> None:
+    def __init__(self, plant: Plant, cache: CacheChoice = DEFAULT_CACHE) -> None:
         self.python = plant
         self.n, self.r, self.p, self.q = plant.n, plant.r, plant.p, plant.q
         # closed to other array types: those raise TypeError, and the Python step serves
