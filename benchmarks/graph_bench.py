@@ -465,6 +465,14 @@ def _figures(run: dict) -> dict[str, float | None]:
             "late_fraction": run.get("late_command_fraction")}
 
 
+def lockstep_over_relay(lockstep: list[dict], relays: list[dict]) -> dict[str, float]:
+    """Lockstep steps/s over the relay's loops/s, repeat by repeat: each run against the
+    relay of its own repeat (one relay sample swung 2x between repeats)."""
+    return spread([run.get("steps_per_s", 0.0) / relay["loops_per_s"]
+                   for run, relay in zip(lockstep, relays, strict=False)
+                   if relay["loops_per_s"]])
+
+
 def run_all(seconds: float = 20.0, repeats: int = 3, with_rclpy: bool = True) -> dict:
     """The machine floor, the relays and every graph configuration, ``repeats`` times
     interleaved (config A, B, C, A, B, C, ...: a slow minute hits them all alike)."""
@@ -482,8 +490,8 @@ def run_all(seconds: float = 20.0, repeats: int = 3, with_rclpy: bool = True) ->
     # The floor beside the graph figures: the bare sleep loop as long as one graph run,
     # with and without SCHED_FIFO, in every repeat (rare long stalls dominate misses).
     floors: dict[str, list[dict]] = {"normal": [], f"SCHED_FIFO {FIFO_PRIORITY}": []}
-    # The relays too in every repeat: the three-process ratio is taken pair by pair, a
-    # lockstep run against the relays of its own repeat (one relay sample swung 2x).
+    # The relays too in every repeat: the three-process ratio is taken pair by pair
+    # (lockstep_over_relay).
     relays: dict[str, list[dict]] = {"ring": [], "graph": []}
     for _ in range(repeats):
         for topology, samples in relays.items():
@@ -498,12 +506,11 @@ def run_all(seconds: float = 20.0, repeats: int = 3, with_rclpy: bool = True) ->
 
     live = [live_view_benchmark(seconds, base + 13) for _ in range(repeats)]
     lock3 = runs.get(GraphConfig("dds", False, "lockstep").label, [])
+    # the same layout with the plant's and the stabilizer's core compiled (with numba)
+    lock3_compiled = runs.get(GraphConfig("dds", False, "lockstep", core="compiled").label, [])
 
-    def against(topology: str) -> dict[str, float]:
-        """3-process lockstep steps/s over the relay's loops/s, repeat by repeat."""
-        return spread([run.get("steps_per_s", 0.0) / relay["loops_per_s"]
-                       for run, relay in zip(lock3, relays[topology], strict=False)
-                       if relay["loops_per_s"]])
+    def against(topology: str, lockstep: list[dict] = lock3) -> dict[str, float]:
+        return lockstep_over_relay(lockstep, relays[topology])
 
     def relay_figures(topology: str) -> dict:
         loops = spread([relay["loops_per_s"] for relay in relays[topology]])
@@ -519,6 +526,8 @@ def run_all(seconds: float = 20.0, repeats: int = 3, with_rclpy: bool = True) ->
             "seconds": seconds, "repeats": repeats, "runs": runs, "table": table,
             "sleep_loops": floors,
             "lockstep_vs_relay": ratio["median"], "lockstep_vs_relay_spread": ratio,
+            **({"lockstep_vs_relay_compiled_spread": against("ring", lock3_compiled)}
+               if lock3_compiled else {}),
             "live_view": live}
 
 
@@ -588,6 +597,10 @@ def report_rows(r: dict) -> list[tuple[str, str]]:
         ("3-process dds lockstep vs relay",
          f"{_ratio(r, 'lockstep_vs_relay')} (target {targets.RELAY_RATIO.text})"),
     ]
+    if r.get("lockstep_vs_relay_compiled_spread", {}).get("n"):
+        rows.append(("3-process dds lockstep vs relay, core compiled",
+                     f"{_ratio(r, 'lockstep_vs_relay_compiled')} "
+                     f"(target {targets.RELAY_RATIO.text})"))
     if r.get("relay_graph_topics"):  # the same processes passing the graph's own messages
         rows += [("relay with the graph's topics (6 deliveries per loop, no node code)",
                   f"{_loops(r['relay_graph_topics'])} loops/s dds"),

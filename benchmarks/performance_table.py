@@ -119,6 +119,12 @@ def graph_rows(doc: dict[str, Any]) -> list[list[str]]:
             rows.append([target.figure + ", `core: compiled`",
                          _spread_text(t[compiled][key], scale, digits, unit), target.text,
                          _judge_spread(target, t[compiled][key])])
+    # the three-process ratio with the compiled cores, taken as the other, repeat by repeat
+    compiled_ratio = d.get("lockstep_vs_relay_compiled_spread") or {}
+    if compiled_ratio.get("n"):
+        rows.append([targets.RELAY_RATIO.figure + ", `core: compiled`",
+                     _spread_text(compiled_ratio, 100, 0, " %"), targets.RELAY_RATIO.text,
+                     _judge_spread(targets.RELAY_RATIO, compiled_ratio)])
     if d.get("live_view"):
         s = spread([run["bridge_cpu_fraction"] for run in d["live_view"]])
         rows.append([targets.LIVE_VIEW.figure, _spread_text(s, 1, 2, " cores"),

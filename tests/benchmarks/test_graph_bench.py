@@ -102,7 +102,18 @@ def test_relays_and_ratios_are_reported_repeat_by_repeat() -> None:
               "relay_three_hop": relay, "relay_one_cpu": {"loops_per_s": 4000.0},
               "timer_node_100hz_cpu": 0.02, "rclpy": "no Jazzy", "table": {}, "seconds": 1.0,
               "lockstep_vs_relay": 0.5,
-              "lockstep_vs_relay_spread": graph_bench.spread([0.34, 0.5, 0.61])}
+              "lockstep_vs_relay_spread": graph_bench.spread([0.34, 0.5, 0.61]),
+              "lockstep_vs_relay_compiled_spread": graph_bench.spread([0.4, 0.55, 0.72])}
     rows = dict(graph_bench.report_rows(result))
+    assert rows["3-process dds lockstep vs relay, core compiled"] == "40 / 55 / 72% (target >= 70%)"
     assert rows["raw three-hop relay"].startswith("1800 / 2000 / 3500 loops/s dds")
     assert rows["3-process dds lockstep vs relay"] == "34 / 50 / 61% (target >= 70%)"
+
+
+def test_the_relay_ratio_pairs_each_lockstep_run_with_its_own_repeats_relay() -> None:
+    lockstep = [{"steps_per_s": 800.0}, {"steps_per_s": 1000.0}, {"steps_per_s": 1500.0}]
+    relays = [{"loops_per_s": 2000.0}, {"loops_per_s": 4000.0}, {"loops_per_s": 2500.0}]
+    assert graph_bench.lockstep_over_relay(lockstep, relays) == graph_bench.spread(
+        [0.4, 0.25, 0.6])
+    # a relay that measured nothing gives no ratio (not a division by zero)
+    assert graph_bench.lockstep_over_relay(lockstep[:1], [{"loops_per_s": 0.0}])["n"] == 0

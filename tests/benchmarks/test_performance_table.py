@@ -99,3 +99,14 @@ def test_each_run_carries_its_floor_and_the_compiled_rows_say_so() -> None:
     python_rows = {targets.PER_CALL[k].figure for k in targets.PER_CALL
                    if k not in targets.COMPILED_PER_CALL}
     assert python_rows <= set(figures)
+
+
+def test_the_compiled_three_process_ratio_is_judged_like_the_python_one() -> None:
+    graph, _ = pt.load()
+    data = {**graph["data"], "lockstep_vs_relay_compiled_spread": {
+        "min": 0.52, "median": 0.61, "max": 0.74, "n": 3}}
+    rows = {row[0]: row[1:] for row in pt.graph_rows({**graph, "data": data})}
+    label = targets.RELAY_RATIO.figure + ", `core: compiled`"
+    assert rows[label] == ["52 / 61 / 74 %", ">= 70%", "not met at the median (1 of 3 repeats)"]
+    if "lockstep_vs_relay_compiled_spread" not in graph["data"]:  # a run before it was taken
+        assert label not in {row[0] for row in pt.graph_rows(graph)}
