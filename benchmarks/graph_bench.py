@@ -509,14 +509,14 @@ def run_all(seconds: float = 20.0, repeats: int = 3, with_rclpy: bool = True) ->
     # the same layout with the plant's and the stabilizer's core compiled (with numba)
     lock3_compiled = runs.get(GraphConfig("dds", False, "lockstep", core="compiled").label, [])
 
-    def against(topology: str, lockstep: list[dict] = lock3) -> dict[str, float]:
-        return lockstep_over_relay(lockstep, relays[topology])
-
     def relay_figures(topology: str) -> dict:
         loops = spread([relay["loops_per_s"] for relay in relays[topology]])
         return {"loops_per_s": loops["median"], "spread": loops, "runs": relays[topology]}
 
-    ratio, ratio_graph = against("ring"), against("graph")
+    ratio = lockstep_over_relay(lock3, relays["ring"])
+    ratio_graph = lockstep_over_relay(lock3, relays["graph"])
+    compiled = ({"lockstep_vs_relay_compiled_spread":
+                 lockstep_over_relay(lock3_compiled, relays["ring"])} if lock3_compiled else {})
     return {"machine": machine, "relay_three_hop": relay_figures("ring"),
             "relay_one_cpu": relay_one_cpu, "relay_graph_topics": relay_figures("graph"),
             "lockstep_vs_graph_relay": ratio_graph["median"],
@@ -526,8 +526,7 @@ def run_all(seconds: float = 20.0, repeats: int = 3, with_rclpy: bool = True) ->
             "seconds": seconds, "repeats": repeats, "runs": runs, "table": table,
             "sleep_loops": floors,
             "lockstep_vs_relay": ratio["median"], "lockstep_vs_relay_spread": ratio,
-            **({"lockstep_vs_relay_compiled_spread": against("ring", lock3_compiled)}
-               if lock3_compiled else {}),
+            **compiled,
             "live_view": live}
 
 

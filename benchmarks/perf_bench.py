@@ -457,6 +457,8 @@ def _yardstick_range(calls: dict[str, dict[str, dict[str, Any]]]) -> str:
 CALL_COLUMNS = ("stabilizer.compute", "tracker.update", "plant.step",
                 "SampledStabilizer.step", "SampledTracker.step")
 COMPILED_CALL_COLUMNS = targets.COMPILED_PER_CALL
+
+
 def _call_header(key: str) -> str:
     name = {"plant.step": "plant.step, RK4 x4"}.get(key, key)
     target = targets.PER_CALL.get(key)

@@ -79,16 +79,17 @@ PERF: dict[str, Target] = {
                        inclusive=True),
 }
 
+#: the compiled cores' per-call figures (``core: compiled``; the perf bench times them only
+#: where numba is installed), each held to its Python core's target
+_COMPILED_CORE_OF = {"CompiledStabilizer.compute": "stabilizer.compute",
+                     "CompiledPlant.step": "plant.step"}
+
 #: the per-call figures (``perf_bench.per_call_times`` keys) a target judges: the Python
-#: cores and the compiled ones (``core: compiled``), held to the same targets
+#: cores, then the compiled ones
 PER_CALL: dict[str, Target] = {
-    "stabilizer.compute": PERF["stabilizer.compute"],
-    "tracker.update": PERF["tracker.update"],
-    "plant.step": PERF["plant.step"],
-    "CompiledStabilizer.compute": PERF["stabilizer.compute"],
-    "CompiledPlant.step": PERF["plant.step"],
+    **{key: PERF[key] for key in ("stabilizer.compute", "tracker.update", "plant.step")},
+    **{key: PERF[python] for key, python in _COMPILED_CORE_OF.items()},
 }
 
-#: the keys of :data:`PER_CALL` that time a compiled core (what a node runs with
-#: ``core: compiled``); the perf bench times them only where numba is installed
-COMPILED_PER_CALL: tuple[str, ...] = ("CompiledStabilizer.compute", "CompiledPlant.step")
+#: the keys of :data:`PER_CALL` that time a compiled core
+COMPILED_PER_CALL: tuple[str, ...] = tuple(_COMPILED_CORE_OF)

@@ -62,15 +62,16 @@ def test_packets_from_outside_lo_never_reach_cyclone(two_hosts, domain_id, tmp_p
         # An event, not a fixed wait: the plant's sockets exist (3 s was too short for
         # its start-up beside a second test worker), then a second for the rest of them.
         pid = graph.children["plant"].proc.pid
-        deadline = time.monotonic() + 60.0
-        mine: list[str] = []
-        while not mine and time.monotonic() < deadline:
-            time.sleep(0.5)
+
+        def plant_sockets() -> list[str]:
             sockets = _ip("netns", "exec", robot, "ss", "-ulpn").stdout
-            mine = [ln.split()[3] for ln in sockets.splitlines() if f"pid={pid}," in ln]
+            return [ln.split()[3] for ln in sockets.splitlines() if f"pid={pid}," in ln]
+
+        deadline = time.monotonic() + 60.0
+        while not plant_sockets() and time.monotonic() < deadline:
+            time.sleep(0.5)
         time.sleep(1.0)
-        sockets = _ip("netns", "exec", robot, "ss", "-ulpn").stdout
-        mine = [ln.split()[3] for ln in sockets.splitlines() if f"pid={pid}," in ln]
+        mine = plant_sockets()
         outside = _send(station, PLANT_IP, base, 2.0)
         time.sleep(1.0)
         log_outside = graph.log("plant")
